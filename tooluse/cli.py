@@ -1,0 +1,177 @@
+"""The ``tooluse`` command line: thin typer commands that parse, call one core function,
+render with rich and map errors to exit codes (0 ok, 1 no result, 2 bad input)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from functools import wraps
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from tooluse import __version__
+from tooluse.errors import ToolUseError
+
+app = typer.Typer(
+    name="tooluse",
+    help="Benchmark and planner for robot tool use under force and motion constraints.\n\n"
+    "Example: tooluse validate specs/",
+    no_args_is_help=True,
+    add_completion=False,
+    rich_markup_mode="rich",
+)
+tools_app = typer.Typer(help="Printable tool models, holders and part rigs.", no_args_is_help=True)
+app.add_typer(tools_app, name="tools")
+
+out = Console()
+err = Console(stderr=True)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+JsonOption = Annotated[bool, typer.Option("--json", help="print one JSON object on stdout")]
+
+
+def user_errors(func: F) -> F:
+    """Turn a :class:`ToolUseError` into its message on stderr and its exit code."""
+
+    @wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except ToolUseError as exc:
+            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+            raise typer.Exit(exc.exit_code) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(f"tooluse {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="print the version")
+    ] = False,
+) -> None:
+    """Benchmark and planner for robot tool use under force and motion constraints."""
+
+
+@app.command()
+@user_errors
+def validate(
+    paths: Annotated[list[Path], typer.Argument(help="spec files or directories (recursive)")],
+    as_json: JsonOption = False,
+) -> None:
+    """Check spec files: one line per problem (file:line:column: field: message).
+
+    Exit code 0 when every file is valid, 2 otherwise.
+
+    Example: tooluse validate specs/ ; tooluse validate specs/hammer_pulling.yaml --json
+    """
+    from tooluse.spec.validate import validate_paths
+
+    report = validate_paths(paths)
+    if not report.files:
+        raise ToolUseError(f"no .yaml files found in {', '.join(map(str, paths))}")
+    if as_json:
+        print(json.dumps({
+            "ok": report.ok,
+            "files": [str(f) for f in report.files],
+            "problems": [
+                {"file": str(p.file), "line": p.line, "column": p.column, "field": p.field,
+                 "message": p.message} for p in report.problems
+            ],
+        }))
+    else:
+        for p in report.problems:
+            err.print(str(p), markup=False, highlight=False, soft_wrap=True)
+        bad = len({p.file for p in report.problems})
+        if report.ok:
+            out.print(f"[green]✓[/] {len(report.files)} spec files valid")
+        else:
+            err.print(f"[red]✗[/] {len(report.problems)} problems in {bad} of "
+                      f"{len(report.files)} files")
+    if not report.ok:
+        raise typer.Exit(2)
+
+
+@app.command()
+@user_errors
+def schema(
+    markdown: Annotated[bool, typer.Option("--markdown", help="the Markdown reference instead "
+                                           "of the JSON Schema")] = False,
+    output: Annotated[Path | None, typer.Option("--out", help="write to this file")] = None,
+) -> None:
+    """Print the JSON Schema of spec files (for editors) or the Markdown language reference.
+
+    Example: tooluse schema --out tooluse.schema.json ; tooluse schema --markdown --out
+    docs/spec-reference.md
+    """
+    from tooluse.spec.schema import json_schema, markdown_reference
+
+    text = markdown_reference() if markdown else json.dumps(json_schema(), indent=2)
+    if output is None:
+        sys.stdout.write(text + "\n")
+    else:
+        _write_text(output, text + "\n")
+        err.print(f"wrote {output}")
+
+
+def _write_text(path: Path, text: str) -> None:
+    """Write atomically: a partial file never replaces a good one."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(path)
+    except OSError as exc:
+        raise ToolUseError(f"cannot write {path}: {exc}") from exc
+
+
+@tools_app.command("build")
+@user_errors
+def tools_build(
+    output: Annotated[Path, typer.Option("--out", help="directory for the STL files")] = Path(
+        "tools_stl"),
+    as_json: JsonOption = False,
+) -> None:
+    """Generate the printable STL files (mm) of tools, holders and part rigs.
+
+    Example: tooluse tools build --out tools_stl
+    """
+    from tooluse.tools.build import build_all, build_meshes
+    from tooluse.tools.checks import check_printable
+
+    meshes = build_meshes()
+    problems = {name: check_printable(m) for name, m in meshes.items()}
+    bad = {k: v for k, v in problems.items() if v}
+    if bad:
+        raise ToolUseError("generated meshes are not printable: " + "; ".join(
+            f"{k}: {', '.join(v)}" for k, v in bad.items()))
+    try:
+        written = build_all(output)
+    except OSError as exc:
+        raise ToolUseError(f"cannot write to {output}: {exc}") from exc
+    if as_json:
+        print(json.dumps({"out": str(output), "files": [str(p) for p in written], "parts": {
+            name: {"volume_mm3": float(m.volume), "extents_mm": m.extents.tolist(),
+                   "faces": len(m.faces)} for name, m in meshes.items()}}))
+        return
+    table = Table("part", "volume (cm³)", "extents (mm)", "faces", title=f"wrote {output}/")
+    for name, m in meshes.items():
+        table.add_row(name, f"{m.volume / 1000:.1f}",
+                      " × ".join(f"{e:.0f}" for e in m.extents), str(len(m.faces)))
+    out.print(table)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    app()

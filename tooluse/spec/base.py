@@ -1,0 +1,113 @@
+"""Building blocks shared by every spec model: strict base, poses, intervals, TSRs.
+
+All lengths are metres, angles radians, forces newtons, torques newton-metres, masses kilograms.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from tooluse.geometry.se3 import make_pose, quat_xyzw_to_matrix, rpy_to_matrix
+
+__all__ = [
+    "TSR",
+    "Identifier",
+    "Pose",
+    "StrictModel",
+    "Vec3",
+]
+
+
+class StrictModel(BaseModel):
+    """Base of every spec model: unknown keys are errors, values are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+
+Vec3 = Annotated[tuple[float, float, float], Field(description="three numbers [x, y, z]")]
+Identifier = Annotated[
+    str,
+    Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$", description="a name: letters, digits, _ and -"),
+]
+
+BOUND_ROWS = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+class Pose(StrictModel):
+    """A rigid transform: translation ``xyz`` (m) and rotation as ``rpy`` (rad) or ``quat_xyzw``.
+
+    Roll-pitch-yaw are fixed-axis X-Y-Z angles, ``R = Rz(yaw) Ry(pitch) Rx(roll)``. Give at most
+    one of ``rpy`` and ``quat_xyzw``; with neither the rotation is the identity.
+    """
+
+    xyz: Vec3 = Field((0.0, 0.0, 0.0), description="translation [x, y, z], m")
+    rpy: Vec3 | None = Field(None, description="fixed-axis roll, pitch, yaw, rad")
+    quat_xyzw: tuple[float, float, float, float] | None = Field(
+        None, description="unit quaternion [x, y, z, w] (normalised on load)"
+    )
+
+    @model_validator(mode="after")
+    def _one_rotation(self) -> Pose:
+        if self.rpy is not None and self.quat_xyzw is not None:
+            raise ValueError("give either rpy or quat_xyzw, not both")
+        if self.quat_xyzw is not None and float(np.linalg.norm(self.quat_xyzw)) < 1e-9:
+            raise ValueError("quat_xyzw must not be the zero quaternion")
+        return self
+
+    def matrix(self) -> np.ndarray:
+        """The 4x4 homogeneous matrix of this pose."""
+        if self.quat_xyzw is not None:
+            R = quat_xyzw_to_matrix(self.quat_xyzw)
+        elif self.rpy is not None:
+            R = rpy_to_matrix(self.rpy)
+        else:
+            R = np.eye(3)
+        return make_pose(self.xyz, R)
+
+
+IDENTITY = Pose()
+
+
+class TSR(StrictModel):
+    """A Task Space Region (Berenson et al. 2009).
+
+    Poses of frame e relative to the reference frame r are ``T_r_e = T0_w @ B(d) @ Tw_e`` where
+    ``B(d)`` is the pose of the displacement ``d = [x, y, z, roll, pitch, yaw]`` drawn from the
+    bounds ``Bw`` (metres and radians, expressed in frame w). In a chain, each TSR's e frame is
+    the reference frame of the next.
+    """
+
+    T0_w: Pose = Field(IDENTITY, description="pose of the TSR frame w in the reference frame")
+    Tw_e: Pose = Field(IDENTITY, description="pose of the end frame e in frame w")
+    Bw: tuple[
+        tuple[float, float],
+        tuple[float, float],
+        tuple[float, float],
+        tuple[float, float],
+        tuple[float, float],
+        tuple[float, float],
+    ] = Field(
+        ((0.0, 0.0),) * 6,
+        description=(
+            "bounds [lower, upper] on x, y, z (m) and roll, pitch, yaw (rad) in frame w; "
+            "six rows; lower <= upper"
+        ),
+    )
+
+    @field_validator("Bw")
+    @classmethod
+    def _ordered(cls, rows: tuple[tuple[float, float], ...]) -> tuple[tuple[float, float], ...]:
+        for i, (lo, hi) in enumerate(rows):
+            if lo > hi:
+                raise ValueError(
+                    f"row {i} ({BOUND_ROWS[i]}): expected lower <= upper, got [{lo}, {hi}]"
+                )
+            if i >= 3 and (hi - lo) > 2 * np.pi + 1e-9:
+                raise ValueError(
+                    f"row {i} ({BOUND_ROWS[i]}): expected a range of at most 2*pi rad, "
+                    f"got [{lo}, {hi}]"
+                )
+        return rows

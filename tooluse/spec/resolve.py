@@ -1,0 +1,279 @@
+"""Cross-file checks: names that must resolve, files that must exist, URDF names and limits.
+
+A task names its robot, tool and scene; ``load_task`` loads all four, checks every reference
+between them, and returns a :class:`LoadedTask` with resolved absolute file paths.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tooluse.spec.load import Parsed, parse_spec
+from tooluse.spec.problems import Problem, SpecError
+from tooluse.spec.robot import RobotSpec
+from tooluse.spec.scene import MeshShape, SceneSpec
+from tooluse.spec.task import TaskSpec
+from tooluse.spec.tool import ToolSpec
+from tooluse.spec.urdf import UrdfInfo, read_urdf, resolve_urdf_path
+
+__all__ = ["LoadedTask", "check_file", "load_task", "resolve_ref"]
+
+_KIND_DIRS = {"robot": "robots", "tool": "tools", "scene": "scenes"}
+
+
+@dataclass(frozen=True)
+class LoadedTask:
+    """A task with everything it names loaded and checked; all paths absolute."""
+
+    task: TaskSpec
+    robot: RobotSpec
+    tool: ToolSpec
+    scene: SceneSpec
+    task_file: Path
+    robot_file: Path
+    tool_file: Path
+    scene_file: Path
+    urdf_file: Path
+    tool_mesh_file: Path
+    fixture_mesh_files: dict[str, Path]
+    urdf: UrdfInfo
+
+    def torque_limits(self) -> np.ndarray:
+        """Torque limit of each arm joint (N·m), from the URDF effort unless overridden."""
+        return torque_limits(self.robot, self.urdf)
+
+    def friction_coefficient(self) -> float:
+        """The pad-to-handle friction coefficient: the tool's, else the gripper's."""
+        mu = self.tool.finger_friction
+        return mu if mu is not None else self.robot.gripper.friction_coefficient
+
+
+def torque_limits(robot: RobotSpec, urdf: UrdfInfo) -> np.ndarray:
+    """Arm torque limits (N·m), one per arm joint."""
+    out = []
+    for name in robot.arm_joints:
+        override = robot.torque_limits_nm.get(name)
+        effort = urdf.joints[name].effort
+        out.append(override if override is not None else effort)
+    return np.asarray(out, dtype=float)
+
+
+def resolve_ref(from_file: Path, ref: str, kind: str) -> tuple[Path | None, str]:
+    """The file a task's ``robot``/``tool``/``scene`` field names, or None and a message.
+
+    A name resolves to ``<dir of from_file>/<kind>s/<name>.yaml``; a value ending in .yaml/.yml
+    is a path relative to ``from_file``.
+    """
+    base = from_file.parent
+    if ref.endswith((".yaml", ".yml")):
+        path = (base / ref).resolve()
+        return (path, "") if path.is_file() else (None, f"file not found: {path}")
+    folder = base / _KIND_DIRS[kind]
+    path = folder / f"{ref}.yaml"
+    if path.is_file():
+        return path.resolve(), ""
+    names = sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+    valid = ", ".join(names) if names else f"none: no {folder} directory with .yaml files"
+    return None, f"unknown {kind} {ref!r}; valid names: {valid}"
+
+
+def _file_problem(parsed: Parsed, loc: tuple[Any, ...], ref: str, base: Path) -> Problem | None:
+    path = (base / ref).resolve()
+    if path.is_file():
+        return None
+    return parsed.source.problem(loc, f"file not found: expected a file at {path}")
+
+
+def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
+    """Check a robot spec against its URDF: names exist, limits hold."""
+    robot = parsed.spec
+    assert isinstance(robot, RobotSpec)
+    src = parsed.source
+    urdf_path = resolve_urdf_path(robot.urdf, src.file.parent)
+    if not urdf_path.is_file():
+        return None, [src.problem(("urdf",), f"file not found: expected a URDF at {urdf_path}")]
+    try:
+        info = read_urdf(urdf_path)
+    except (OSError, ET.ParseError) as exc:
+        return None, [src.problem(("urdf",), f"cannot read URDF {urdf_path}: {exc}")]
+    problems: list[Problem] = []
+    movable = sorted(n for n, j in info.joints.items() if j.movable)
+
+    def joint_exists(loc: tuple[Any, ...], name: str) -> bool:
+        if name in info.joints and info.joints[name].movable:
+            return True
+        problems.append(src.problem(loc, f"unknown movable joint {name!r} in {urdf_path.name}; "
+                                    f"valid: {', '.join(movable)}"))
+        return False
+
+    arm_ok = [joint_exists(("arm_joints", i), n) for i, n in enumerate(robot.arm_joints)]
+    for i, n in enumerate(robot.gripper.finger_joints):
+        joint_exists(("gripper", "finger_joints", i), n)
+    links = set(info.links)
+    if robot.end_effector_link not in links:
+        problems.append(src.problem(("end_effector_link",), f"unknown link "
+                                    f"{robot.end_effector_link!r}; valid: {', '.join(info.links)}"))
+    for i, pair in enumerate(robot.allowed_collisions):
+        for k, link in enumerate(pair):
+            if link not in links:
+                problems.append(src.problem(("allowed_collisions", i, k), f"unknown link "
+                                            f"{link!r}; valid: {', '.join(info.links)}"))
+    for name in robot.torque_limits_nm:
+        if name not in robot.arm_joints:
+            problems.append(src.problem(("torque_limits_nm", name), f"not an arm joint: "
+                                        f"{name!r}; valid: {', '.join(robot.arm_joints)}"))
+    for i, (name, q, ok) in enumerate(zip(robot.arm_joints, robot.start_configuration, arm_ok,
+                                          strict=True)):
+        if not ok:
+            continue
+        j = info.joints[name]
+        if j.lower is not None and j.upper is not None and not j.lower <= q <= j.upper:
+            problems.append(src.problem(("start_configuration", i), f"joint {name}: expected a "
+                                        f"value in [{j.lower}, {j.upper}], got {q}"))
+        if j.effort is None and name not in robot.torque_limits_nm:
+            problems.append(src.problem(("torque_limits_nm",), f"joint {name} has no effort "
+                                        "limit in the URDF: give it here"))
+    return info, problems
+
+
+def check_tool(parsed: Parsed) -> list[Problem]:
+    """Check that a tool's mesh exists."""
+    tool = parsed.spec
+    assert isinstance(tool, ToolSpec)
+    p = _file_problem(parsed, ("mesh",), tool.mesh, parsed.source.file.parent)
+    return [p] if p else []
+
+
+def check_scene(parsed: Parsed) -> list[Problem]:
+    """Check that every mesh fixture's file exists."""
+    scene = parsed.spec
+    assert isinstance(scene, SceneSpec)
+    out = []
+    for i, f in enumerate(scene.fixtures):
+        if isinstance(f.shape, MeshShape):
+            p = _file_problem(parsed, ("fixtures", i, "shape", "mesh"), f.shape.mesh,
+                              parsed.source.file.parent)
+            if p:
+                out.append(p)
+    return out
+
+
+def check_file(path: Path) -> list[Problem]:
+    """Every problem of one spec file of any kind, including what it references."""
+    parsed, problems = parse_spec(path)
+    if parsed is None:
+        return problems
+    if isinstance(parsed.spec, RobotSpec):
+        return check_robot(parsed)[1]
+    if isinstance(parsed.spec, ToolSpec):
+        return check_tool(parsed)
+    if isinstance(parsed.spec, SceneSpec):
+        return check_scene(parsed)
+    return _load_task(parsed)[1]
+
+
+def load_task(path: Path) -> LoadedTask:
+    """Load a task file and what it names; raise :class:`SpecError` listing every problem."""
+    parsed, problems = parse_spec(path)
+    if parsed is None:
+        raise SpecError(problems)
+    if not isinstance(parsed.spec, TaskSpec):
+        raise SpecError([parsed.source.problem(("kind",), f"expected a task file (kind: task), "
+                                               f"got kind: {parsed.spec.kind}")])
+    loaded, problems = _load_task(parsed)
+    if loaded is None or problems:
+        raise SpecError(problems)
+    return loaded
+
+
+def _load_task(parsed: Parsed) -> tuple[LoadedTask | None, list[Problem]]:
+    task = parsed.spec
+    assert isinstance(task, TaskSpec)
+    src = parsed.source
+    problems: list[Problem] = []
+    refs: dict[str, Parsed] = {}
+    for kind in ("robot", "tool", "scene"):
+        ref = getattr(task, kind)
+        path, msg = resolve_ref(src.file, ref, kind)
+        if path is None:
+            problems.append(src.problem((kind,), msg))
+            continue
+        sub, sub_problems = parse_spec(path)
+        problems += sub_problems
+        if sub is None:
+            continue
+        if sub.spec.kind != kind:
+            problems.append(src.problem((kind,), f"{path} is a {sub.spec.kind} file, expected "
+                                        f"kind: {kind}"))
+            continue
+        refs[kind] = sub
+    if len(refs) < 3:
+        return None, problems
+    urdf, robot_problems = check_robot(refs["robot"])
+    problems += robot_problems + check_tool(refs["tool"]) + check_scene(refs["scene"])
+    robot, tool, scene = refs["robot"].spec, refs["tool"].spec, refs["scene"].spec
+    assert isinstance(robot, RobotSpec)
+    assert isinstance(tool, ToolSpec)
+    assert isinstance(scene, SceneSpec)
+    problems += _task_references(parsed, robot, tool, scene, urdf)
+    if urdf is None or problems:
+        return None, problems
+    return LoadedTask(
+        task=task, robot=robot, tool=tool, scene=scene,
+        task_file=src.file.resolve(), robot_file=refs["robot"].source.file.resolve(),
+        tool_file=refs["tool"].source.file.resolve(),
+        scene_file=refs["scene"].source.file.resolve(),
+        urdf_file=urdf.path, tool_mesh_file=(refs["tool"].source.file.parent / tool.mesh).resolve(),
+        fixture_mesh_files={
+            f.name: (refs["scene"].source.file.parent / f.shape.mesh).resolve()
+            for f in scene.fixtures if isinstance(f.shape, MeshShape)
+        },
+        urdf=urdf,
+    ), []
+
+
+def _task_references(parsed: Parsed, robot: RobotSpec, tool: ToolSpec, scene: SceneSpec,
+                     urdf: UrdfInfo | None) -> list[Problem]:
+    task = parsed.spec
+    assert isinstance(task, TaskSpec)
+    src = parsed.source
+    out: list[Problem] = []
+    fixtures = {f.name: f for f in scene.fixtures}
+    # the tool start TSR's reference frame and action frame
+    ref = task.tool_start.relative_to
+    fixture_name, _, frame = ref.partition(".")
+    if fixture_name not in fixtures:
+        out.append(src.problem(("tool_start", "relative_to"), f"unknown fixture "
+                               f"{fixture_name!r}; valid: {', '.join(fixtures)}"))
+    elif frame and frame not in fixtures[fixture_name].frames:
+        valid = ", ".join(f"{fixture_name}.{k}" for k in fixtures[fixture_name].frames) or "none"
+        out.append(src.problem(("tool_start", "relative_to"), f"unknown frame {frame!r} on "
+                               f"fixture {fixture_name!r}; valid: {valid}"))
+    if task.tool_start.action_frame not in tool.action_frames:
+        out.append(src.problem(("tool_start", "action_frame"), f"unknown action frame "
+                               f"{task.tool_start.action_frame!r} of tool {tool.name!r}; valid: "
+                               f"{', '.join(tool.action_frames)}"))
+    # allowed contacts name real bodies
+    bodies = ["tool", "robot", *fixtures]
+    links = set(urdf.links) if urdf else set()
+    for si, stage in enumerate(task.skeleton.stages):
+        for ci, pair in enumerate(stage.allowed_contacts):
+            for k, body in enumerate(pair):
+                head, _, link = body.partition(".")
+                ok = body in bodies or (head == "robot" and link in links)
+                if not ok:
+                    out.append(src.problem(("skeleton", "stages", si, "allowed_contacts", ci, k),
+                                           f"unknown body {body!r}; valid: {', '.join(bodies)}, "
+                                           "or robot.<link>"))
+    # the handle must fit between the pads one way or the other
+    width = min(tool.handle.size_m[0], tool.handle.size_m[1])
+    if width > robot.gripper.max_opening_m:
+        out.append(src.problem(("tool",), f"handle of tool {tool.name!r} is {width} m across at "
+                               f"its narrowest; expected at most the gripper opening "
+                               f"{robot.gripper.max_opening_m} m"))
+    return out

@@ -1,0 +1,91 @@
+"""The robot spec: URDF, arm, end effector, gripper and its friction model (§4.1)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, PositiveFloat, model_validator
+
+from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel
+
+__all__ = ["GripperSpec", "RobotSpec"]
+
+
+class GripperSpec(StrictModel):
+    """A parallel-jaw gripper with flat, circular-patch finger pads (thesis §4.1).
+
+    The limit surface of one patch contact bounds ``[f_x, f_z, m_y]`` in the contact frame by
+    ``mu N`` and ``k mu N`` with ``k = 0.6 r``. ``friction_model`` says how the two pads add up:
+    ``one_pad`` uses ``N`` as in thesis eq. 4.1; ``two_pads`` uses ``2 N``, since each of the two
+    pads presses on the handle with the grip force ``N``.
+    """
+
+    finger_joints: list[str] = Field(
+        min_length=1, description="URDF names of the finger joints (kept open/closed, not planned)"
+    )
+    max_grip_force_n: PositiveFloat = Field(description="largest grip force the gripper holds, N")
+    grip_force_n: PositiveFloat = Field(description="commanded grip force N of eq. 4.1, N")
+    max_opening_m: PositiveFloat = Field(description="largest distance between the pads, m")
+    pad_radius_m: PositiveFloat = Field(description="radius r of the circular pad patch, m")
+    friction_coefficient: PositiveFloat = Field(
+        description="pad-to-tool friction coefficient mu, used unless the tool gives its own"
+    )
+    friction_model: Literal["one_pad", "two_pads"] = Field(
+        description="one_pad: N of eq. 4.1 as in the thesis; two_pads: 2N (both pads carry N)"
+    )
+    source: str = Field(
+        min_length=1, description="where the numbers come from (datasheet, measurement, reasoning)"
+    )
+
+    @model_validator(mode="after")
+    def _force_within_max(self) -> GripperSpec:
+        if self.grip_force_n > self.max_grip_force_n:
+            raise ValueError(
+                f"grip_force_n: expected at most max_grip_force_n = {self.max_grip_force_n} N, "
+                f"got {self.grip_force_n} N"
+            )
+        return self
+
+
+class RobotSpec(StrictModel):
+    """A fixed-base manipulator with a parallel-jaw gripper (``kind: robot``)."""
+
+    kind: Literal["robot"] = Field(description="file kind; always 'robot' here")
+    name: Identifier = Field(description="the name tasks use to refer to this robot")
+    description: str = Field("", description="free text")
+    urdf: str = Field(
+        description=(
+            "URDF path relative to this file, or 'pybullet_data:<path>' for a file shipped "
+            "with PyBullet (e.g. pybullet_data:franka_panda/panda.urdf)"
+        )
+    )
+    base_pose: Pose = Field(IDENTITY, description="pose of the robot base in the world")
+    arm_joints: list[str] = Field(min_length=1, description="URDF names of the planned joints")
+    end_effector_link: str = Field(
+        description="URDF link whose frame is the grasp (contact) frame: origin between the pads, "
+        "y along the closing direction, z the approach direction"
+    )
+    gripper: GripperSpec
+    torque_limits_nm: dict[str, PositiveFloat] = Field(
+        default_factory=dict,
+        description="per arm joint torque limit overrides, N·m; others come from the URDF effort",
+    )
+    start_configuration: list[float] = Field(
+        description="arm joint positions at the start, rad (one per arm joint)"
+    )
+    allowed_collisions: list[tuple[str, str]] = Field(
+        default_factory=list,
+        description="pairs of URDF link names allowed to touch (the stock Panda has pairs "
+        "in contact at q = 0)",
+    )
+
+    @model_validator(mode="after")
+    def _sizes(self) -> RobotSpec:
+        if len(self.start_configuration) != len(self.arm_joints):
+            raise ValueError(
+                f"start_configuration: expected {len(self.arm_joints)} values (one per arm "
+                f"joint), got {len(self.start_configuration)}"
+            )
+        if len(set(self.arm_joints)) != len(self.arm_joints):
+            raise ValueError("arm_joints: expected distinct joint names, got duplicates")
+        return self

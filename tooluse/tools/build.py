@@ -1,0 +1,143 @@
+"""Build every printable part, export binary STLs (mm) and compute mass properties (SI).
+
+Parts are the four tools (tool frame), one holder per tool (holder frame), the part rigs (rig
+frame) and the nut and sheet (own centred frames); see :mod:`tooluse.tools.models` for the
+frame definitions. :func:`features` gives the key points, directions and poses of every part in
+millimetres, in that part's own frame.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import manifold3d as mf
+import numpy as np
+import trimesh
+
+from tooluse.tools import models
+
+TOOL_NAMES: tuple[str, ...] = ("hammer", "screwdriver", "wrench", "knife")
+HOLDER_NAMES: tuple[str, ...] = tuple(f"holder_{t}" for t in TOOL_NAMES)
+RIG_NAMES: tuple[str, ...] = (
+    "nail_block",
+    "screw_block",
+    "bolt_base",
+    "nut",
+    "cutting_block",
+    "sheet",
+)
+#: Stem of every generated STL file.
+PART_NAMES: tuple[str, ...] = TOOL_NAMES + HOLDER_NAMES + RIG_NAMES
+
+
+def _tool_models() -> dict[str, models.ToolModel]:
+    return {
+        "hammer": models.hammer(),
+        "screwdriver": models.screwdriver(),
+        "wrench": models.wrench(),
+        "knife": models.knife(),
+    }
+
+
+def _build() -> tuple[dict[str, mf.Manifold], dict[str, dict[str, object]]]:
+    solids: dict[str, mf.Manifold] = {}
+    features: dict[str, dict[str, object]] = {}
+    tools = _tool_models()
+    for name, tool in tools.items():
+        solids[name] = tool.solid
+        features[name] = dict(tool.features)
+    for name, tool in tools.items():
+        solid, T = models.holder(tool)
+        solids[f"holder_{name}"] = solid
+        features[f"holder_{name}"] = {
+            "tool": name,
+            "T_holder_tool": [[round(float(c), 9) + 0.0 for c in row] for row in T],
+        }
+    rigs = {
+        "nail_block": models.hole_block(models.NAIL_BLOCK),
+        "screw_block": models.hole_block(models.SCREW_BLOCK),
+        "bolt_base": models.bolt_base(),
+        "nut": models.nut(),
+        "cutting_block": models.cutting_block(),
+        "sheet": models.sheet(),
+    }
+    for name, (solid, feats) in rigs.items():
+        solids[name] = solid
+        features[name] = feats
+    return solids, features
+
+
+def build_meshes() -> dict[str, trimesh.Trimesh]:
+    """Build every part as a :class:`trimesh.Trimesh` in millimetres, keyed by STL stem."""
+    solids, _ = _build()
+    return {name: models.to_trimesh(solids[name]) for name in PART_NAMES}
+
+
+def build_all(out_dir: Path) -> list[Path]:
+    """Write ``<name>.stl`` (binary, mm) for every part into ``out_dir``; return the paths."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, mesh in build_meshes().items():
+        path = out_dir / f"{name}.stl"
+        path.write_bytes(trimesh.exchange.stl.export_stl(mesh))
+        paths.append(path)
+    return paths
+
+
+@functools.cache
+def features() -> dict[str, dict[str, object]]:
+    """Key points / directions / poses of every part, mm, in each part's own frame."""
+    return _build()[1]
+
+
+@dataclass(frozen=True)
+class MassProperties:
+    """Rigid-body properties in SI units, expressed in the mesh frame (converted mm → m).
+
+    ``inertia_kg_m2`` is the 3×3 inertia tensor about the centre of mass ``com_m``, with axes
+    parallel to the mesh frame.
+    """
+
+    mass_kg: float
+    com_m: np.ndarray
+    inertia_kg_m2: np.ndarray
+    volume_m3: float
+
+
+def mass_properties(
+    mesh_mm: trimesh.Trimesh, density_kg_m3: float, infill: float = 1.0
+) -> MassProperties:
+    """Mass, COM and inertia of a closed mesh given in millimetres.
+
+    ``infill`` (0, 1] scales the density uniformly (a crude model of a partly filled print that
+    ignores shells). ``volume_m3`` is the geometric (solid) volume.
+    """
+    if density_kg_m3 <= 0.0:
+        raise ValueError("density must be positive")
+    if not 0.0 < infill <= 1.0:
+        raise ValueError("infill must be in (0, 1]")
+    if not mesh_mm.is_volume:
+        raise ValueError("mesh is not a closed, consistently wound volume")
+    props = trimesh.triangles.mass_properties(mesh_mm.triangles, density=1.0)
+    volume_mm3 = float(props.volume)
+    if volume_mm3 <= 0.0:
+        raise ValueError("mesh has non-positive volume (inverted winding?)")
+    rho = density_kg_m3 * infill
+    inertia = np.asarray(props.inertia, dtype=float) * 1e-15 * rho
+    return MassProperties(
+        mass_kg=volume_mm3 * 1e-9 * rho,
+        com_m=np.asarray(props.center_mass, dtype=float) * 1e-3,
+        inertia_kg_m2=0.5 * (inertia + inertia.T),
+        volume_m3=volume_mm3 * 1e-9,
+    )
+
+
+if __name__ == "__main__":  # pragma: no cover
+    import sys
+
+    target = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("tools_stl")
+    for p in build_all(target):
+        print(p)
