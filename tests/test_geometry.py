@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tooluse.geometry.paths import arc_path, line_path, screw_path
+from tooluse.geometry.paths import arc_path, line_path, roll_path, screw_path
 from tooluse.geometry.se3 import (
     adjoint,
     axis_angle_to_matrix,
@@ -88,3 +88,21 @@ def test_line_and_screw_paths() -> None:
     np.testing.assert_allclose(s[-1][:3, :3], axis_angle_to_matrix([0, 0, 1], -np.pi), atol=1e-12)
     with pytest.raises(ValueError, match="non-zero"):
         line_path([0, 0, 0], 1.0, 3)
+
+
+def test_roll_has_no_slip_at_the_contact_and_keeps_the_centre_height() -> None:
+    center, contact = np.array([0.0, 0.0, 0.045]), np.array([0.0, 0.0, -0.005])
+    rho = 0.05
+    poses = roll_path([0, 1, 0], center, contact, -0.8, 400)
+    for k in range(len(poses) - 1):
+        # the material point touching the plane at step k barely moves over one small step
+        R = poses[k][:3, :3]
+        # material point (in the start body) that is lowest now: center + R^T (-rho z)
+        p_body = center + R.T @ np.array([0.0, 0.0, -rho])
+        before = poses[k][:3, :3] @ p_body + poses[k][:3, 3]
+        after = poses[k + 1][:3, :3] @ p_body + poses[k + 1][:3, 3]
+        assert np.linalg.norm(after - before) < 1e-5  # second order in the step: ~rho dθ²/2
+        assert np.isclose(before[2], contact[2], atol=1e-12)
+    c_end = poses[-1][:3, :3] @ center + poses[-1][:3, 3]
+    assert np.isclose(c_end[2], center[2])  # the centre stays at height rho above the plane
+    assert np.isclose(abs(c_end[0] - center[0]), 0.8 * rho)  # and travels rho * |theta|

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from tooluse.tools import build, checks
+from tooluse.tools import build, checks, models
 
 ROOT = Path(__file__).resolve().parents[1]
 STL_DIR = ROOT / "tools_stl"
@@ -305,7 +305,7 @@ def test_feature(stl: dict[str, trimesh.Trimesh], key: tuple[str, str]) -> None:
         assert value in build.TOOL_NAMES
 
 
-def test_claw_slot_is_three_mm_and_claw_tip_near_x_minus_62(
+def test_claw_slot_is_three_mm_and_claw_back_is_a_rolling_circle(
     stl: dict[str, trimesh.Trimesh],
 ) -> None:
     hammer = stl["hammer"]
@@ -313,7 +313,12 @@ def test_claw_slot_is_three_mm_and_claw_tip_near_x_minus_62(
     # slot walls at y = ±1.5: just inside the slot is empty, just beyond is solid
     assert not np.any(checks.contains(hammer, claw + np.array([[0, 1.4, 0], [0, -1.4, 0]])))
     assert np.all(checks.contains(hammer, claw + np.array([[0, 1.6, 0], [0, -1.6, 0]])))
-    assert hammer.bounds[0][0] == pytest.approx(-62.0, abs=1.5)
+    # the claw back is a circular arc about the claw centre (the hammer rolls on it when prying)
+    d = models.HammerDims()
+    phis = np.linspace(5.0, d.claw_sweep_deg - 5.0, 12)
+    back = np.array([[*d.claw_point(float(f), d.claw_outer_radius)] for f in phis])
+    back3 = np.column_stack([back[:, 0], np.full(len(back), 5.0), back[:, 1]])  # off the slot
+    assert np.all(checks.surface_distance(hammer, back3) < 0.2)  # 48-gon facets: sagitta
     assert checks.surface_distance(hammer, claw)[0] == pytest.approx(1.5, abs=1e-6)
 
 

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tooluse.geometry.se3 import axis_angle_to_matrix, make_pose
 
-__all__ = ["arc_path", "line_path", "screw_path"]
+__all__ = ["arc_path", "line_path", "roll_path", "screw_path"]
 
 
 def _unit(v: ArrayLike, what: str) -> NDArray[np.float64]:
@@ -54,4 +54,33 @@ def line_path(direction: ArrayLike, length_m: float, steps: int) -> NDArray[np.f
     d = _unit(direction, "direction")
     out = np.repeat(np.eye(4)[None], steps + 1, axis=0)
     out[:, :3, 3] = np.linspace(0.0, 1.0, steps + 1)[:, None] * length_m * d
+    return out
+
+
+def roll_path(
+    axis: ArrayLike, center: ArrayLike, contact: ArrayLike, angle_rad: float, steps: int
+) -> NDArray[np.float64]:
+    """Roll a circular profile without slipping on a plane (a claw hammer prying a nail).
+
+    The profile is the circle about ``axis`` through ``center`` passing through ``contact``,
+    the point where it touches the plane at the start (both in the start frame, m). Rolling by
+    ``theta`` rotates about the line through ``center`` and moves the centre by
+    ``-theta * rho * (axis x n)`` with ``n`` the unit vector from ``center`` to ``contact`` and
+    ``rho`` their distance, so the material point in contact has zero velocity.
+    """
+    if steps < 1:
+        raise ValueError(f"steps: expected at least 1, got {steps}")
+    a = _unit(axis, "axis")
+    c = np.asarray(center, dtype=float)
+    radial = np.asarray(contact, dtype=float) - c
+    radial -= a * (a @ radial)  # keep the part perpendicular to the axis
+    rho = float(np.linalg.norm(radial))
+    if rho < 1e-12:
+        raise ValueError("contact: expected a point off the rolling axis")
+    n = radial / rho
+    out = np.empty((steps + 1, 4, 4))
+    for i, s in enumerate(np.linspace(0.0, 1.0, steps + 1)):
+        theta = s * angle_rad
+        R = axis_angle_to_matrix(a, theta)
+        out[i] = make_pose(c - R @ c - theta * rho * np.cross(a, n), R)
     return out

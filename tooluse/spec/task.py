@@ -12,7 +12,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, NonNegativeFloat, PositiveFloat, PositiveInt, model_validator
 
-from tooluse.geometry.paths import arc_path, line_path, screw_path
+from tooluse.geometry.paths import arc_path, line_path, roll_path, screw_path
 from tooluse.spec.base import TSR, Identifier, Pose, StrictModel, Vec3
 
 __all__ = [
@@ -22,6 +22,7 @@ __all__ = [
     "GraspTSR",
     "LinePath",
     "PlannerParams",
+    "RollPath",
     "ScrewPath",
     "Skeleton",
     "Stage",
@@ -105,8 +106,23 @@ class ScrewPath(_Steps):
         return screw_path(self.axis, self.point, self.angle_rad, advance, self.steps)
 
 
+class RollPath(_Steps):
+    """A circular profile of the tool rolling without slipping on the part (a claw hammer's
+    curved back rocking on the block as it pries a nail)."""
+
+    type: Literal["roll"]
+    axis: Vec3 = Field(description="rolling axis in the start frame (normalised on use)")
+    center: Vec3 = Field(description="centre of the circular profile in the start frame, m")
+    contact: Vec3 = Field(description="point of the profile touching the part at the start, "
+                          "start frame, m")
+    angle_rad: float = Field(description="signed rolling angle about the axis, rad")
+
+    def poses(self) -> np.ndarray:
+        return roll_path(self.axis, self.center, self.contact, self.angle_rad, self.steps)
+
+
 ToolPath = Annotated[
-    WaypointsPath | ArcPath | LinePath | ScrewPath, Field(discriminator="type")
+    WaypointsPath | ArcPath | LinePath | ScrewPath | RollPath, Field(discriminator="type")
 ]
 
 
@@ -307,7 +323,7 @@ class TaskSpec(StrictModel):
                                       "chains on the handle (§5: grasps along each face)")
     tool_start: ToolStart
     tool_path: ToolPath = Field(description="the tool path xi_T relative to T: "
-                                "{type: waypoints|arc|line|screw, ...}")
+                                "{type: waypoints|arc|line|screw|roll, ...}")
     wrench: WrenchSpec
     skeleton: Skeleton
     planner: PlannerParams = Field(default_factory=PlannerParams)

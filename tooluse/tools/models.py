@@ -211,7 +211,7 @@ class HammerDims:
     head_z0: float = 80.0
     head_z1: float = 104.0
     claw_half_y: float = 9.0
-    claw_radius: float = 38.0  # centreline radius of the claw arc
+    claw_radius: float = 38.0  # radius of the band centreline at the root (head), mm
     claw_sweep_deg: float = 65.0  # arc angle from the head to the tip
     claw_step_deg: float = 5.0
     claw_tip_width: float = 6.0  # band thickness at the tip (root thickness = head height)
@@ -225,6 +225,15 @@ class HammerDims:
         """Centre of curvature of the claw centreline, (x, z)."""
         zmid = 0.5 * (self.head_z0 + self.head_z1)
         return self.head_x0, zmid - self.claw_radius
+
+    @property
+    def claw_outer_radius(self) -> float:
+        """Radius of the circular claw back (the rolling surface), mm."""
+        return self.claw_radius + 0.5 * (self.head_z1 - self.head_z0)
+
+    def claw_band_mid(self, phi_deg: float) -> float:
+        """Distance from the claw centre to the middle of the band at ``phi_deg``, mm."""
+        return self.claw_outer_radius - 0.5 * self.claw_width(phi_deg)
 
     def claw_width(self, phi_deg: float) -> float:
         w0 = self.head_z1 - self.head_z0
@@ -243,12 +252,17 @@ def _claw_angles(d: HammerDims) -> np.ndarray:
 
 
 def _claw_rings(d: HammerDims) -> tuple[np.ndarray, np.ndarray]:
-    """Outer and inner boundary points (x, z) of the claw band, root to tip."""
+    """Outer and inner boundary points (x, z) of the claw band, root to tip.
+
+    The outer (convex) back is a circular arc of radius ``d.claw_outer_radius`` about the claw
+    centre, so the hammer rolls on it without slipping when it pries a nail; the band thins
+    toward the tip by moving the inner curve.
+    """
     outer, inner = [], []
     for phi in _claw_angles(d):
         w = d.claw_width(float(phi))
-        outer.append(d.claw_point(float(phi), d.claw_radius + 0.5 * w))
-        inner.append(d.claw_point(float(phi), d.claw_radius - 0.5 * w))
+        outer.append(d.claw_point(float(phi), d.claw_outer_radius))
+        inner.append(d.claw_point(float(phi), d.claw_outer_radius - w))
     return np.array(outer), np.array(inner)
 
 
@@ -287,10 +301,10 @@ def hammer(d: HammerDims = HammerDims(), h: HandleDims = HANDLE) -> ToolModel:
         pieces.append(hull(np.array(pts)))
 
     phi_n = d.claw_sweep_deg - math.degrees(d.nail_inset / d.claw_radius)
-    nail_x, nail_z = d.claw_point(phi_n, d.claw_radius)
+    nail_x, nail_z = d.claw_point(phi_n, d.claw_band_mid(phi_n))
     pn = math.radians(phi_n)
-    tip_x, tip_z = d.claw_point(d.claw_sweep_deg, d.claw_radius)
-    pivot_x, pivot_z = d.claw_point(d.pivot_deg, d.claw_radius + 0.5 * d.claw_width(d.pivot_deg))
+    tip_x, tip_z = d.claw_point(d.claw_sweep_deg, d.claw_band_mid(d.claw_sweep_deg))
+    pivot_x, pivot_z = d.claw_point(d.pivot_deg, d.claw_outer_radius)
     pp = math.radians(d.pivot_deg)
     zmid = 0.5 * (d.head_z0 + d.head_z1)
     features: dict[str, object] = {
