@@ -2,7 +2,8 @@
 kind: tool
 name: knife
 description: >
-  Straight knife, 110 mm blade along +z, bevelled edge on the -x side (0.8 mm flat so it
+  Straight knife, 110 mm blade along +z, 40 mm deep (deeper than the handle, so the edge is
+  the lowest point when cutting), bevelled edge on the -x side (0.8 mm flat so it
   prints: a blunt edge that crushes rather than slices).
 mesh: ../../tools_stl/knife.stl
 mesh_scale: 0.001
@@ -15,12 +16,12 @@ material:
     the tools carry task loads, and the mass then follows from the mesh volume.
 mass:
   source: mesh
-  mass_kg: 0.096835
-  com_m: [3.65e-05, 0.0, 0.0082346]
+  mass_kg: 0.101735
+  com_m: [3.25e-05, 0.0, 0.0132183]
   inertia_kg_m2:
-    - [1.95085e-04, 0.0, -2.369e-07]
-    - [0.0, 1.99107e-04, 0.0]
-    - [-2.369e-07, 0.0, 9.99616e-06]
+    - [2.49102e-04, 0.0, 6.30068e-08]
+    - [0.0, 2.54249e-04, 0.0]
+    - [6.30068e-08, 0.0, 1.11268e-05]
 handle:
   # The common handle: a 30 x 20 x 120 mm box centred on the tool frame, long axis z.
   pose: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
@@ -30,4 +31,4 @@ action_frames:
     description: >
       Midpoint of the cutting edge. z points from the edge into the blade (out of the cut),
       x along the edge toward the tip, y = z cross x (tool -y).
-    pose: {xyz: [-0.012, 0.0, 0.117], rpy: [0.0, -1.570796327, -3.141592654]}
+    pose: {xyz: [-0.020, 0.0, 0.117], rpy: [0.0, -1.570796327, -3.141592654]}

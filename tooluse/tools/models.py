@@ -466,7 +466,9 @@ class KnifeDims:
     neck_top_z: float = 64.0
     blade_z0: float = 62.0
     blade_length: float = 110.0
-    blade_height: float = 24.0  # along x, x ∈ [-12, 12]
+    # along x, x ∈ [-20, 20]: deeper than the 30 mm handle, so the edge is the lowest point of
+    # the knife when it cuts (the handle clears the sheet by 5 mm at the start of a cut)
+    blade_height: float = 40.0
     spine_end_z: float = 150.0  # the spine drops from here to the point on the edge
     thickness: float = 2.5
     edge_thickness: float = 0.8
