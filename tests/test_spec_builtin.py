@@ -101,7 +101,7 @@ def test_tool_rest_poses_match_the_holder_pockets() -> None:
         np.testing.assert_allclose(T[:3, 3] * 1000.0, T_mm[:3, 3], atol=1e-6)
 
 
-def _fixture_pose(loaded, ref: str) -> np.ndarray:  # noqa: ANN001
+def _fixture_pose(loaded, ref: str) -> np.ndarray:
     name, _, frame = ref.partition(".")
     fixture = next(f for f in loaded.scene.fixtures if f.name == name)
     T = fixture.pose.matrix()

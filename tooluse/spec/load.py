@@ -79,6 +79,8 @@ def pydantic_problems(exc: ValidationError, model: type[BaseModel], src: Located
     out = []
     for err in exc.errors(include_url=False):
         loc = tuple(err["loc"])
+        if err["type"].startswith("union_tag") and (*loc, "type") in src.positions:
+            loc = (*loc, "type")  # point at the tag the user wrote
         shown = _user_loc(loc, src)
         out.append(src.problem(loc, _message(err, model, loc), shown=shown))
     return out
