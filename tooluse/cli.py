@@ -25,7 +25,10 @@ app = typer.Typer(
     add_completion=False,
     rich_markup_mode="rich",
 )
-tools_app = typer.Typer(help="Printable tool models, holders and part rigs.", no_args_is_help=True)
+tools_app = typer.Typer(
+    help="Printable tool models, holders and part rigs.\n\nExample: tooluse tools build",
+    no_args_is_help=True,
+)
 app.add_typer(tools_app, name="tools")
 
 out = Console()
@@ -96,7 +99,8 @@ def validate(
             err.print(str(p), markup=False, highlight=False, soft_wrap=True)
         bad = len({p.file for p in report.problems})
         if report.ok:
-            out.print(f"[green]✓[/] {len(report.files)} spec files valid")
+            n = len(report.files)
+            out.print(f"[green]✓[/] {n} spec file{'s' if n > 1 else ''} valid")
         else:
             err.print(f"[red]✗[/] {len(report.problems)} problems in {bad} of "
                       f"{len(report.files)} files")
@@ -142,13 +146,15 @@ def _write_text(path: Path, text: str) -> None:
 def tools_build(
     output: Annotated[Path, typer.Option("--out", help="directory for the STL files")] = Path(
         "tools_stl"),
+    check: Annotated[bool, typer.Option("--check", help="write nothing; exit 1 if the files "
+                                        "in --out differ from a fresh build")] = False,
     as_json: JsonOption = False,
 ) -> None:
     """Generate the printable STL files (mm) of tools, holders and part rigs.
 
-    Example: tooluse tools build --out tools_stl
+    Example: tooluse tools build --out tools_stl ; tooluse tools build --check
     """
-    from tooluse.tools.build import build_all, build_meshes
+    from tooluse.tools.build import build_all, build_meshes, compare_with
     from tooluse.tools.checks import check_printable
 
     meshes = build_meshes()
@@ -157,6 +163,15 @@ def tools_build(
     if bad:
         raise ToolUseError("generated meshes are not printable: " + "; ".join(
             f"{k}: {', '.join(v)}" for k, v in bad.items()))
+    if check:
+        stale = compare_with(output, meshes)
+        if as_json:
+            print(json.dumps({"out": str(output), "up_to_date": not stale, "differ": stale}))
+        elif stale:
+            err.print(f"[red]✗[/] differ from a fresh build: {', '.join(stale)}")
+        else:
+            out.print(f"[green]✓[/] {len(meshes)} STL files in {output} match a fresh build")
+        raise typer.Exit(1 if stale else 0)
     try:
         written = build_all(output)
     except OSError as exc:

@@ -80,11 +80,26 @@ def build_all(out_dir: Path) -> list[Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for name, mesh in build_meshes().items():
+    for name, data in stl_bytes().items():
         path = out_dir / f"{name}.stl"
-        path.write_bytes(trimesh.exchange.stl.export_stl(mesh))
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_bytes(data)
+        tmp.replace(path)  # atomic: an interrupted build never leaves a truncated STL
         paths.append(path)
     return paths
+
+
+def stl_bytes(meshes: dict[str, trimesh.Trimesh] | None = None) -> dict[str, bytes]:
+    """Binary STL contents of every part, keyed by STL stem (built unless ``meshes`` given)."""
+    meshes = build_meshes() if meshes is None else meshes
+    return {name: trimesh.exchange.stl.export_stl(m) for name, m in meshes.items()}
+
+
+def compare_with(out_dir: Path, meshes: dict[str, trimesh.Trimesh] | None = None) -> list[str]:
+    """Names of the parts whose STL in ``out_dir`` is missing or differs from a fresh build."""
+    return [name for name, data in stl_bytes(meshes).items()
+            if not (out_dir / f"{name}.stl").is_file()
+            or (out_dir / f"{name}.stl").read_bytes() != data]
 
 
 @functools.cache
