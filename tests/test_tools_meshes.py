@@ -141,16 +141,17 @@ def test_holder_fits_tool(stl: dict[str, trimesh.Trimesh], tool: str) -> None:
     handle = _placed(_box(HANDLE_LO, HANDLE_HI), T)
     assert handle.bounds[0][2] >= holder.bounds[1][2] + FINGER  # handle stands above the top
 
-    # ~1 mm pocket clearance (1 mm on axis-aligned faces, up to ~1.4 mm on slanted ones):
-    # moving the tool 1.5 mm down hits the pocket floor
+    # the pocket clearance is exact on axis-aligned faces, up to ~1.4x on slanted ones:
+    # moving the tool 1.5 clearances down hits the pocket floor
+    move = 1.5 * models.HolderDims().clearance
     down = np.eye(4)
-    down[2, 3] = -1.5
+    down[2, 3] = -move
     assert _intersection_volume(holder, _placed(placed, down)) > 1e-3
-    # ... and 1.5 mm sideways (±x, ±y) hits a pocket wall
+    # ... and 1.5 clearances sideways (±x, ±y) hits a pocket wall
     for axis in (0, 1):
         for sign in (-1.0, 1.0):
             shift = np.eye(4)
-            shift[axis, 3] = 1.5 * sign
+            shift[axis, 3] = move * sign
             assert _intersection_volume(holder, _placed(placed, shift)) > 1e-3, (axis, sign)
 
 

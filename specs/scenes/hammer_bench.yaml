@@ -29,4 +29,4 @@ fixtures:
 tool_rest:
   fixture: holder
   # tooluse.tools.build.features()["holder_hammer"]["T_holder_tool"], in metres.
-  pose: {xyz: [0.018, 0.0, 0.111], rpy: [3.141592654, 0.0, 0.0]}
+  pose: {xyz: [0.0175, 0.0, 0.1125], rpy: [3.141592654, 0.0, 0.0]}

@@ -24,4 +24,4 @@ fixtures:
     shape: {type: mesh, mesh: ../../tools_stl/sheet.stl, scale: 0.001}
 tool_rest:
   fixture: holder
-  pose: {xyz: [0.0, 0.0, 0.179], rpy: [3.141592654, 0.0, 0.0]}
+  pose: {xyz: [0.0, 0.0, 0.1805], rpy: [3.141592654, 0.0, 0.0]}

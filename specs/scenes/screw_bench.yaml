@@ -23,4 +23,4 @@ fixtures:
     shape: {type: cylinder, radius_m: 0.00275, length_m: 0.002}
 tool_rest:
   fixture: holder
-  pose: {xyz: [0.0, 0.0, 0.177], rpy: [3.141592654, 0.0, 0.0]}
+  pose: {xyz: [0.0, 0.0, 0.1785], rpy: [3.141592654, 0.0, 0.0]}

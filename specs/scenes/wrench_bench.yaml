@@ -23,4 +23,4 @@ fixtures:
     shape: {type: mesh, mesh: ../../tools_stl/nut.stl, scale: 0.001}
 tool_rest:
   fixture: holder
-  pose: {xyz: [0.0, 0.0, 0.135], rpy: [3.141592654, 0.0, 0.0]}
+  pose: {xyz: [0.0, 0.0, 0.1365], rpy: [3.141592654, 0.0, 0.0]}

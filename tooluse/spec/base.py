@@ -11,6 +11,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from tooluse.geometry.se3 import make_pose, quat_xyzw_to_matrix, rpy_to_matrix
+from tooluse.geometry.tsr import Tsr
 
 __all__ = [
     "TSR",
@@ -111,3 +112,8 @@ class TSR(StrictModel):
                     f"got [{lo}, {hi}]"
                 )
         return rows
+
+    def to_geometry(self) -> Tsr:
+        """The geometry-layer :class:`~tooluse.geometry.tsr.Tsr` of this TSR (4x4 matrices,
+        a (6, 2) bounds array)."""
+        return Tsr(self.T0_w.matrix(), self.Tw_e.matrix(), np.array(self.Bw, dtype=float))

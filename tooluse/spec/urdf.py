@@ -6,20 +6,37 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["PYBULLET_DATA_PREFIX", "UrdfInfo", "UrdfJoint", "read_urdf", "resolve_urdf_path"]
+__all__ = [
+    "PYBULLET_DATA_PREFIX",
+    "UrdfInertial",
+    "UrdfInfo",
+    "UrdfJoint",
+    "read_urdf",
+    "resolve_urdf_path",
+]
 
 PYBULLET_DATA_PREFIX = "pybullet_data:"
 
 
+Vec3 = tuple[float, float, float]
+
+
 @dataclass(frozen=True)
 class UrdfJoint:
-    """One joint: its type, position limits (rad or m) and effort limit (N·m or N)."""
+    """One joint: type, position limits (rad or m), effort limit (N·m or N), and where it sits:
+    ``origin_xyz`` (m) / ``origin_rpy`` (rad) of the child frame in the parent link frame at
+    zero joint position, and the motion ``axis`` in the child frame."""
 
     name: str
     type: str
     lower: float | None
     upper: float | None
     effort: float | None
+    parent: str = ""
+    child: str = ""
+    origin_xyz: Vec3 = (0.0, 0.0, 0.0)
+    origin_rpy: Vec3 = (0.0, 0.0, 0.0)
+    axis: Vec3 = (1.0, 0.0, 0.0)
 
     @property
     def movable(self) -> bool:
@@ -27,12 +44,24 @@ class UrdfJoint:
 
 
 @dataclass(frozen=True)
+class UrdfInertial:
+    """A link's mass (kg), centre of mass (m, link frame) and inertia (kg·m², about the COM,
+    in the inertial frame rotated by ``com_rpy``)."""
+
+    mass: float
+    com_xyz: Vec3
+    com_rpy: Vec3
+    inertia: tuple[float, float, float, float, float, float]  # ixx, ixy, ixz, iyy, iyz, izz
+
+
+@dataclass(frozen=True)
 class UrdfInfo:
-    """Links and joints of a URDF file."""
+    """Links, joints and inertials of a URDF file."""
 
     path: Path
     links: tuple[str, ...]
     joints: dict[str, UrdfJoint]
+    inertials: dict[str, UrdfInertial] | None = None
 
 
 def resolve_urdf_path(ref: str, base_dir: Path) -> Path:
@@ -50,14 +79,47 @@ def _float(elem: ET.Element | None, key: str) -> float | None:
     return float(elem.get(key, "nan"))
 
 
+def _vec(elem: ET.Element | None, key: str, default: Vec3) -> Vec3:
+    if elem is None or elem.get(key) is None:
+        return default
+    x, y, z = (float(v) for v in elem.get(key, "").split())
+    return (x, y, z)
+
+
 def read_urdf(path: Path) -> UrdfInfo:
-    """Parse link and joint names, joint types and limits. Raises OSError or ET.ParseError."""
+    """Parse links, joints (types, limits, origins, axes) and inertials.
+
+    Raises OSError or ET.ParseError (or ValueError for malformed numbers).
+    """
     root = ET.parse(path).getroot()
     links = tuple(e.get("name", "") for e in root.iter("link"))
     joints: dict[str, UrdfJoint] = {}
     for e in root.iter("joint"):
         limit = e.find("limit")
+        origin = e.find("origin")
+        parent, child = e.find("parent"), e.find("child")
         name = e.get("name", "")
-        joints[name] = UrdfJoint(name, e.get("type", ""), _float(limit, "lower"),
-                                 _float(limit, "upper"), _float(limit, "effort"))
-    return UrdfInfo(path, links, joints)
+        joints[name] = UrdfJoint(
+            name, e.get("type", ""), _float(limit, "lower"), _float(limit, "upper"),
+            _float(limit, "effort"),
+            parent=parent.get("link", "") if parent is not None else "",
+            child=child.get("link", "") if child is not None else "",
+            origin_xyz=_vec(origin, "xyz", (0.0, 0.0, 0.0)),
+            origin_rpy=_vec(origin, "rpy", (0.0, 0.0, 0.0)),
+            axis=_vec(e.find("axis"), "xyz", (1.0, 0.0, 0.0)),
+        )
+    inertials: dict[str, UrdfInertial] = {}
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        mass = _float(inertial.find("mass"), "value") or 0.0
+        origin = inertial.find("origin")
+        I = inertial.find("inertia")  # noqa: E741
+        inertials[link.get("name", "")] = UrdfInertial(
+            mass,
+            _vec(origin, "xyz", (0.0, 0.0, 0.0)),
+            _vec(origin, "rpy", (0.0, 0.0, 0.0)),
+            tuple(_float(I, k) or 0.0 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),  # type: ignore[arg-type]
+        )
+    return UrdfInfo(path, links, joints, inertials)

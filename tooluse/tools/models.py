@@ -515,7 +515,9 @@ class HolderDims:
 
     # Gap between the tool at T_holder_tool and the pocket: exactly this on faces normal to a
     # holder axis, up to ~1.4× on slanted faces (the pocket is an L∞ / box dilation).
-    clearance: float = 1.0
+    # 2.5 mm: a drop-in fit, and more than the ~1.1 mm by which the tools' convex collision
+    # parts (VHACD) overreach the mesh, so a tool at rest does not touch its holder in PyBullet.
+    clearance: float = 2.5
     wall: float = 6.0
     floor: float = 6.0
     top_tool_z: float = 70.0

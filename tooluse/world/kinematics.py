@@ -1,0 +1,312 @@
+"""Forward kinematics, Jacobians and gravity torques of a fixed-base robot, in pure numpy.
+
+A :class:`KinematicModel` is built once from the URDF (via :mod:`tooluse.spec.urdf`) and then
+evaluated on one configuration ``q`` of shape ``(n,)`` or a batch of shape ``(N, n)``; ``n`` is
+the number of arm joints, in the robot spec's order. Other movable joints (the fingers) are held
+at fixed positions. Frames are URDF link frames; everything is expressed in the world frame
+(the robot base sits at ``base_pose``) unless a function says otherwise. Units: m, rad, kg, N·m.
+
+Nothing here starts PyBullet; tests check it against PyBullet to 1e-9 m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from tooluse.geometry.se3 import make_pose, rpy_to_matrix
+from tooluse.spec.urdf import UrdfInfo
+
+__all__ = ["GRAVITY", "KinematicModel", "Payload"]
+
+Array = NDArray[np.float64]
+GRAVITY = 9.81  # m/s², along -z of the world
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid body carried by a link (the grasped tool): mass (kg) and centre of mass (m) in
+    that link's frame."""
+
+    link: str
+    mass_kg: float
+    com: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class _Joint:
+    """One edge of the tree: ``T_parent_child(q) = origin @ motion(axis, q)``."""
+
+    parent: int  # parent link index (-1: the world, for the root link)
+    child: int
+    origin: Array  # (4, 4)
+    axis: Array  # (3,) unit, in the child frame
+    kind: str  # "revolute", "prismatic" or "fixed"
+    var: int  # index into q, or -1 when held fixed
+    fixed_value: float
+
+
+class KinematicModel:
+    """The kinematic tree of a fixed-base robot with its arm joints as variables."""
+
+    def __init__(
+        self,
+        urdf: UrdfInfo,
+        arm_joints: Sequence[str],
+        base_pose: ArrayLike | None = None,
+        fixed_positions: Mapping[str, float] | None = None,
+    ) -> None:
+        """Build the tree. ``base_pose`` is ``T_world_base`` (4x4, identity by default);
+        ``fixed_positions`` gives the value (rad or m) of movable joints that are not arm joints
+        (default 0)."""
+        fixed_positions = dict(fixed_positions or {})
+        self.arm_joints: tuple[str, ...] = tuple(arm_joints)
+        self.T_world_base: Array = np.eye(4) if base_pose is None else np.asarray(base_pose, float)
+        children = {j.child for j in urdf.joints.values()}
+        roots = [name for name in urdf.links if name not in children]
+        if len(roots) != 1:
+            raise ValueError(f"expected one root link, got {roots}")
+        self.link_names: tuple[str, ...]
+        order: list[str] = [roots[0]]
+        joints: list[_Joint] = []
+        by_parent: dict[str, list] = {}
+        for j in urdf.joints.values():
+            by_parent.setdefault(j.parent, []).append(j)
+        index = {roots[0]: 0}
+        frontier = [roots[0]]
+        while frontier:
+            link = frontier.pop(0)
+            for j in by_parent.get(link, []):
+                index[j.child] = len(order)
+                order.append(j.child)
+                frontier.append(j.child)
+                kind = j.type if j.type in ("revolute", "prismatic") else "fixed"
+                if j.type == "continuous":
+                    kind = "revolute"
+                var = self.arm_joints.index(j.name) if j.name in self.arm_joints else -1
+                axis = np.asarray(j.axis, dtype=float)
+                norm = float(np.linalg.norm(axis))
+                joints.append(_Joint(
+                    parent=index[link], child=index[j.child],
+                    origin=make_pose(j.origin_xyz, rpy_to_matrix(j.origin_rpy)),
+                    axis=axis / norm if norm > 0 else np.array([0.0, 0.0, 1.0]),
+                    kind=kind, var=var, fixed_value=float(fixed_positions.get(j.name, 0.0)),
+                ))
+        missing = [n for n in self.arm_joints if n not in urdf.joints]
+        if missing:
+            raise ValueError(f"unknown arm joints {missing}")
+        self.link_names = tuple(order)
+        self._joints = joints  # in topological order: parents before children
+        self._link_index = index
+        self._parent_joint = {jt.child: jt for jt in joints}
+        self._compile_cache: dict[int, tuple[list[tuple[Array, _Joint]], Array]] = {}
+        # the arm joints that move each link (its ancestors), as a boolean mask (L, n)
+        n = len(self.arm_joints)
+        self._moves = np.zeros((len(order), n), dtype=bool)
+        for jt in joints:
+            self._moves[jt.child] = self._moves[jt.parent] if jt.parent >= 0 else False
+            if jt.var >= 0:
+                self._moves[jt.child, jt.var] = True
+        self._arm_joint_child = np.array(
+            [next(jt.child for jt in joints if jt.var == k) for k in range(n)], dtype=int)
+        lim = [urdf.joints[name] for name in self.arm_joints]
+        self.lower: Array = np.array([j.lower if j.lower is not None else -np.inf for j in lim])
+        self.upper: Array = np.array([j.upper if j.upper is not None else np.inf for j in lim])
+        self.effort: Array = np.array([j.effort if j.effort is not None else np.inf for j in lim])
+        inertials = urdf.inertials or {}
+        self.masses: Array = np.array([inertials[name].mass if name in inertials else 0.0
+                                       for name in order])
+        self.coms: Array = np.array([inertials[name].com_xyz if name in inertials else (0, 0, 0)
+                                     for name in order], dtype=float)
+
+    # -- frames -----------------------------------------------------------------------------
+
+    @property
+    def n(self) -> int:
+        """Number of arm joints."""
+        return len(self.arm_joints)
+
+    def link_index(self, link: str) -> int:
+        """Index of ``link`` in :attr:`link_names`; ValueError naming the valid links."""
+        try:
+            return self._link_index[link]
+        except KeyError:
+            raise ValueError(f"unknown link {link!r}; valid: {', '.join(self.link_names)}") \
+                from None
+
+    def _chain(self, link: int) -> list[_Joint]:
+        chain = []
+        while link in self._parent_joint:
+            jt = self._parent_joint[link]
+            chain.append(jt)
+            link = jt.parent
+        return chain[::-1]
+
+    @staticmethod
+    def _apply(A: Array, jt: _Joint, value: Array) -> Array:
+        """``A @ motion(jt, value)`` for a batch A (N, 4, 4) and values (N,), without building
+        the motion matrices (a rotation about z, the common case, mixes two columns)."""
+        if jt.kind == "fixed":
+            return A
+        if jt.kind == "prismatic":
+            out = A.copy()
+            out[:, :, 3] += (A[:, :, :3] @ jt.axis) * value[:, None]
+            return out
+        c, s = np.cos(value)[:, None], np.sin(value)[:, None]
+        out = A.copy()
+        if jt.axis[0] == 0.0 and jt.axis[1] == 0.0:  # about +-z
+            s = s * np.sign(jt.axis[2])
+            out[:, :, 0] = A[:, :, 0] * c + A[:, :, 1] * s
+            out[:, :, 1] = A[:, :, 1] * c - A[:, :, 0] * s
+            return out
+        x, y, z = jt.axis  # Rodrigues for a general axis
+        C = 1.0 - c
+        R = np.stack([
+            np.hstack([c + x * x * C, x * y * C - z * s, x * z * C + y * s]),
+            np.hstack([y * x * C + z * s, c + y * y * C, y * z * C - x * s]),
+            np.hstack([z * x * C - y * s, z * y * C + x * s, c + z * z * C]),
+        ], axis=1)  # (N, 3, 3)
+        out[:, :, :3] = A[:, :, :3] @ R
+        return out
+
+    def _values(self, jt: _Joint, q: Array) -> Array:
+        return q[:, jt.var] if jt.var >= 0 else np.full(q.shape[0], jt.fixed_value)
+
+    def link_poses(self, q: ArrayLike) -> Array:
+        """World poses of every link: (L, 4, 4) for q (n,), or (N, L, 4, 4) for q (N, n)."""
+        q2, single = self._batch(q)
+        N = q2.shape[0]
+        out = np.empty((N, len(self.link_names), 4, 4))
+        out[:, 0] = self.T_world_base
+        for jt in self._joints:
+            out[:, jt.child] = self._apply(out[:, jt.parent] @ jt.origin, jt,
+                                           self._values(jt, q2))
+        return out[0] if single else out
+
+    def _compiled(self, link: int) -> tuple[list[tuple[Array, _Joint]], Array]:
+        """The chain to ``link`` with fixed joints (and fixed-valued movable ones) folded into
+        the next origin: [(origin, joint)] for the moving arm joints, and the trailing constant."""
+        cached = self._compile_cache.get(link)
+        if cached is not None:
+            return cached
+        steps: list[tuple[Array, _Joint]] = []
+        acc = np.eye(4)
+        for jt in self._chain(link):
+            acc = acc @ jt.origin
+            if jt.var >= 0:
+                steps.append((acc, jt))
+                acc = np.eye(4)
+            elif jt.kind != "fixed":
+                acc = self._apply(acc[None], jt, np.array([jt.fixed_value]))[0]
+        self._compile_cache[link] = (steps, acc)
+        return steps, acc
+
+    def _chain_frames(self, q2: Array, link: int) -> tuple[list[tuple[Array, _Joint]], Array]:
+        """World frames of the arm joints on the chain to ``link`` and its pose (N, 4, 4)."""
+        steps, tail = self._compiled(link)
+        T = np.broadcast_to(self.T_world_base, (q2.shape[0], 4, 4))
+        frames = []
+        for origin, jt in steps:
+            T = self._apply(T @ origin, jt, q2[:, jt.var])
+            frames.append((T, jt))
+        return frames, T @ tail
+
+    def fk(self, q: ArrayLike, link: str) -> Array:
+        """World pose ``T_world_link``: (4, 4) for q (n,), (N, 4, 4) for q (N, n)."""
+        q2, single = self._batch(q)
+        T = self._chain_frames(q2, self.link_index(link))[1]
+        return T[0] if single else T
+
+    # -- derivatives and statics ----------------------------------------------------------
+
+    def jacobian(self, q: ArrayLike, link: str, frame: str = "world",
+                 point: ArrayLike | None = None) -> Array:
+        """Geometric Jacobian ``[v; w] = J q_dot`` of ``link``: (6, n) or (N, 6, n).
+
+        ``v`` is the velocity of the link origin (or of ``point``, given in the link frame, m)
+        and ``w`` the angular velocity. ``frame="world"`` expresses both in world axes;
+        ``frame="local"`` in the link's own axes.
+        """
+        if frame not in ("world", "local"):
+            raise ValueError(f"frame: expected 'world' or 'local', got {frame!r}")
+        q2, single = self._batch(q)
+        frames, T_link = self._chain_frames(q2, self.link_index(link))
+        p = T_link[:, :3, 3]
+        if point is not None:
+            p = p + T_link[:, :3, :3] @ np.asarray(point, dtype=float)
+        J = np.zeros((q2.shape[0], 6, self.n))
+        for T, jt in frames:
+            self._fill_column(J, T, jt, p)
+        if frame == "local":
+            Rt = np.transpose(T_link[:, :3, :3], (0, 2, 1))
+            J = np.concatenate([Rt @ J[:, :3], Rt @ J[:, 3:]], axis=1)
+        return J[0] if single else J
+
+    @staticmethod
+    def _fill_column(J: Array, T: Array, jt: _Joint, p: Array) -> None:
+        """Column ``jt.var`` of J (N, 6, n) for joint frames T (N, 4, 4) and points p (N, 3)."""
+        a = T[:, :3, :3] @ jt.axis
+        if jt.kind == "prismatic":
+            J[:, :3, jt.var] = a
+        else:
+            J[:, :3, jt.var] = np.cross(a, p - T[:, :3, 3])
+            J[:, 3:, jt.var] = a
+
+    def _columns(self, poses: Array, p: Array, mask: NDArray[np.bool_]) -> Array:
+        """(N, 6, n) Jacobian columns at world points p (N, 3) of a body moved by ``mask``."""
+        J = np.zeros((p.shape[0], 6, self.n))
+        for k in np.flatnonzero(mask):
+            jt = self._parent_joint[self._arm_joint_child[k]]
+            self._fill_column(J, poses[:, jt.child], jt, p)
+        return J
+
+    def gravity_torques(self, q: ArrayLike, payloads: Sequence[Payload] = (),
+                        g: float = GRAVITY) -> Array:
+        """Arm torques that hold the robot (and payloads) still against gravity, g(q) (N·m).
+
+        The motor torque at zero velocity, as PyBullet's ``calculateInverseDynamics`` returns:
+        ``tau = sum_l J_com_l^T (m_l g z_up)``. Shape (n,) or (N, n).
+        """
+        q2, single = self._batch(q)
+        poses = self.link_poses(q2)
+        bodies = [(k, m, self.coms[k]) for k, m in enumerate(self.masses) if m > 0]
+        bodies += [(self.link_index(pl.link), pl.mass_kg, np.asarray(pl.com, float))
+                   for pl in payloads]
+        links = np.array([b[0] for b in bodies], dtype=int)
+        m = np.array([b[1] for b in bodies])
+        com_local = np.array([b[2] for b in bodies])
+        # world COMs (N, B, 3); joint i carries the bodies downstream of it (mask (B, n)):
+        # tau_i = a_i . ((sum_b m_b c_b - M_i p_i) x m g z_up), summed over those bodies
+        body_T = poses[:, links]  # (N, B, 4, 4); index first: mixing an index array, a slice and
+        # an integer in one subscript would move the broadcast axis to the front
+        c = body_T[:, :, :3, 3] + np.einsum("nbij,bj->nbi", body_T[:, :, :3, :3], com_local)
+        mask = self._moves[links].astype(float)
+        S = np.einsum("b,nbi,bk->nki", m, c, mask)  # (N, n, 3)
+        M = m @ mask  # (n,)
+        joint_T = poses[:, self._arm_joint_child]  # (N, n, 4, 4)
+        p = joint_T[:, :, :3, 3]
+        axes = np.stack([self._parent_joint[k].axis for k in self._arm_joint_child])  # (n, 3)
+        a = np.einsum("nkij,kj->nki", joint_T[:, :, :3, :3], axes)
+        up = np.array([0.0, 0.0, g])
+        tau = np.einsum("nki,nki->nk", a, np.cross(S - M[None, :, None] * p, up))
+        prismatic = np.array([self._parent_joint[k].kind == "prismatic"
+                              for k in self._arm_joint_child])
+        if prismatic.any():  # a prismatic joint holds the weight along its axis
+            tau[:, prismatic] = (a[:, prismatic] @ up) * M[prismatic]
+        return tau[0] if single else tau
+
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
+        """True where every joint is inside [lower - tol, upper + tol]: bool or (N,) bools."""
+        q = np.asarray(q, dtype=float)
+        return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
+
+    def _batch(self, q: ArrayLike) -> tuple[Array, bool]:
+        q = np.asarray(q, dtype=float)
+        single = q.ndim == 1
+        q2 = q[None] if single else q
+        if q2.ndim != 2 or q2.shape[1] != self.n:
+            raise ValueError(f"q: expected shape ({self.n},) or (N, {self.n}), got {q.shape}")
+        return q2, single

@@ -1,0 +1,332 @@
+"""The :class:`World`: one PyBullet client (DIRECT) holding the robot, the tool and the scene.
+
+The World is the only owner of PyBullet state in tooluse. It is built from a
+:class:`~tooluse.spec.resolve.LoadedTask` and passed explicitly to whatever needs it; several
+worlds can live in one process (each has its own client, never the global default one).
+
+Kinematics (FK, Jacobians, gravity torques) come from the numpy
+:class:`~tooluse.world.kinematics.KinematicModel`; PyBullet is used for collision checking and
+as the reference the kinematics are tested against.
+
+Collision bodies are named ``robot.<link>``, ``tool`` and the fixture names. A contact counts as
+a collision when its signed distance is below ``-tolerance`` (default 0: touching is allowed,
+penetrating is not), unless the pair is allowed: the robot spec's allowed self-collisions
+always, the finger links against a held tool always, and the pairs a stage allows.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from numpy.typing import ArrayLike, NDArray
+
+from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
+from tooluse.spec.resolve import LoadedTask
+from tooluse.spec.scene import BoxShape, CylinderShape, MeshShape
+from tooluse.world.kinematics import KinematicModel, Payload
+from tooluse.world.quiet import quiet_stdout
+from tooluse.world.shapes import convex_decomposition
+
+__all__ = ["Contact", "World", "pair_allowed", "tool_grasp"]
+
+Array = NDArray[np.float64]
+ROBOT = "robot"
+TOOL = "tool"
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A pair of bodies closer than allowed: names, signed distance (m, < 0 is penetration)
+    and the point on body A (world frame, m)."""
+
+    a: str
+    b: str
+    distance: float
+    point: tuple[float, float, float]
+
+    def __str__(self) -> str:
+        return f"{self.a} x {self.b} ({self.distance * 1000:.2f} mm)"
+
+
+def _matches(name: str, pattern: str) -> bool:
+    """``robot`` matches every robot link; anything else matches itself."""
+    return name == pattern or (pattern == ROBOT and name.startswith(ROBOT + "."))
+
+
+def pair_allowed(a: str, b: str, allowed: Iterable[tuple[str, str]]) -> bool:
+    """Whether the contact a-b is in ``allowed`` (pairs of names or ``robot``, either order)."""
+    return any((_matches(a, x) and _matches(b, y)) or (_matches(a, y) and _matches(b, x))
+               for x, y in allowed)
+
+
+class World:
+    """PyBullet world of one task: robot, tool and fixtures, with kinematics and collisions."""
+
+    def __init__(self, loaded: LoadedTask, *, finger_opening_m: float | None = None) -> None:
+        """Load the task's robot, tool (resting in its holder) and fixtures.
+
+        ``finger_opening_m`` is the distance between the pads (default: fully open).
+        """
+        import pybullet
+        from pybullet_utils.bullet_client import BulletClient
+
+        self.loaded = loaded
+        robot = loaded.robot
+        with quiet_stdout():
+            self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self._p = pybullet
+        c = self.client
+        c.setGravity(0.0, 0.0, -9.81)
+        T_base = robot.base_pose.matrix()
+        self.robot_id = c.loadURDF(
+            str(loaded.urdf_file), basePosition=T_base[:3, 3].tolist(),
+            baseOrientation=matrix_to_quat_xyzw(T_base[:3, :3]).tolist(), useFixedBase=True,
+            flags=pybullet.URDF_USE_SELF_COLLISION)
+        self.joint_index: dict[str, int] = {}
+        self.link_index: dict[str, int] = {}
+        base_name = c.getBodyInfo(self.robot_id)[0].decode()
+        self.link_index[base_name] = -1
+        for j in range(c.getNumJoints(self.robot_id)):
+            info = c.getJointInfo(self.robot_id, j)
+            self.joint_index[info[1].decode()] = j
+            self.link_index[info[12].decode()] = j
+        self.link_name = {i: n for n, i in self.link_index.items()}
+        self._arm = [self.joint_index[n] for n in robot.arm_joints]
+        self._fingers = [self.joint_index[n] for n in robot.gripper.finger_joints]
+        opening = robot.gripper.max_opening_m if finger_opening_m is None else finger_opening_m
+        self.finger_positions = self._finger_values(opening)
+        self.kinematics = KinematicModel(
+            loaded.urdf, robot.arm_joints, base_pose=T_base,
+            fixed_positions=dict(zip(robot.gripper.finger_joints, self.finger_positions,
+                                     strict=True)))
+        self.ee_link = robot.end_effector_link
+        for link in self.link_index.values():  # exact geometry: no 1 mm hull margin
+            c.changeDynamics(self.robot_id, link, collisionMargin=0.0)
+        for a, b in robot.allowed_collisions:
+            c.setCollisionFilterPair(self.robot_id, self.robot_id, self.link_index[a],
+                                     self.link_index[b], 0)
+        self._self_allowed = [(f"{ROBOT}.{a}", f"{ROBOT}.{b}") for a, b in robot.allowed_collisions]
+        self._finger_links = [f"{ROBOT}.{c.getJointInfo(self.robot_id, j)[12].decode()}"
+                              for j in self._fingers]
+        self.fixture_ids: dict[str, int] = {}
+        for f in loaded.scene.fixtures:
+            self.fixture_ids[f.name] = self._load_fixture(f)
+        self.tool_id = self._load_tool()
+        self.body_name = {self.robot_id: ROBOT, self.tool_id: TOOL,
+                          **{i: n for n, i in self.fixture_ids.items()}}
+        self.T_ee_tool: Array | None = None
+        self.T_world_tool_rest = self.fixture_pose(loaded.scene.tool_rest.fixture) @ \
+            loaded.scene.tool_rest.pose.matrix()
+        self.place_tool(self.T_world_tool_rest)
+        self.set_configuration(robot.start_configuration)
+
+    # -- loading ----------------------------------------------------------------------------
+
+    def _finger_values(self, opening: float) -> list[float]:
+        info = self.loaded.urdf.joints
+        out = []
+        for name in self.loaded.robot.gripper.finger_joints:
+            j = info[name]
+            v = opening / len(self.loaded.robot.gripper.finger_joints)
+            lo = j.lower if j.lower is not None else v
+            hi = j.upper if j.upper is not None else v
+            out.append(float(np.clip(v, lo, hi)))
+        return out
+
+    def _load_fixture(self, fixture) -> int:
+        c, p = self.client, self._p
+        shape = fixture.shape
+        if isinstance(shape, MeshShape):
+            mesh = trimesh.load_mesh(self.loaded.fixture_mesh_files[fixture.name])
+            col = c.createCollisionShape(
+                p.GEOM_MESH, vertices=(mesh.vertices * shape.scale).tolist(),
+                indices=mesh.faces.reshape(-1).astype(int).tolist(),
+                flags=p.GEOM_FORCE_CONCAVE_TRIMESH)
+        elif isinstance(shape, BoxShape):
+            col = c.createCollisionShape(p.GEOM_BOX, halfExtents=[s / 2 for s in shape.size_m])
+        elif isinstance(shape, CylinderShape):
+            col = c.createCollisionShape(p.GEOM_CYLINDER, radius=shape.radius_m,
+                                         height=shape.length_m)
+        else:  # pragma: no cover - the spec's union is closed
+            raise TypeError(f"unknown shape {shape!r}")
+        T = fixture.pose.matrix()
+        body = c.createMultiBody(0.0, col, basePosition=T[:3, 3].tolist(),
+                                 baseOrientation=matrix_to_quat_xyzw(T[:3, :3]).tolist())
+        c.changeDynamics(body, -1, collisionMargin=0.0)
+        return body
+
+    def _load_tool(self) -> int:
+        c, p = self.client, self._p
+        tool = self.loaded.tool
+        parts = convex_decomposition(self.loaded.tool_mesh_file)
+        col = c.createCollisionShape(p.GEOM_MESH, fileName=str(parts),
+                                     meshScale=[tool.mesh_scale] * 3)
+        # the tool frame is the body frame: put the inertial frame at the COM explicitly
+        body = c.createMultiBody(tool.mass.mass_kg, col)
+        c.changeDynamics(body, -1, collisionMargin=0.0)
+        return body
+
+    # -- configuration ----------------------------------------------------------------------
+
+    def set_configuration(self, q: ArrayLike) -> None:
+        """Put the arm at ``q`` (rad; arm joint order of the robot spec); a held tool follows."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (len(self._arm),):
+            raise ValueError(f"q: expected shape ({len(self._arm)},), got {q.shape}")
+        c = self.client
+        for j, v in zip(self._arm, q, strict=True):
+            c.resetJointState(self.robot_id, j, float(v))
+        for j, v in zip(self._fingers, self.finger_positions, strict=True):
+            c.resetJointState(self.robot_id, j, float(v))
+        self.q = q.copy()
+        if self.T_ee_tool is not None:
+            self._put_tool(self.fk(q) @ self.T_ee_tool)
+
+    def set_finger_opening(self, opening_m: float) -> None:
+        """Set the distance between the pads (m); the kinematic model follows."""
+        self.finger_positions = self._finger_values(opening_m)
+        robot = self.loaded.robot
+        self.kinematics = KinematicModel(
+            self.loaded.urdf, robot.arm_joints, base_pose=robot.base_pose.matrix(),
+            fixed_positions=dict(zip(robot.gripper.finger_joints, self.finger_positions,
+                                     strict=True)))
+        self.set_configuration(self.q)
+
+    def _put_tool(self, T_world_tool: Array) -> None:
+        self.client.resetBasePositionAndOrientation(
+            self.tool_id, T_world_tool[:3, 3].tolist(),
+            matrix_to_quat_xyzw(T_world_tool[:3, :3]).tolist())
+
+    def place_tool(self, T_world_tool: ArrayLike) -> None:
+        """Release the tool (if held) and put it at ``T_world_tool`` (4x4)."""
+        self.T_ee_tool = None
+        self._put_tool(np.asarray(T_world_tool, dtype=float))
+
+    def attach_tool(self, T_ee_tool: ArrayLike) -> None:
+        """Hold the tool at grasp ``T_ee_tool`` (pose of the tool frame in the end-effector
+        frame): from now on it follows the hand."""
+        self.T_ee_tool = np.asarray(T_ee_tool, dtype=float).copy()
+        self._put_tool(self.fk(self.q) @ self.T_ee_tool)
+
+    def tool_pose(self) -> Array:
+        """World pose of the tool frame, read back from PyBullet (4x4)."""
+        pos, orn = self.client.getBasePositionAndOrientation(self.tool_id)
+        T = np.eye(4)
+        T[:3, :3] = quat_xyzw_to_matrix(orn)
+        T[:3, 3] = pos
+        return T
+
+    def fixture_pose(self, ref: str) -> Array:
+        """World pose of a fixture, or of ``<fixture>.<frame>``, from the scene spec (4x4)."""
+        name, _, frame = ref.partition(".")
+        fixture = next(f for f in self.loaded.scene.fixtures if f.name == name)
+        T = fixture.pose.matrix()
+        return T @ fixture.frames[frame].matrix() if frame else T
+
+    # -- kinematics ---------------------------------------------------------------------------
+
+    @property
+    def lower(self) -> Array:
+        """Arm joint lower limits (rad)."""
+        return self.kinematics.lower
+
+    @property
+    def upper(self) -> Array:
+        """Arm joint upper limits (rad)."""
+        return self.kinematics.upper
+
+    @property
+    def torque_limits(self) -> Array:
+        """Arm torque limits (N·m): URDF effort unless the robot spec overrides."""
+        return self.loaded.torque_limits()
+
+    def fk(self, q: ArrayLike, link: str | None = None) -> Array:
+        """World pose of ``link`` (default: the end effector): (4,4) or (N,4,4)."""
+        return self.kinematics.fk(q, link or self.ee_link)
+
+    def jacobian(self, q: ArrayLike, link: str | None = None, frame: str = "world") -> Array:
+        """Geometric Jacobian (6, n) of ``link`` (default: the end effector), see
+        :meth:`KinematicModel.jacobian`."""
+        return self.kinematics.jacobian(q, link or self.ee_link, frame=frame)
+
+    def gravity_torques(self, q: ArrayLike, with_tool: bool | None = None) -> Array:
+        """Motor torques holding the arm (and the tool, when held) against gravity (N·m).
+
+        ``with_tool`` defaults to whether the tool is held.
+        """
+        held = self.T_ee_tool is not None if with_tool is None else with_tool
+        payloads: Sequence[Payload] = ()
+        if held:
+            if self.T_ee_tool is None:
+                raise ValueError("with_tool=True but no tool is held")
+            com = self.T_ee_tool @ np.array([*self.loaded.tool.mass.com_m, 1.0])
+            payloads = (Payload(self.ee_link, self.loaded.tool.mass.mass_kg,
+                                tuple(com[:3])),)
+        return self.kinematics.gravity_torques(q, payloads)
+
+    # -- collisions ---------------------------------------------------------------------------
+
+    def contacts(self, q: ArrayLike | None = None, allowed: Iterable[tuple[str, str]] = (),
+                 tolerance: float = 0.0) -> list[Contact]:
+        """Contacts deeper than ``tolerance`` (m) that are not allowed, at ``q`` (default: the
+        current configuration). ``allowed`` adds pairs of body names (``robot``, ``robot.<link>``,
+        ``tool``, fixture names) to the always-allowed ones."""
+        if q is not None:
+            self.set_configuration(q)
+        c = self.client
+        c.performCollisionDetection()
+        allowed = [*allowed, *self._self_allowed]
+        if self.T_ee_tool is not None:
+            allowed += [(TOOL, f) for f in self._finger_links]
+        out: dict[tuple[str, str], Contact] = {}
+        for pt in c.getContactPoints():
+            distance = pt[8]
+            if distance >= -tolerance:
+                continue
+            a, b = self._name(pt[1], pt[3]), self._name(pt[2], pt[4])
+            if a == b or pair_allowed(a, b, allowed):
+                continue
+            key = (min(a, b), max(a, b))
+            if key not in out or distance < out[key].distance:
+                out[key] = Contact(key[0], key[1], float(distance), tuple(pt[5]))
+        return sorted(out.values(), key=lambda k: k.distance)
+
+    def in_collision(self, q: ArrayLike | None = None, allowed: Iterable[tuple[str, str]] = (),
+                     tolerance: float = 0.0) -> bool:
+        """Whether :meth:`contacts` finds anything."""
+        return bool(self.contacts(q, allowed, tolerance))
+
+    def _name(self, body: int, link: int) -> str:
+        name = self.body_name.get(body, f"body{body}")
+        return f"{ROBOT}.{self.link_name[link]}" if name == ROBOT else name
+
+    # -- lifetime -----------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client."""
+        if getattr(self, "client", None) is not None:
+            self.client.disconnect()
+            self.client = None  # type: ignore[assignment]
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass
+
+
+def tool_grasp(world: World, T_world_ee: ArrayLike) -> Array:
+    """The grasp ``T_ee_tool`` that holds the tool where it is now, for a hand at
+    ``T_world_ee``."""
+    return invert(np.asarray(T_world_ee, float)) @ world.tool_pose()
+
