@@ -319,10 +319,8 @@ class World:
         self.close()
 
     def __del__(self) -> None:  # pragma: no cover - best effort
-        try:
+        with contextlib.suppress(Exception):
             self.close()
-        except Exception:
-            pass
 
 
 def tool_grasp(world: World, T_world_ee: ArrayLike) -> Array:
