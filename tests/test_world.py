@@ -1,0 +1,201 @@
+"""The World and the numpy kinematics, checked against PyBullet and finite differences."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from tooluse.geometry.se3 import invert, make_pose, quat_xyzw_to_matrix, rpy_to_matrix
+from tooluse.spec import load_task
+from tooluse.world import World
+from tooluse.world.world import pair_allowed
+
+from .conftest import SPECS
+
+LINKS = ("panda_link2", "panda_link4", "panda_link7", "panda_hand", "panda_leftfinger",
+         "panda_grasptarget")
+
+
+@pytest.fixture(scope="module")
+def world() -> Iterator[World]:
+    w = World(load_task(SPECS / "hammer_pulling.yaml"))
+    yield w
+    w.close()
+
+
+def _random_q(world: World, rng: np.random.Generator, n: int | None = None) -> np.ndarray:
+    return rng.uniform(world.lower, world.upper, size=None if n is None else (n, 7))
+
+
+def test_fk_agrees_with_pybullet_link_states(world: World) -> None:
+    """PyBullet reports each link's inertial (COM) frame in double precision; our link pose
+    times the URDF inertial offset must match it to 1e-9 m. (Its link-frame output goes
+    through float32 and is only good to ~1e-7 m, so we compare the COM frame.)"""
+    rng = np.random.default_rng(1)
+    c, km = world.client, world.kinematics
+    for _ in range(30):
+        q = _random_q(world, rng)
+        world.set_configuration(q)
+        for name in LINKS:
+            state = c.getLinkState(world.robot_id, world.link_index[name],
+                                   computeForwardKinematics=True)
+            T = world.fk(q, name)
+            inertial = world.loaded.urdf.inertials[name]
+            T_com = T @ make_pose(inertial.com_xyz, rpy_to_matrix(inertial.com_rpy))
+            assert np.abs(T_com[:3, 3] - state[0]).max() <= 1e-9
+            np.testing.assert_allclose(T_com[:3, :3], quat_xyzw_to_matrix(state[1]), atol=1e-9)
+            assert np.abs(T[:3, 3] - state[4]).max() <= 1e-6  # float32 link frame
+    batch = _random_q(world, rng, 20)
+    np.testing.assert_allclose(km.fk(batch, "panda_hand"),
+                               np.stack([km.fk(q, "panda_hand") for q in batch]), atol=1e-12)
+
+
+@pytest.mark.parametrize("frame", ["world", "local"])
+def test_jacobian_matches_finite_differences_of_fk(world: World, frame: str) -> None:
+    rng = np.random.default_rng(2)
+    eps = 1e-6
+    for _ in range(10):
+        q = _random_q(world, rng)
+        J = world.jacobian(q, frame=frame)
+        T0 = world.fk(q)
+        assert J.shape == (6, 7)
+        for k in range(7):
+            dq = np.zeros(7)
+            dq[k] = eps
+            Tp, Tm = world.fk(q + dq), world.fk(q - dq)
+            v = (Tp[:3, 3] - Tm[:3, 3]) / (2 * eps)
+            W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * eps) @ T0[:3, :3].T  # skew(omega), world
+            w = np.array([W[2, 1], W[0, 2], W[1, 0]])
+            if frame == "local":
+                v, w = T0[:3, :3].T @ v, T0[:3, :3].T @ w
+            np.testing.assert_allclose(J[:3, k], v, atol=1e-7)
+            np.testing.assert_allclose(J[3:, k], w, atol=1e-7)
+
+
+def test_gravity_torques_agree_with_pybullet_inverse_dynamics(world: World) -> None:
+    rng = np.random.default_rng(3)
+    c = world.client
+    movable = [j for j in range(c.getNumJoints(world.robot_id))
+               if c.getJointInfo(world.robot_id, j)[2] != c.JOINT_FIXED]
+    for _ in range(20):
+        q = _random_q(world, rng)
+        world.set_configuration(q)
+        positions = [c.getJointState(world.robot_id, j)[0] for j in movable]
+        zeros = [0.0] * len(movable)
+        tau = np.array(c.calculateInverseDynamics(world.robot_id, positions, zeros, zeros))
+        np.testing.assert_allclose(world.gravity_torques(q, with_tool=False), tau[:7],
+                                   atol=1e-9)
+    Q = _random_q(world, rng, 5)
+    np.testing.assert_allclose(world.kinematics.gravity_torques(Q),
+                               np.stack([world.kinematics.gravity_torques(q) for q in Q]))
+
+
+def test_limits_are_arrays_from_the_urdf(world: World) -> None:
+    np.testing.assert_allclose(world.torque_limits, [87, 87, 87, 87, 12, 12, 12])
+    assert world.lower.shape == world.upper.shape == (7,)
+    assert np.all(world.lower < world.upper)
+    assert (world.lower[3], world.upper[3]) == (-3.1416, 0.0)  # panda_joint4's URDF <limit>
+
+
+def test_start_is_free_and_the_tool_rests_in_its_holder_without_contact(world: World) -> None:
+    world.place_tool(world.T_world_tool_rest)
+    assert world.contacts(world.loaded.robot.start_configuration) == []
+
+
+def test_a_tool_sunk_into_the_table_is_a_collision_unless_allowed(world: World) -> None:
+    T = make_pose([0.5, 0.0, 0.0])  # the handle centre on the table top: half inside
+    world.place_tool(T)
+    try:
+        contacts = world.contacts(world.loaded.robot.start_configuration)
+        assert [(k.a, k.b) for k in contacts] == [("table", "tool")]
+        assert contacts[0].distance < -0.005
+        assert world.contacts(allowed=[("tool", "table")]) == []
+    finally:
+        world.place_tool(world.T_world_tool_rest)
+
+
+def test_self_collision_is_found_and_allowed_pairs_are_ignored(world: World) -> None:
+    rng = np.random.default_rng(4)
+    found = None
+    for _ in range(400):
+        q = _random_q(world, rng)
+        hits = [k for k in world.contacts(q) if k.a.startswith("robot.")
+                and k.b.startswith("robot.")]
+        if hits:
+            found = hits[0]
+            break
+    assert found is not None, "no self-collision in 400 random configurations"
+    allowed = {tuple(sorted(p)) for p in world.loaded.robot.allowed_collisions}
+    assert (found.a[6:], found.b[6:]) not in allowed
+    assert pair_allowed("robot.panda_hand", "tool", [("robot", "tool")])
+    assert not pair_allowed("robot.panda_hand", "table", [("robot.panda_link1", "table")])
+
+
+def test_the_held_tool_follows_the_hand_and_only_the_fingers_may_touch_it(world: World) -> None:
+    rng = np.random.default_rng(5)
+    q0 = world.loaded.robot.start_configuration
+    world.set_configuration(q0)
+    T_ee_tool = make_pose([0.0, 0.0, 0.0], rpy_to_matrix([0.0, np.pi / 2, 0.0]))
+    world.attach_tool(T_ee_tool)
+    try:
+        for _ in range(10):
+            q = _random_q(world, rng)
+            world.set_configuration(q)
+            np.testing.assert_allclose(world.tool_pose(), world.fk(q) @ T_ee_tool, atol=1e-9)
+        # the handle between the pads: the finger links are allowed to touch the held tool
+        world.set_finger_opening(0.0)
+        world.set_configuration(q0)
+        world.client.performCollisionDetection()
+        raw = world.client.getContactPoints(world.robot_id, world.tool_id)
+        fingers = {world.link_index[n] for n in ("panda_leftfinger", "panda_rightfinger")}
+        assert any(pt[3] in fingers and pt[8] < 0 for pt in raw)  # they do press into it
+        names = {(k.a, k.b) for k in world.contacts()}
+        assert not any("finger" in a + b and "tool" in a + b for a, b in names)
+    finally:
+        world.set_finger_opening(world.loaded.robot.gripper.max_opening_m)
+        world.place_tool(world.T_world_tool_rest)
+        world.set_configuration(q0)
+    assert world.T_ee_tool is None
+    np.testing.assert_allclose(world.tool_pose(), world.T_world_tool_rest, atol=1e-7)
+
+
+def test_gravity_with_a_held_tool_adds_the_tool_weight_at_its_com(world: World) -> None:
+    q = np.asarray(world.loaded.robot.start_configuration)
+    world.set_configuration(q)
+    T_ee_tool = make_pose([0.0, 0.0, 0.02])
+    world.attach_tool(T_ee_tool)
+    try:
+        extra = world.gravity_torques(q) - world.gravity_torques(q, with_tool=False)
+    finally:
+        world.place_tool(world.T_world_tool_rest)
+    tool = world.loaded.tool
+    com_ee = (T_ee_tool @ np.array([*tool.mass.com_m, 1.0]))[:3]
+    J = world.kinematics.jacobian(q, world.ee_link, point=com_ee)
+    np.testing.assert_allclose(extra, J[:3].T @ np.array([0, 0, 9.81 * tool.mass.mass_kg]),
+                               atol=1e-12)
+
+
+def test_two_worlds_in_one_process_are_independent() -> None:
+    a = World(load_task(SPECS / "knife_cutting.yaml"))
+    b = World(load_task(SPECS / "wrench_turning.yaml"))
+    try:
+        assert a.client is not b.client
+        qa = np.array(a.loaded.robot.start_configuration)
+        qb = qa + 0.3
+        a.set_configuration(qa)
+        b.set_configuration(qb)
+        ja = [a.client.getJointState(a.robot_id, j)[0] for j in a._arm]
+        jb = [b.client.getJointState(b.robot_id, j)[0] for j in b._arm]
+        np.testing.assert_allclose(ja, qa)
+        np.testing.assert_allclose(jb, qb)
+        assert set(a.fixture_ids) != set(b.fixture_ids)
+    finally:
+        a.close()
+        b.close()
+
+
+def test_tool_rest_pose_round_trips(world: World) -> None:
+    T = world.tool_pose()
+    np.testing.assert_allclose(invert(T) @ world.T_world_tool_rest, np.eye(4), atol=1e-7)
