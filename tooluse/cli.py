@@ -30,6 +30,11 @@ tools_app = typer.Typer(
     no_args_is_help=True,
 )
 app.add_typer(tools_app, name="tools")
+bench_app = typer.Typer(
+    help="Benchmarks with provenance (commit, machine, seed).\n\nExample: tooluse bench ik",
+    no_args_is_help=True,
+)
+app.add_typer(bench_app, name="bench")
 
 out = Console()
 err = Console(stderr=True)
@@ -186,6 +191,68 @@ def tools_build(
         table.add_row(name, f"{m.volume / 1000:.1f}",
                       " × ".join(f"{e:.0f}" for e in m.extents), str(len(m.faces)))
     out.print(table)
+
+
+DEFAULT_TASK = Path("specs/hammer_pulling.yaml")
+
+
+@bench_app.command("ik")
+@user_errors
+def bench_ik(
+    task: Annotated[Path, typer.Option(help="task whose robot is benchmarked")] = DEFAULT_TASK,
+    targets: Annotated[int, typer.Option(min=1, help="random reachable targets")] = 1000,
+    seed: Annotated[int, typer.Option(help="seed of the targets and the solvers")] = 0,
+    solvers: Annotated[str, typer.Option(help="comma-separated solver names; the first is "
+                                         "compared with the last")] = "fast,pybullet",
+    solutions: Annotated[int, typer.Option(min=1, help="solutions asked for when counting "
+                                           "distinct solutions")] = 8,
+    output: Annotated[Path | None, typer.Option("--out", help="also write the results (with "
+                                                "provenance) to this JSON file")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Time IK solvers on the same random reachable targets: success, time per solved target,
+    distinct solutions, and the speed ratio of the first solver over the last.
+
+    Example: tooluse bench ik --targets 1000 --solvers fast,pybullet --out results/bench_ik.json
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from tooluse.bench.ik import run_ik_bench
+    from tooluse.bench.provenance import provenance
+    from tooluse.spec import load_task
+    from tooluse.world import World
+
+    names = [s.strip() for s in solvers.split(",") if s.strip()]
+    if not names:
+        raise ToolUseError("--solvers: expected at least one solver name")
+    with World(load_task(task)) as world, Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), console=err,
+        transient=True,
+    ) as bar:
+        ids = {n: bar.add_task(f"IK {n}", total=targets) for n in names}
+        report = run_ik_bench(world, names, targets, seed, max_solutions=solutions,
+                              progress=lambda n, done: bar.update(ids[n], completed=done))
+    report = {"benchmark": "ik", "task": str(task), **report, "provenance": provenance(seed)}
+    if output is not None:
+        _write_text(output, json.dumps(report, indent=2) + "\n")
+    if as_json:
+        print(json.dumps(report))
+        return
+    table = Table("solver", "success", "median / solved", "p95 / solved", "total / solved",
+                  "distinct", title=f"IK on {targets} reachable targets (seed {seed})")
+    for s in report["solvers"]:
+        table.add_row(s["name"], f"{s['success_rate']:.1%}",
+                      f"{s['median_seconds_per_solved'] * 1e3:.3f} ms",
+                      f"{s['p95_seconds_per_solved'] * 1e3:.3f} ms",
+                      f"{s['seconds_per_solved'] * 1e3:.3f} ms",
+                      f"{s['mean_distinct_solutions']:.1f}")
+    out.print(table)
+    if "ratio" in report:
+        r = report["ratio"]
+        out.print(f"{r['fast']} is {r['seconds_per_solved']:.0f}x faster per solved target than "
+                  f"{r['baseline']} (median: {r['median_seconds_per_solved']:.0f}x)")
+    if output is not None:
+        out.print(f"wrote {output}")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -129,6 +129,11 @@ class KinematicModel:
         """Number of arm joints."""
         return len(self.arm_joints)
 
+    @property
+    def arm_joint_links(self) -> tuple[str, ...]:
+        """The child link of each arm joint (its frame is the joint frame), in arm order."""
+        return tuple(self.link_names[int(k)] for k in self._arm_joint_child)
+
     def link_index(self, link: str) -> int:
         """Index of ``link`` in :attr:`link_names`; ValueError naming the valid links."""
         try:
@@ -186,9 +191,11 @@ class KinematicModel:
                                            self._values(jt, q2))
         return out[0] if single else out
 
-    def _compiled(self, link: int) -> tuple[list[tuple[Array, _Joint]], Array]:
-        """The chain to ``link`` with fixed joints (and fixed-valued movable ones) folded into
-        the next origin: [(origin, joint)] for the moving arm joints, and the trailing constant."""
+    def compiled_chain(self, link: int) -> tuple[list[tuple[Array, _Joint]], Array]:
+        """The chain to link index ``link`` with fixed joints (and fixed-valued movable ones)
+        folded into the next origin: ``[(origin (4,4), joint)]`` for each arm joint on the chain
+        (``joint.var``, ``joint.kind``, ``joint.axis``), and the trailing constant (4,4). The
+        link pose is ``T_world_base @ prod(origin @ motion(joint, q[joint.var])) @ tail``."""
         cached = self._compile_cache.get(link)
         if cached is not None:
             return cached
@@ -206,7 +213,7 @@ class KinematicModel:
 
     def _chain_frames(self, q2: Array, link: int) -> tuple[list[tuple[Array, _Joint]], Array]:
         """World frames of the arm joints on the chain to ``link`` and its pose (N, 4, 4)."""
-        steps, tail = self._compiled(link)
+        steps, tail = self.compiled_chain(link)
         T = np.broadcast_to(self.T_world_base, (q2.shape[0], 4, 4))
         frames = []
         for origin, jt in steps:

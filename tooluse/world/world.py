@@ -71,13 +71,13 @@ class World:
 
         ``finger_opening_m`` is the distance between the pads (default: fully open).
         """
-        import pybullet
-        from pybullet_utils.bullet_client import BulletClient
+        with quiet_stdout():  # PyBullet prints its build time on import, argv on connect
+            import pybullet
+            from pybullet_utils.bullet_client import BulletClient
 
+            self.client = BulletClient(connection_mode=pybullet.DIRECT)
         self.loaded = loaded
         robot = loaded.robot
-        with quiet_stdout():
-            self.client = BulletClient(connection_mode=pybullet.DIRECT)
         self._p = pybullet
         c = self.client
         c.setGravity(0.0, 0.0, -9.81)
