@@ -199,3 +199,29 @@ def test_two_worlds_in_one_process_are_independent() -> None:
 def test_tool_rest_pose_round_trips(world: World) -> None:
     T = world.tool_pose()
     np.testing.assert_allclose(invert(T) @ world.T_world_tool_rest, np.eye(4), atol=1e-7)
+
+
+@pytest.mark.parametrize("tool", ["hammer", "screwdriver", "wrench", "knife"])
+def test_tool_collision_parts_are_faithful_to_the_mesh(tool: str) -> None:
+    """The convex parts cover the tool and overreach its surface by less than 1.5 mm."""
+    import trimesh
+
+    from tooluse.tools.checks import surface_distance, winding_number
+    from tooluse.world.shapes import convex_decomposition, read_obj_parts
+
+    mesh_file = SPECS.parent / "tools_stl" / f"{tool}.stl"
+    mesh = trimesh.load_mesh(mesh_file)
+    hulls = [trimesh.convex.convex_hull(v) for v in read_obj_parts(convex_decomposition(mesh_file))]
+    surface = np.vstack([h.sample(400, seed=1) for h in hulls])
+    outside = surface[winding_number(mesh, surface) < 0.5]
+    if len(outside):
+        assert surface_distance(mesh, outside).max() < 1.5  # mm; the holders leave 2.5 mm
+    rng = np.random.default_rng(0)
+    box = rng.uniform(mesh.bounds[0], mesh.bounds[1], size=(3000, 3))
+    inside = box[winding_number(mesh, box) > 0.5]
+    assert len(inside) > 50
+    covered = np.zeros(len(inside), dtype=bool)
+    for h in hulls:  # inside a convex hull: behind every face plane
+        offsets = np.einsum("ij,ij->i", h.face_normals, h.triangles[:, 0])
+        covered |= np.all(inside @ h.face_normals.T - offsets <= 1e-6, axis=1)
+    assert covered.mean() > 0.99

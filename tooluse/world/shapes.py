@@ -6,7 +6,8 @@ CoACD (Wei et al., SIGGRAPH 2022) once per mesh and parameter set and cache the 
 (one ``o`` object per convex part) under ``$TOOLUSE_CACHE`` (default ``~/.cache/tooluse``), keyed
 by the mesh bytes and the parameters. PyBullet's built-in VHACD was tried first: it merges the
 screwdriver's taper and shaft into one hull that overreaches the mesh by 6 mm; CoACD at
-threshold 0.02 stays within 0.6 mm on every built-in tool (a test checks it). Static fixtures
+threshold 0.02 stays within 1.5 mm on every built-in tool (1.25 mm at the hammer's claw; a
+test checks it). Static fixtures
 need no decomposition: they are loaded as exact triangle meshes.
 """
 
