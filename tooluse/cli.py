@@ -255,5 +255,67 @@ def bench_ik(
         out.print(f"wrote {output}")
 
 
+BUILTIN_TASKS = [Path(f"specs/{t}.yaml") for t in
+                 ("hammer_pulling", "screw_driving", "wrench_turning", "knife_cutting")]
+
+
+@bench_app.command("birrt")
+@user_errors
+def bench_birrt(
+    task: Annotated[list[Path] | None, typer.Option(help="task file (repeat for several); "
+                                                    "default: the four built-in tasks")] = None,
+    runs: Annotated[int, typer.Option(min=1, help="runs per problem and planner")] = 10,
+    seed: Annotated[int, typer.Option(help="master seed of problems and runs")] = 0,
+    planners: Annotated[str | None, typer.Option(help="comma-separated: tooluse, "
+                                                 "pybullet-planning (default: those "
+                                                 "installed)")] = None,
+    output: Annotated[Path | None, typer.Option("--out", help="also write the results (with "
+                                                "provenance) to this JSON file")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """BiRRT on each task's transit (start to grasp), transfer (grasp to tool start pose, tool
+    held) and return problems: success rate, median planning time, path length before and after
+    shortcutting; pybullet-planning's BiRRT on the same problems when it is installed.
+
+    Example: tooluse bench birrt --runs 20 --out results/bench_birrt.json
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from tooluse.bench.birrt import available_planners, run_birrt_bench
+    from tooluse.bench.provenance import provenance
+
+    tasks = task or BUILTIN_TASKS
+    names = [p.strip() for p in planners.split(",")] if planners else available_planners()
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  console=err, transient=True) as bar:
+        tid = bar.add_task("BiRRT", total=len(tasks) * 3 * len(names) * runs)
+        report = run_birrt_bench(tasks, runs, seed, names, progress=lambda d: bar.update(
+            tid, advance=1, description=d))
+    report = {"benchmark": "birrt", "tasks": [str(t) for t in tasks], **report,
+              "provenance": provenance(seed)}
+    if output is not None:
+        _write_text(output, json.dumps(report, indent=2) + "\n")
+    if as_json:
+        print(json.dumps(report))
+        return
+    table = Table("problem", "planner", "ok", "median", "p95", "shortcut", "length (rad)",
+                  title=f"BiRRT planning time, {runs} runs per problem")
+    for r in report["problems"]:
+        after = r["median_length_after"]
+        table.add_row(r["name"].replace("_", " ", 1).split()[0][:6] + "/" +
+                      r["name"].split("/")[-1], r["planner"].replace("pybullet-planning",
+                                                                    "pp"),
+                      f"{r['success_rate']:.0%}",
+                      f"{r['median_seconds']:.3f} s", f"{r['p95_seconds']:.3f} s",
+                      f"{r['median_shortcut_seconds']:.3f} s",
+                      f"{r['median_length_before']:.2f} → "
+                      + (f"{after:.2f}" if after == after else "-"))
+    out.print(table)
+    for name, ratio in report["ratio_pybullet_planning_over_tooluse"].items():
+        out.print(f"{name}: pybullet-planning / tooluse median planning time = {ratio:.2f}")
+    if output is not None:
+        out.print(f"wrote {output}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

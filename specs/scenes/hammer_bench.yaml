@@ -30,3 +30,5 @@ tool_rest:
   fixture: holder
   # tooluse.tools.build.features()["holder_hammer"]["T_holder_tool"], in metres.
   pose: {xyz: [0.0175, 0.0, 0.1125], rpy: [3.141592654, 0.0, 0.0]}
+  # the working end sits 40 mm deep in the pocket; rise 10 mm more to clear it
+  lift_m: 0.05

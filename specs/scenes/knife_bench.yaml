@@ -25,3 +25,5 @@ fixtures:
 tool_rest:
   fixture: holder
   pose: {xyz: [0.0, 0.0, 0.1805], rpy: [3.141592654, 0.0, 0.0]}
+  # the working end sits 105 mm deep in the pocket; rise 10 mm more to clear it
+  lift_m: 0.115

@@ -24,3 +24,5 @@ fixtures:
 tool_rest:
   fixture: holder
   pose: {xyz: [0.0, 0.0, 0.1365], rpy: [3.141592654, 0.0, 0.0]}
+  # the working end sits 60 mm deep in the pocket; rise 10 mm more to clear it
+  lift_m: 0.07

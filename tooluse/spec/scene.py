@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, PositiveFloat, model_validator
+from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
 
 from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, Vec3
 
@@ -61,6 +61,9 @@ class ToolRest(StrictModel):
 
     fixture: Identifier = Field(description="the fixture (holder) the tool rests in")
     pose: Pose = Field(description="pose of the tool frame in that fixture's frame")
+    lift_m: NonNegativeFloat = Field(0.0, description="how far the tool rises straight up "
+                                     "(world z) to leave its holder, and sinks to enter it, m; "
+                                     "planners move it along this line")
 
 
 class SceneSpec(StrictModel):

@@ -303,6 +303,12 @@ class PlannerParams(StrictModel):
                                                     "resolution, rad")
     frechet_tolerance_m: PositiveFloat = Field(0.01, description="largest accepted discrete "
                                                "Fréchet deviation of xi_a from the reference, m")
+    grasp_approach_m: NonNegativeFloat = Field(0.05, description="the hand approaches and "
+                                               "leaves a grasp along its approach axis (z) over "
+                                               "this distance, m")
+    tool_approach_m: NonNegativeFloat = Field(0.02, description="the tool approaches T and "
+                                              "leaves the action's end along the action frame's "
+                                              "z (out of the part) over this distance, m")
     include_arm_gravity: bool = Field(True, description="C2 adds the arm's own gravity g(q) "
                                       "to J^T w (false: the thesis's J^T w alone)")
     max_samples: PositiveInt = Field(500, description="largest number of (G, T) samples per plan")

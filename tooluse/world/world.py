@@ -24,7 +24,13 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike, NDArray
 
-from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
+from tooluse.geometry.se3 import (
+    invert,
+    make_pose,
+    matrix_to_quat_xyzw,
+    quat_xyzw_to_matrix,
+    rpy_to_matrix,
+)
 from tooluse.spec.resolve import LoadedTask
 from tooluse.spec.scene import BoxShape, CylinderShape, MeshShape
 from tooluse.world.kinematics import KinematicModel, Payload
@@ -104,6 +110,9 @@ class World:
             fixed_positions=dict(zip(robot.gripper.finger_joints, self.finger_positions,
                                      strict=True)))
         self.ee_link = robot.end_effector_link
+        inertial = loaded.urdf.inertials.get(self.ee_link) if loaded.urdf.inertials else None
+        self._ee_com_inv = invert(make_pose(inertial.com_xyz, rpy_to_matrix(inertial.com_rpy))) \
+            if inertial is not None else np.eye(4)
         for link in self.link_index.values():  # exact geometry: no 1 mm hull margin
             c.changeDynamics(self.robot_id, link, collisionMargin=0.0)
         for a, b in robot.allowed_collisions:
@@ -116,6 +125,7 @@ class World:
         for f in loaded.scene.fixtures:
             self.fixture_ids[f.name] = self._load_fixture(f)
         self.tool_id = self._load_tool()
+        self._set_fingers()
         self.body_name = {self.robot_id: ROBOT, self.tool_id: TOOL,
                           **{i: n for n, i in self.fixture_ids.items()}}
         self.T_ee_tool: Array | None = None
@@ -180,15 +190,28 @@ class World:
         c = self.client
         for j, v in zip(self._arm, q, strict=True):
             c.resetJointState(self.robot_id, j, float(v))
-        for j, v in zip(self._fingers, self.finger_positions, strict=True):
-            c.resetJointState(self.robot_id, j, float(v))
         self.q = q.copy()
         if self.T_ee_tool is not None:
-            self._put_tool(self.fk(q) @ self.T_ee_tool)
+            self._put_tool(self._ee_pose_from_bullet() @ self.T_ee_tool)
+
+    def _ee_pose_from_bullet(self) -> Array:
+        """End-effector pose from PyBullet's (double precision) COM frame of the EE link; the
+        same as ``fk(q)`` to ~1e-15 m and cheaper than the numpy chain for one configuration."""
+        state = self.client.getLinkState(self.robot_id, self.link_index[self.ee_link],
+                                         computeForwardKinematics=True)
+        T_com = np.eye(4)
+        T_com[:3, :3] = quat_xyzw_to_matrix(state[1])
+        T_com[:3, 3] = state[0]
+        return T_com @ self._ee_com_inv
+
+    def _set_fingers(self) -> None:
+        for j, v in zip(self._fingers, self.finger_positions, strict=True):
+            self.client.resetJointState(self.robot_id, j, float(v))
 
     def set_finger_opening(self, opening_m: float) -> None:
         """Set the distance between the pads (m); the kinematic model follows."""
         self.finger_positions = self._finger_values(opening_m)
+        self._set_fingers()
         robot = self.loaded.robot
         self.kinematics = KinematicModel(
             self.loaded.urdf, robot.arm_joints, base_pose=robot.base_pose.matrix(),

@@ -1,0 +1,246 @@
+"""``tooluse bench birrt``: BiRRT on the built-in transit and transfer problems.
+
+For each task, three problems in its own scene, each a start and a goal configuration found
+from the task's seed: ``transit`` (the start configuration to the pre-grasp above a grasp of
+the tool resting in its holder, hand empty), ``transfer`` (the tool lifted out of its holder to
+the pre-action pose above T, tool held, contacts of the move stage allowed) and ``return`` (back,
+place-stage contacts). The straight approach and retreat motions that join them to the grasp,
+the holder and T are checked when the problems are built.
+Every run has its own seed. When the ``pybullet-planning`` package is installed, its BiRRT
+(RRT-Connect with restarts) runs on the same problems with the same collision function and
+checking resolution, and the ratio of median planning times is reported.
+"""
+
+from __future__ import annotations
+
+import random
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tooluse.engine.samplers import sample_grasp, sample_tool_start
+from tooluse.engine.stages import path_variable, stage_contacts
+from tooluse.errors import ToolUseError
+from tooluse.geometry.se3 import invert
+from tooluse.planners.birrt import birrt
+from tooluse.planners.cartesian import cartesian_path, straight_line
+from tooluse.planners.space import Space, path_length
+from tooluse.spec.resolve import LoadedTask, load_task
+from tooluse.world.ik import IKSolver, make_ik_solver
+from tooluse.world.spaces import configuration_space
+from tooluse.world.world import World
+
+__all__ = ["MotionProblem", "build_problems", "run_birrt_bench"]
+
+
+@dataclass(frozen=True)
+class MotionProblem:
+    """A start and goal configuration in a task's world, with what the hand holds."""
+
+    name: str
+    start: np.ndarray
+    goal: np.ndarray
+    T_ee_tool: np.ndarray | None  # the grasp when the tool is held
+    allowed: tuple[tuple[str, str], ...]
+
+
+def _free_ik(world: World, ik: IKSolver, T: np.ndarray, rng: np.random.Generator,
+             allowed: Sequence[tuple[str, str]] = ()) -> list[np.ndarray]:
+    return [q for q in ik.solve(T, rng, max_solutions=8).solutions
+            if not world.in_collision(q, allowed)]
+
+
+def _nearest_ik(ik: IKSolver, rng: np.random.Generator) -> Callable[..., np.ndarray | None]:
+    def solve(T: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
+        result = ik.solve(T, rng, seed=seed, max_solutions=1)
+        return result.solutions[0] if result.ok else None
+    return solve
+
+
+def _offset(T: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """``T`` moved by ``local`` expressed in its own axes."""
+    out = T.copy()
+    out[:3, 3] += T[:3, :3] @ local
+    return out
+
+
+def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
+                   attempts: int = 500) -> list[MotionProblem]:
+    """The transit, transfer and return problems of one task (raises if none can be built).
+
+    BiRRT plans the free-space part of each path; the straight approach and retreat motions at
+    its ends (into the grasp along the hand's z, out of the holder straight up, onto T along the
+    action frame's z) are checked here with :func:`cartesian_path` so every problem is part of
+    a complete path: ``transit`` goes from the start to the pre-grasp, ``transfer`` from the
+    tool lifted out of its holder to the pre-action pose, ``return`` back.
+    """
+    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
+    nearest = _nearest_ik(ik, rng)
+    params = loaded.task.planner
+    q0 = np.asarray(loaded.robot.start_configuration, dtype=float)
+    move = stage_contacts(loaded, path_variable(loaded, "transfer", "grasp", "action_start")
+                          or "xi_m")
+    place = stage_contacts(loaded, path_variable(loaded, "transfer", "action_end", "grasp")
+                           or "xi_p")
+    lift = np.array([0.0, 0.0, loaded.scene.tool_rest.lift_m])
+    approach = loaded.task.tool_start
+    T_tool_action = loaded.tool.action_frames[approach.action_frame].pose.matrix()
+    for _ in range(attempts):
+        grasp = sample_grasp(loaded, rng)
+        world.place_tool(world.T_world_tool_rest)
+        T_grasp = world.T_world_tool_rest @ grasp.T_tool_ee
+        at_rest = _free_ik(world, ik, T_grasp, rng)
+        if not at_rest:
+            continue
+        q_grasp = at_rest[0]
+        free = configuration_space(world, resolution=params.collision_resolution_rad)
+        retreat = cartesian_path(q_grasp, straight_line(T_grasp, T_grasp[:3, :3] @ np.array(
+            [0.0, 0.0, -params.grasp_approach_m])), nearest, free)
+        if not retreat.ok:
+            continue
+        T_ee_tool = invert(world.fk(q_grasp)) @ world.T_world_tool_rest
+        world.set_configuration(q_grasp)
+        world.attach_tool(T_ee_tool)
+        held = configuration_space(world, [("tool", loaded.scene.tool_rest.fixture)],
+                                   resolution=params.collision_resolution_rad)
+        lifted = cartesian_path(q_grasp, straight_line(world.fk(q_grasp), lift), nearest, held)
+        T_world_tool = sample_tool_start(loaded, rng)
+        T_pre = _offset(T_world_tool @ T_tool_action,
+                        np.array([0.0, 0.0, params.tool_approach_m])) @ invert(T_tool_action)
+        at_pre = _free_ik(world, ik, T_pre @ invert(T_ee_tool), rng)
+        ok_approach = False
+        if at_pre and lifted.ok:
+            onto = configuration_space(world, move, resolution=params.collision_resolution_rad)
+            down = (T_world_tool - T_pre)[:3, 3]
+            ok_approach = cartesian_path(at_pre[0], straight_line(
+                T_pre @ invert(T_ee_tool), down), nearest, onto).ok
+        world.place_tool(world.T_world_tool_rest)
+        if ok_approach:
+            name = loaded.task.name
+            q_lift = lifted.path[-1]
+            return [
+                MotionProblem(f"{name}/transit", q0, retreat.path[-1], None, ()),
+                MotionProblem(f"{name}/transfer", q_lift, at_pre[0], T_ee_tool, tuple(move)),
+                MotionProblem(f"{name}/return", at_pre[0], q_lift, T_ee_tool, tuple(place)),
+            ]
+    raise ToolUseError(f"{loaded.task.name}: no grasp and tool pose with collision-free IK "
+                       f"and approach motions in {attempts} samples")
+
+
+def _setup(world: World, problem: MotionProblem, resolution: float) -> Space:
+    world.place_tool(world.T_world_tool_rest)
+    world.set_configuration(problem.start)
+    if problem.T_ee_tool is not None:
+        world.attach_tool(problem.T_ee_tool)
+    return configuration_space(world, problem.allowed, resolution=resolution)
+
+
+def _ours(world: World, loaded: LoadedTask, problem: MotionProblem,
+          rng: np.random.Generator) -> dict[str, Any]:
+    p = loaded.task.planner
+    space = _setup(world, problem, p.collision_resolution_rad)
+    r = birrt(problem.start, space, rng, goals=[problem.goal], step=p.birrt_step_rad,
+              timeout_s=p.birrt_timeout_s, shortcut_s=p.shortcut_timeout_s,
+              goal_sample_probability=p.goal_sample_probability)
+    return {"ok": r.ok, "seconds": r.plan_seconds, "shortcut_seconds": r.shortcut_seconds,
+            "length_before": r.length_before, "length_after": r.length_after,
+            "collision_checks": r.collision_checks, "reason": r.reason}
+
+
+def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionProblem,
+                       rng: np.random.Generator) -> dict[str, Any]:
+    from pybullet_planning.motion_planners import birrt as pp_birrt
+
+    p = loaded.task.planner
+    space = _setup(world, problem, p.collision_resolution_rad)
+    random.seed(int(rng.integers(2**31)))  # the package draws from Python's global random
+
+    def extend(a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
+        return list(space.interpolate(np.vstack([a, b]))[1:])
+
+    def sample() -> np.ndarray:
+        return np.array([random.uniform(lo, hi) for lo, hi in zip(space.lower, space.upper,
+                                                                   strict=True)])
+
+    def collides(q: np.ndarray, **_: Any) -> bool:  # the package passes diagnosis=...
+        return space.collides(q)
+
+    checks0 = space.checks
+    t0 = time.perf_counter()
+    path = pp_birrt(problem.start, problem.goal, space.distance, sample, extend, collides,
+                    max_time=p.birrt_timeout_s, smooth=None)
+    seconds = time.perf_counter() - t0
+    length = path_length(np.asarray(path), space.distance) if path else float("nan")
+    return {"ok": path is not None, "seconds": seconds, "shortcut_seconds": 0.0,
+            "length_before": length, "length_after": float("nan"),
+            "collision_checks": space.checks - checks0,
+            "reason": "" if path else "no path within the budget"}
+
+
+PLANNERS: dict[str, Callable[..., dict[str, Any]]] = {
+    "tooluse": _ours, "pybullet-planning": _pybullet_planning}
+
+
+def available_planners() -> list[str]:
+    """Planners that can run here (pybullet-planning only when it is installed)."""
+    try:
+        import pybullet_planning.motion_planners  # noqa: F401
+    except ImportError:
+        return ["tooluse"]
+    return ["tooluse", "pybullet-planning"]
+
+
+def _summary(name: str, planner: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
+    ok = [r for r in runs if r["ok"]]
+
+    def med(key: str) -> float:
+        vals = [r[key] for r in ok if np.isfinite(r[key])]
+        return float(np.median(vals)) if vals else float("nan")
+
+    return {
+        "name": name, "planner": planner, "runs": len(runs),
+        "success_rate": len(ok) / len(runs),
+        "median_seconds": med("seconds"),
+        "p95_seconds": float(np.percentile([r["seconds"] for r in ok], 95)) if ok else
+        float("nan"),
+        "median_shortcut_seconds": med("shortcut_seconds"),
+        "median_length_before": med("length_before"),
+        "median_length_after": med("length_after"),
+        "median_collision_checks": med("collision_checks"),
+        "failures": sorted({r["reason"] for r in runs if not r["ok"]}),
+    }
+
+
+def run_birrt_bench(tasks: Sequence[Path], runs: int, seed: int,
+                    planners: Sequence[str] | None = None,
+                    progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run every planner ``runs`` times on each problem of each task."""
+    planners = list(planners or available_planners())
+    unknown = [p for p in planners if p not in PLANNERS]
+    if unknown:
+        raise ToolUseError(f"unknown planner {unknown[0]!r}; valid: {', '.join(PLANNERS)}")
+    rows: list[dict[str, Any]] = []
+    for t_index, task_file in enumerate(tasks):
+        loaded = load_task(task_file)
+        with World(loaded) as world:
+            problems = build_problems(loaded, world, np.random.default_rng([seed, t_index]))
+            for p_index, problem in enumerate(problems):
+                for planner in planners:
+                    results = []
+                    for r in range(runs):
+                        rng = np.random.default_rng([seed, t_index, p_index, r])
+                        results.append(PLANNERS[planner](world, loaded, problem, rng))
+                        if progress:
+                            progress(f"{problem.name} {planner}")
+                    rows.append(_summary(problem.name, planner, results))
+    ratios = {}
+    for row in rows:
+        if row["planner"] == "pybullet-planning":
+            ours = next(r for r in rows if r["name"] == row["name"] and r["planner"] == "tooluse")
+            ratios[row["name"]] = row["median_seconds"] / ours["median_seconds"]
+    return {"runs": runs, "seed": seed, "planners": planners, "problems": rows,
+            "ratio_pybullet_planning_over_tooluse": ratios}

@@ -1,0 +1,81 @@
+"""Samplers of the decision variables G (grasp) and T (tool start pose) of a task.
+
+Frames: ``T_tool_ee`` is the pose of the end-effector (contact) frame in the tool frame, so the
+hand that holds the tool at ``T_world_tool`` is at ``T_world_tool @ T_tool_ee``; its inverse
+``T_ee_tool`` is what :meth:`World.attach_tool` takes. ``T_world_tool`` at the start of the
+action is the tool start pose T of thesis §3.2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tooluse.geometry.se3 import invert
+from tooluse.geometry.tsr import TsrChain, TsrUnion
+from tooluse.spec.resolve import LoadedTask
+
+__all__ = [
+    "Grasp",
+    "fixture_frame",
+    "grasp_set",
+    "sample_grasp",
+    "sample_tool_start",
+    "tool_start_set",
+    "tool_start_world",
+]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """A grasp G: the family it came from and the hand's pose relative to the tool."""
+
+    family: str
+    T_tool_ee: Array  # (4, 4)
+
+    @property
+    def T_ee_tool(self) -> Array:
+        return invert(self.T_tool_ee)
+
+
+def grasp_set(loaded: LoadedTask) -> TsrUnion:
+    """The task's grasp set as a union of TSR chains from the handle frame to the hand."""
+    chains = [TsrChain(tuple(t.to_geometry() for t in g.chain)) for g in loaded.task.grasp_set]
+    return TsrUnion(chains, names=[g.name for g in loaded.task.grasp_set])
+
+
+def sample_grasp(loaded: LoadedTask, rng: np.random.Generator) -> Grasp:
+    """A grasp drawn from the grasp set (a family chosen uniformly, then a pose in it)."""
+    union = grasp_set(loaded)
+    index, T_handle_ee = union.sample(rng)
+    return Grasp(union.names[index], loaded.tool.handle.pose.matrix() @ T_handle_ee)
+
+
+def tool_start_set(loaded: LoadedTask) -> TsrChain:
+    """The TSR chain of the action frame's start pose, relative to its reference frame."""
+    return TsrChain(tuple(t.to_geometry() for t in loaded.task.tool_start.chain))
+
+
+def fixture_frame(loaded: LoadedTask, ref: str) -> Array:
+    """World pose of ``<fixture>`` or ``<fixture>.<frame>`` (4x4)."""
+    name, _, frame = ref.partition(".")
+    fixture = next(f for f in loaded.scene.fixtures if f.name == name)
+    T = fixture.pose.matrix()
+    return T @ fixture.frames[frame].matrix() if frame else T
+
+
+def tool_start_world(loaded: LoadedTask, T_ref_action: Array) -> Array:
+    """``T_world_tool`` for an action-frame pose ``T_ref_action`` drawn from the tool start set."""
+    ts = loaded.task.tool_start
+    T_tool_action = loaded.tool.action_frames[ts.action_frame].pose.matrix()
+    return fixture_frame(loaded, ts.relative_to) @ T_ref_action @ invert(T_tool_action)
+
+
+def sample_tool_start(loaded: LoadedTask, rng: np.random.Generator) -> Array:
+    """A tool start pose T as ``T_world_tool`` (4x4)."""
+    return tool_start_world(loaded, tool_start_set(loaded).sample(rng))
+

@@ -1,0 +1,187 @@
+"""Bidirectional RRT with goal sampling and shortcutting (thesis appendix, Algorithms 1-3).
+
+``birrt`` grows one tree from the start and one from the goal set. The goal tree's roots are
+the given goal configurations and, with probability ``goal_sample_probability`` (P_sample = 0.1)
+per iteration or whenever it is empty, a new configuration from ``goal_sampler`` (IK solutions of
+goal poses, for example). Extend (Algorithm 2) steps by at most ``step`` toward its target,
+clamping to the joint limits and checking each new edge at the space's resolution. When the
+trees meet, the path is extracted and shortened (Algorithm 3) within its own time budget.
+A straight start-goal connection is tried first. Timeouts and failures are values.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from tooluse.planners.space import Space, path_length
+
+__all__ = ["PlanResult", "birrt", "shortcut"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The outcome of a motion-planning query (times in s, lengths in the space's metric)."""
+
+    ok: bool
+    reason: str
+    path: Array | None  # (m, n), start first, after shortcutting
+    raw_path: Array | None  # (k, n) as extracted from the trees
+    plan_seconds: float
+    shortcut_seconds: float
+    length_before: float
+    length_after: float
+    iterations: int
+    nodes: int
+    collision_checks: int
+
+
+class _Tree:
+    """Nodes in a growing array with parent indices; roots have parent -1."""
+
+    def __init__(self, n: int) -> None:
+        self.nodes = np.empty((64, n))
+        self.parent: list[int] = []
+
+    def __len__(self) -> int:
+        return len(self.parent)
+
+    def add(self, q: Array, parent: int) -> int:
+        k = len(self.parent)
+        if k == len(self.nodes):
+            self.nodes = np.vstack([self.nodes, np.empty_like(self.nodes)])
+        self.nodes[k] = q
+        self.parent.append(parent)
+        return k
+
+    def nearest(self, space: Space, q: Array) -> int:
+        return int(np.argmin(space.distances(self.nodes[: len(self)], q)))
+
+    def branch(self, k: int) -> list[Array]:
+        """Configurations from node k up to its root."""
+        out = []
+        while k >= 0:
+            out.append(self.nodes[k].copy())
+            k = self.parent[k]
+        return out
+
+
+def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) -> int:
+    """Algorithm 2: grow ``tree`` from node ``near`` toward ``target``; the last node reached."""
+    q = tree.nodes[near].copy()
+    k = near
+    while True:
+        gap = space.distance(q, target)
+        if gap < 1e-12:
+            return k
+        direction = (target - q) / gap
+        q_new = space.clamp(q + min(step, gap) * direction)
+        if np.max(np.abs(q_new - q)) < 1e-12 or space.distance(q_new, target) > gap:
+            return k  # clamping stalls or turns away from the target
+        if space.collides(q_new) or not space.edge_free(q, q_new, check_end=False):
+            return k
+        k = tree.add(q_new, k)
+        q = q_new
+
+
+def shortcut(path: Array, space: Space, rng: np.random.Generator, budget_s: float,
+             patience: int = 100) -> Array:
+    """Algorithm 3: replace random sub-paths by straight segments while that shortens the path,
+    until ``budget_s`` seconds pass or ``patience`` attempts in a row fail."""
+    path = np.asarray(path, dtype=float)
+    deadline = time.perf_counter() + budget_s
+    misses = 0
+    while time.perf_counter() < deadline and len(path) > 2 and misses < patience:
+        i, j = sorted(rng.choice(len(path), size=2, replace=False))
+        if j - i < 2:
+            misses += 1
+            continue
+        old = path_length(path[i: j + 1], space.distance)
+        if space.distance(path[i], path[j]) < old - 1e-12 and space.edge_free(path[i], path[j]):
+            path = np.vstack([path[: i + 1], path[j:]])
+            misses = 0
+        else:
+            misses += 1
+    return path
+
+
+def birrt(
+    start: ArrayLike,
+    space: Space,
+    rng: np.random.Generator,
+    *,
+    goals: Sequence[ArrayLike] = (),
+    goal_sampler: Callable[[np.random.Generator], Array | None] | None = None,
+    step: float = 0.05,
+    timeout_s: float = 10.0,
+    shortcut_s: float = 1.0,
+    goal_sample_probability: float = 0.1,
+) -> PlanResult:
+    """Plan a collision-free path from ``start`` to any goal configuration (Algorithm 1).
+
+    ``goals`` are goal configurations; ``goal_sampler(rng)`` returns another one (or None) and
+    is how goal poses enter: it samples their IK solutions. ``step`` is Extend's joint-space
+    step (rad); ``timeout_s`` bounds the planning, ``shortcut_s`` the shortcutting.
+    """
+    t0 = time.perf_counter()
+    checks0 = space.checks
+    q_start = np.asarray(start, dtype=float)
+
+    def done(ok: bool, reason: str, raw: Array | None, iterations: int, nodes: int) -> PlanResult:
+        t_plan = time.perf_counter() - t0
+        path, t_short = raw, 0.0
+        if raw is not None:
+            t1 = time.perf_counter()
+            path = shortcut(raw, space, rng, shortcut_s)
+            t_short = time.perf_counter() - t1
+        length = path_length(raw, space.distance) if raw is not None else float("nan")
+        return PlanResult(ok, reason, path, raw, t_plan, t_short, length,
+                          path_length(path, space.distance) if path is not None else float("nan"),
+                          iterations, nodes, space.checks - checks0)
+
+    if space.collides(q_start):
+        return done(False, "start configuration is in collision", None, 0, 0)
+    start_tree, goal_tree = _Tree(space.n), _Tree(space.n)
+    start_tree.add(q_start, -1)
+    for g in goals:
+        g = np.asarray(g, dtype=float)
+        if space.collides(g):
+            continue
+        if space.edge_free(q_start, g):  # the straight line first
+            return done(True, "", np.vstack([q_start, g]), 0, 2)
+        goal_tree.add(g, -1)
+    if len(goal_tree) == 0 and goal_sampler is None:
+        return done(False, "every goal configuration is in collision", None, 0, 1)
+
+    trees = [start_tree, goal_tree]  # trees[0] is the one extended toward the sample
+    iterations = 0
+    while time.perf_counter() - t0 < timeout_s:
+        iterations += 1
+        if goal_sampler is not None and (len(goal_tree) == 0
+                                         or rng.random() < goal_sample_probability):
+            g = goal_sampler(rng)
+            if g is not None and not space.collides(np.asarray(g, dtype=float)):
+                goal_tree.add(np.asarray(g, dtype=float), -1)
+            continue
+        a, b = trees
+        q_rand = space.sample(rng)
+        reach_a = _extend(space, a, a.nearest(space, q_rand), q_rand, step)
+        q_a = a.nodes[reach_a]
+        reach_b = _extend(space, b, b.nearest(space, q_a), q_a, step)
+        if space.distance(b.nodes[reach_b], q_a) < 1e-9:
+            branch_a, branch_b = a.branch(reach_a), b.branch(reach_b)
+            if a is start_tree:
+                raw = np.array(branch_a[::-1] + branch_b[1:])
+            else:
+                raw = np.array(branch_b[::-1] + branch_a[1:])
+            return done(True, "", raw, iterations, len(start_tree) + len(goal_tree))
+        trees = [b, a]  # swap
+    reason = (f"timeout after {timeout_s:g} s: {iterations} iterations, trees of "
+              f"{len(start_tree)} (start) and {len(goal_tree)} (goal) nodes")
+    return done(False, reason, None, iterations, len(start_tree) + len(goal_tree))
