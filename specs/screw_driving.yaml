@@ -1,7 +1,9 @@
-# screw_driving (thesis §3.1, Fig. 3.5): turn a slotted screw half a turn with a downward push.
+# screw_driving (thesis §3.1, Fig. 3.5): turn a slotted screw a quarter turn with a downward
+# push: one wrist stroke, as a person drives a screw (a half turn would need the hand to swing
+# the tool 180 degrees about an axis across the Panda's flange: out of reach of its wrist).
 kind: task
 name: screw_driving
-description: Drive an M3 slotted screw half a turn into the screw block, pushing down to keep the blade in the slot.
+description: Drive an M3 slotted screw a quarter turn into the screw block, pushing down to keep the blade in the slot.
 robot: panda
 tool: screwdriver
 scene: screw_bench
@@ -51,12 +53,12 @@ tool_start:
   chain:
     - Bw: [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [-3.141592654, 3.141592654]]
 tool_path:
-  # Half a turn clockwise seen from above (-pi about the tip's z, which points up out of the
-  # screw), advancing along the thread (M3 pitch 0.5 mm per turn): 0.25 mm down.
+  # A quarter turn clockwise seen from above (-pi/2 about the tip's z, which points up out of
+  # the screw), advancing along the thread (M3 pitch 0.5 mm per turn): 0.125 mm down.
   type: screw
   axis: [0.0, 0.0, 1.0]
   point: [0.0, 0.0, 0.0]
-  angle_rad: -3.141592654
+  angle_rad: -1.570796327
   pitch_m: 0.0005
   steps: 10
 wrench:

@@ -317,5 +317,52 @@ def bench_birrt(
         out.print(f"wrote {output}")
 
 
+@bench_app.command("follow")
+@user_errors
+def bench_follow(
+    task: Annotated[list[Path] | None, typer.Option(help="task file (repeat for several); "
+                                                    "default: the four built-in tasks")] = None,
+    runs: Annotated[int, typer.Option(min=1, help="runs per task")] = 10,
+    seed: Annotated[int, typer.Option(help="master seed")] = 0,
+    output: Annotated[Path | None, typer.Option("--out", help="also write the results (with "
+                                                "provenance) to this JSON file")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Force-aware layered-graph path following of each task's tool path (one feasible grasp
+    and tool pose per task, the default wrench level): success, median time, Fréchet error,
+    IK solutions kept per layer after the torque and collision filters.
+
+    Example: tooluse bench follow --runs 20 --out results/bench_follow.json
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from tooluse.bench.follow import run_follow_bench
+    from tooluse.bench.provenance import provenance
+
+    tasks = task or BUILTIN_TASKS
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  console=err, transient=True) as bar:
+        tid = bar.add_task("path following", total=len(tasks) * runs)
+        report = run_follow_bench(tasks, runs, seed, progress=lambda d: bar.update(
+            tid, advance=1, description=d))
+    report = {"benchmark": "follow", "tasks": [str(t) for t in tasks], **report,
+              "provenance": provenance(seed)}
+    if output is not None:
+        _write_text(output, json.dumps(report, indent=2) + "\n")
+    if as_json:
+        print(json.dumps(report))
+        return
+    table = Table("task", "ok", "median time", "median Fréchet", "max Fréchet", "kept/layer",
+                  title=f"Path following, {runs} runs per task")
+    for r in report["problems"]:
+        table.add_row(r["name"], f"{r['success_rate']:.0%}", f"{r['median_seconds']:.3f} s",
+                      f"{r['median_frechet_m'] * 1000:.2f} mm",
+                      f"{r['max_frechet_m'] * 1000:.2f} mm",
+                      f"{min(r['mean_kept_per_layer']):.1f}-{max(r['mean_kept_per_layer']):.1f}")
+    out.print(table)
+    if output is not None:
+        out.print(f"wrote {output}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()
