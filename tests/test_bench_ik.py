@@ -42,3 +42,27 @@ def test_bench_ik_rejects_an_unknown_solver_with_the_valid_names() -> None:
     assert result.exit_code == 2
     assert "unknown IK solver 'magic'" in result.output and "analytic" in result.output
     assert "Traceback" not in result.output
+
+
+def test_bench_birrt_and_follow_report_their_problems_as_json() -> None:
+    runner = CliRunner()
+    birrt = runner.invoke(app, ["bench", "birrt", "--task", str(SPECS / "wrench_turning.yaml"),
+                                "--runs", "2", "--planners", "tooluse", "--json"])
+    assert birrt.exit_code == 0, birrt.output
+    report = json.loads(birrt.stdout)
+    names = [p["name"] for p in report["problems"]]
+    assert names == ["wrench_turning/transit", "wrench_turning/transfer",
+                     "wrench_turning/return"]
+    for p in report["problems"]:
+        assert p["planner"] == "tooluse" and p["runs"] == 2
+        assert p["success_rate"] == 1.0 and p["median_seconds"] > 0
+        assert p["median_length_after"] <= p["median_length_before"] + 1e-9
+    follow = runner.invoke(app, ["bench", "follow", "--task", str(SPECS / "knife_cutting.yaml"),
+                                 "--runs", "2", "--json"])
+    assert follow.exit_code == 0, follow.output
+    [row] = json.loads(follow.stdout)["problems"]
+    assert row["name"] == "knife_cutting" and row["runs"] == 2
+    assert row["success_rate"] == 1.0 and row["max_frechet_m"] <= row["tolerance_m"]
+    assert len(row["mean_kept_per_layer"]) == row["waypoints"]
+    bad = runner.invoke(app, ["bench", "birrt", "--runs", "1", "--planners", "prm"])
+    assert bad.exit_code == 2 and "unknown planner 'prm'" in bad.output
