@@ -106,3 +106,17 @@ def test_roll_has_no_slip_at_the_contact_and_keeps_the_centre_height() -> None:
     c_end = poses[-1][:3, :3] @ center + poses[-1][:3, 3]
     assert np.isclose(c_end[2], center[2])  # the centre stays at height rho above the plane
     assert np.isclose(abs(c_end[0] - center[0]), 0.8 * rho)  # and travels rho * |theta|
+
+
+def test_rotation_log_inverts_axis_angle_including_near_a_half_turn() -> None:
+    from tooluse.geometry.se3 import rotation_log
+
+    for angle in (0.0, 1e-9, 0.3, 2.0, np.pi - 1e-7, np.pi):
+        for _ in range(5):
+            axis = RNG.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            w = rotation_log(axis_angle_to_matrix(axis, angle))
+            np.testing.assert_allclose(axis_angle_to_matrix(w, np.linalg.norm(w))
+                                       if np.linalg.norm(w) > 0 else np.eye(3),
+                                       axis_angle_to_matrix(axis, angle), atol=1e-6)
+            assert np.linalg.norm(w) == pytest.approx(angle, abs=1e-6)

@@ -28,6 +28,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from tooluse.geometry.se3 import rotation_log
+
 __all__ = [
     "discrete_frechet",
     "frechet_from_matrix",
@@ -168,24 +170,6 @@ def pose_distance_matrix(
     return out
 
 
-def _log_so3(R: np.ndarray) -> Array:
-    """Rotation vector (3,) (axis times angle in [0, pi], rad) of one 3x3 rotation."""
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    s = 0.5 * float(np.linalg.norm(v))
-    c = 0.5 * (float(np.trace(R)) - 1.0)
-    theta = math.atan2(s, c)
-    if s > 1e-6 or c > 0.0:
-        factor = 0.5 if s < 1e-12 else 0.5 * theta / s
-        return factor * v
-    # near pi the skew part vanishes: the axis from the symmetric part, R + I ~ 2 a a^T
-    M = 0.5 * (R + R.T + np.eye(3))
-    i = int(np.argmax(np.diag(M)))
-    axis = M[:, i] / math.sqrt(max(float(M[i, i]), 1e-300))
-    if float(axis @ v) < 0.0:
-        axis = -axis
-    return theta * axis / float(np.linalg.norm(axis))
-
-
 def _exp_so3(w: np.ndarray) -> Array:
     """Rotations (k, 3, 3) of rotation vectors (k, 3) (Rodrigues, vectorised)."""
     theta = np.linalg.norm(w, axis=-1)
@@ -216,7 +200,7 @@ def interpolate_poses(T0: ArrayLike, T1: ArrayLike, s: ArrayLike) -> Array:
     if s.ndim != 1:
         raise ValueError(f"interpolate_poses: expected s of shape (k,), got {s.shape}")
     R0 = T0[:3, :3]
-    w = _log_so3(R0.T @ T1[:3, :3])
+    w = rotation_log(R0.T @ T1[:3, :3])
     out = np.zeros((len(s), 4, 4))
     out[:, :3, :3] = R0[None] @ _exp_so3(s[:, None] * w[None])
     out[:, :3, 3] = (1.0 - s)[:, None] * T0[:3, 3][None] + s[:, None] * T1[:3, 3][None]

@@ -12,6 +12,8 @@ Conventions (used throughout tooluse):
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -23,6 +25,7 @@ __all__ = [
     "matrix_to_quat_xyzw",
     "matrix_to_rpy",
     "quat_xyzw_to_matrix",
+    "rotation_log",
     "rpy_to_matrix",
     "skew",
 ]
@@ -136,3 +139,24 @@ def adjoint(T_a_b: ArrayLike) -> Array:
     Ad[:3, 3:] = skew(p) @ R
     Ad[3:, 3:] = R
     return Ad
+
+
+def rotation_log(R: ArrayLike) -> Array:
+    """Rotation vector (3,) (unit axis times angle in [0, pi], rad) of a 3x3 rotation; exact
+    near the identity and near a half turn."""
+    R = np.asarray(R, dtype=float)
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    s = 0.5 * float(np.linalg.norm(v))
+    c = 0.5 * (float(np.trace(R)) - 1.0)
+    theta = math.atan2(s, c)
+    if s > 1e-6 or c > 0.0:
+        # theta / sin(theta) -> 1 as theta -> 0
+        factor = 0.5 if s < 1e-12 else 0.5 * theta / s
+        return factor * v
+    # near pi: the axis from the symmetric part, R + I ~ 2 a a^T
+    M = 0.5 * (R + np.eye(3))
+    i = int(np.argmax(np.diag(M)))
+    axis = M[:, i] / math.sqrt(max(M[i, i], 1e-300))
+    if float(axis @ v) < 0.0:
+        axis = -axis
+    return theta * axis / float(np.linalg.norm(axis))

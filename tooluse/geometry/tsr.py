@@ -65,7 +65,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tooluse.geometry.se3 import invert, matrix_to_rpy
+from tooluse.geometry.se3 import invert, matrix_to_rpy, rotation_log
 
 __all__ = [
     "Tsr",
@@ -163,25 +163,6 @@ def rotation_angle(R: ArrayLike) -> float:
     R = np.asarray(R, dtype=float)
     v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     return float(math.atan2(0.5 * float(np.linalg.norm(v)), 0.5 * (float(np.trace(R)) - 1.0)))
-
-
-def _rotation_log(R: Array) -> Array:
-    """Rotation vector (3,) (axis times angle, rad) of a 3x3 rotation."""
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    s = 0.5 * float(np.linalg.norm(v))
-    c = 0.5 * (float(np.trace(R)) - 1.0)
-    theta = math.atan2(s, c)
-    if s > 1e-6 or c > 0.0:
-        # theta / sin(theta) -> 1 as theta -> 0
-        factor = 0.5 if s < 1e-12 else 0.5 * theta / s
-        return factor * v
-    # near pi: the axis from the symmetric part, R + I ~ 2 a a^T
-    M = 0.5 * (R + np.eye(3))
-    i = int(np.argmax(np.diag(M)))
-    axis = M[:, i] / math.sqrt(max(M[i, i], 1e-300))
-    if float(axis @ v) < 0.0:
-        axis = -axis
-    return theta * axis / float(np.linalg.norm(axis))
 
 
 def pose_residual(T_a: ArrayLike, T_b: ArrayLike) -> tuple[float, float]:
@@ -601,7 +582,7 @@ class TsrChain:
             M = self._prefix(d) @ last.T0_w @ displacement_pose(d[-1])
             r = np.empty(6)
             r[:3] = wp_s * (M[:3, 3] - target[:3, 3])
-            r[3:] = wr_s * _rotation_log(M[:3, :3].T @ target[:3, :3])
+            r[3:] = wr_s * rotation_log(M[:3, :3].T @ target[:3, :3])
             return r
 
         x_lo, x_hi = lo[free], hi[free]

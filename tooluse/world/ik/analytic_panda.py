@@ -56,6 +56,7 @@ from tooluse.world.ik.base import (
     ORIENTATION_TOL_RAD,
     POSITION_TOL_M,
     IKResult,
+    check_query,
     order_and_select,
     pose_errors,
 )
@@ -372,15 +373,9 @@ class AnalyticPandaIK:
         """Solutions (k, 7) for the end-effector world pose ``T_target`` (4x4); see the module
         doc. ``seed`` (7,) rad puts its q7 on the grid and orders the solutions; without a
         seed the grid offset and the order are drawn from ``rng``."""
-        T = np.asarray(T_target, dtype=float)
-        if T.shape != (4, 4) or not math.isfinite(float(T.sum())):
-            return IKResult(np.empty((0, 7)), f"T_target: expected a finite 4x4 pose, got "
-                                              f"shape {T.shape}", 0)
-        if seed is not None:
-            seed = np.asarray(seed, dtype=float)
-            if seed.shape != (7,):
-                return IKResult(np.empty((0, 7)), f"seed: expected shape (7,), got "
-                                                  f"{seed.shape}", 0)
+        T, seed, bad = check_query(T_target, seed, 7)
+        if bad is not None:
+            return bad
         T_S7 = self._inv_shoulder @ T @ self._inv_tail
         # |W| lies in |O7| -+ a7 for every q7: beyond the elbow triangle's range, no grid helps
         x, y, z = T_S7[:3, 3].tolist()

@@ -87,6 +87,23 @@ class IKSolver(Protocol):
         ...
 
 
+def check_query(T_target: ArrayLike, seed: ArrayLike | None,
+                n: int) -> tuple[Array, Array | None, IKResult | None]:
+    """``(T, seed)`` as float arrays, or a failed :class:`IKResult` saying what is wrong with
+    the query (a non-finite or non-4x4 target, a seed of the wrong shape)."""
+    T = np.asarray(T_target, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        return T, None, IKResult(np.empty((0, n)), f"T_target: expected a finite 4x4 pose, got "
+                                 f"shape {T.shape}", 0)
+    if seed is None:
+        return T, None, None
+    q = np.asarray(seed, dtype=float)
+    if q.shape != (n,):
+        return T, None, IKResult(np.empty((0, n)), f"seed: expected shape ({n},), got "
+                                 f"{q.shape}", 0)
+    return T, q, None
+
+
 def pose_errors(T_a: ArrayLike, T_b: ArrayLike) -> tuple[Array, Array]:
     """Position error (m) and geodesic orientation error (rad) between poses, batched.
 

@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from tooluse.errors import ToolUseError
 from tooluse.world.ik.base import (
     IKResult,
+    check_query,
     order_and_select,
     pose_errors,
     random_configurations,
@@ -205,15 +206,9 @@ class DLSIK:
               seed: np.ndarray | None = None, max_solutions: int = 1) -> IKResult:
         """Solutions (k, n) for the link's world pose ``T_target`` (4x4); see the module doc."""
         n = self.model.n
-        T = np.asarray(T_target, dtype=float)
-        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-            return IKResult(np.empty((0, n)), f"T_target: expected a finite 4x4 pose, got shape "
-                                              f"{T.shape}", 0)
-        if seed is not None:
-            seed = np.asarray(seed, dtype=float)
-            if seed.shape != (n,):
-                return IKResult(np.empty((0, n)), f"seed: expected shape ({n},), got "
-                                                  f"{seed.shape}", 0)
+        T, seed, bad = check_query(T_target, seed, n)
+        if bad is not None:
+            return bad
         found: list[Array] = []
         evaluations = 0
         best_err = np.inf

@@ -24,6 +24,7 @@ from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import matrix_to_quat_xyzw
 from tooluse.world.ik.base import (
     IKResult,
+    check_query,
     order_and_select,
     random_configurations,
     within_tolerance,
@@ -110,15 +111,9 @@ class PyBulletIK:
         module doc. ``seed`` (7,) rad is the first start; the world's configuration is left as
         it was."""
         n = self.model.n
-        T = np.asarray(T_target, dtype=float)
-        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-            return IKResult(np.empty((0, n)), f"T_target: expected a finite 4x4 pose, got shape "
-                                              f"{T.shape}", 0)
-        if seed is not None:
-            seed = np.asarray(seed, dtype=float)
-            if seed.shape != (n,):
-                return IKResult(np.empty((0, n)), f"seed: expected shape ({n},), got "
-                                                  f"{seed.shape}", 0)
+        T, seed, bad = check_query(T_target, seed, n)
+        if bad is not None:
+            return bad
         pos = T[:3, 3].tolist()
         orn = matrix_to_quat_xyzw(T[:3, :3]).tolist()
         lower, upper = self._lower.tolist(), self._upper.tolist()
