@@ -193,6 +193,65 @@ def tools_build(
     out.print(table)
 
 
+@app.command()
+@user_errors
+def plan(
+    spec: Annotated[Path, typer.Argument(help="task spec file")],
+    seed: Annotated[int, typer.Option(help="seed: the same seed gives the same plan")] = 0,
+    engine: Annotated[str, typer.Option(help="engine name (see --help of tooluse plan: "
+                                        "rejection, adaptive, or an entry point)")] = "adaptive",
+    level: Annotated[str | None, typer.Option(help="wrench level (default: the task's)")] = None,
+    time_budget: Annotated[float | None, typer.Option(help="seconds (default: the task's "
+                                                      "planner.time_budget_s)")] = None,
+    max_samples: Annotated[int | None, typer.Option(help="(G, T) samples (default: the "
+                                                    "task's planner.max_samples)")] = None,
+    output: Annotated[Path, typer.Option("--out", help="where to write the plan")] = Path(
+        "plan.json"),
+    as_json: JsonOption = False,
+) -> None:
+    """Plan a task: grasp G, tool pose T, and the paths xi_g, xi_m, xi_a, xi_p, checked against
+    C0-C3, then re-checked independently; writes plan.json. Exit code 0 when solved, 1 when no
+    plan was found within the budget, 2 for bad input.
+
+    Example: tooluse plan specs/hammer_pulling.yaml --seed 3 --engine adaptive --out plan.json
+    """
+    from tooluse.engine.solve import solve_task
+
+    outcome = solve_task(spec, seed=seed, engine=engine, level=level,
+                         time_budget_s=time_budget, max_samples=max_samples)
+    _write_text(output, json.dumps(outcome.record) + "\n")
+    summary = {**outcome.summary, "plan_file": str(output)}
+    if as_json:
+        print(json.dumps(summary))
+    else:
+        _print_plan(summary)
+    if outcome.plan.status != "solved" or outcome.problems:
+        raise typer.Exit(1)
+
+
+def _print_plan(s: dict[str, Any]) -> None:
+    if s["status"] != "solved":
+        err.print(f"[red]✗ no plan[/] ({s['engine']}, {s['wall_seconds']:.2f} s): "
+                  f"{s['reason']}", highlight=False)
+        return
+    g, t = s["grasp"], s["tool_start"]
+    out.print(f"[green]✓ solved[/] by {s['engine']} in {s['wall_seconds']:.2f} s; "
+              f"plan in {s['plan_file']}")
+    out.print(f"grasp {g['family']} at {g['offset_along_handle_m'] * 1000:+.1f} mm along the "
+              f"handle; stability margin {s['stability_margin']:.2f}")
+    out.print("tool start T: xyz " + " ".join(f"{x:.3f}" for x in t["xyz"]) + " m, rpy "
+              + " ".join(f"{x:.2f}" for x in t["rpy"]) + " rad")
+    table = Table("path", "waypoints", "length (rad)", "planning (s)")
+    for name, p in s["paths"].items():
+        table.add_row(name, str(p["waypoints"]), f"{p['length_rad']:.2f}", f"{p['seconds']:.3f}")
+    out.print(table)
+    out.print(f"xi_a Fréchet error {s['frechet_m'] * 1000:.2f} mm; peak torque / limit per "
+              "joint: " + " ".join(f"{r:.2f}" for r in s["peak_torque_ratio"]))
+    out.print("counts: " + ", ".join(f"{k} {v}" for k, v in s["counts"].items()))
+    if s["recheck_problems"]:
+        err.print("[red]re-check found problems:[/] " + "; ".join(s["recheck_problems"]))
+
+
 DEFAULT_TASK = Path("specs/hammer_pulling.yaml")
 
 

@@ -3,8 +3,10 @@ kind: scene
 name: knife_bench
 description: >
   The knife stands blade down in its holder; the cutting block clamps a 100 x 50 x 20 mm sheet
-  (Play-Doh slab or balsa) whose top is 28 mm above the table; the cut runs across the sheet's
-  50 mm width.
+  (Play-Doh slab or balsa) and stands on a 120 mm pedestal, so the sheet's top is 148 mm above
+  the table; the cut runs across the sheet's 50 mm width. The pedestal is needed: the grasps
+  that hold the knife against the cutting moment have the pads above and below the handle,
+  and the Panda hand, about 200 mm across its finger axis, would hit the table at a lower cut.
 fixtures:
   - name: table
     # Table top 0.5 mm below the robot base plane (z = 0) so the base does not touch it.
@@ -13,14 +15,17 @@ fixtures:
   - name: holder
     pose: {xyz: [0.40, -0.35, 0.0]}
     shape: {type: mesh, mesh: ../../tools_stl/holder_knife.stl, scale: 0.001}
+  - name: pedestal
+    pose: {xyz: [0.50, 0.20, 0.06]}
+    shape: {type: box, size_m: [0.12, 0.07, 0.12]}
   - name: cutting_block
-    pose: {xyz: [0.50, 0.20, 0.0]}
+    pose: {xyz: [0.50, 0.20, 0.12]}
     shape: {type: mesh, mesh: ../../tools_stl/cutting_block.stl, scale: 0.001}
     frames:
       # Start of the cut on the sheet's top surface: x along the cut (block +y), z up.
       cut_start: {xyz: [0.0, -0.025, 0.028], rpy: [0.0, 0.0, 1.570796327]}
   - name: sheet
-    pose: {xyz: [0.50, 0.20, 0.018]}
+    pose: {xyz: [0.50, 0.20, 0.138]}
     shape: {type: mesh, mesh: ../../tools_stl/sheet.stl, scale: 0.001}
 tool_rest:
   fixture: holder

@@ -109,6 +109,7 @@ class World:
             loaded.urdf, robot.arm_joints, base_pose=T_base,
             fixed_positions=dict(zip(robot.gripper.finger_joints, self.finger_positions,
                                      strict=True)))
+        self._models = {tuple(round(v, 9) for v in self.finger_positions): self.kinematics}
         self.ee_link = robot.end_effector_link
         inertial = loaded.urdf.inertials.get(self.ee_link) if loaded.urdf.inertials else None
         self._ee_com_inv = invert(make_pose(inertial.com_xyz, rpy_to_matrix(inertial.com_rpy))) \
@@ -210,14 +211,26 @@ class World:
 
     def set_finger_opening(self, opening_m: float) -> None:
         """Set the distance between the pads (m); the kinematic model follows."""
-        self.finger_positions = self._finger_values(opening_m)
+        values = self._finger_values(opening_m)
+        if values == self.finger_positions:
+            return
+        self.finger_positions = values
         self._set_fingers()
-        robot = self.loaded.robot
-        self.kinematics = KinematicModel(
-            self.loaded.urdf, robot.arm_joints, base_pose=robot.base_pose.matrix(),
-            fixed_positions=dict(zip(robot.gripper.finger_joints, self.finger_positions,
-                                     strict=True)))
+        key = tuple(round(v, 9) for v in values)
+        if key not in self._models:
+            robot = self.loaded.robot
+            self._models[key] = KinematicModel(
+                self.loaded.urdf, robot.arm_joints, base_pose=robot.base_pose.matrix(),
+                fixed_positions=dict(zip(robot.gripper.finger_joints, values, strict=True)))
+        self.kinematics = self._models[key]
         self.set_configuration(self.q)
+
+    def grip_width(self, T_ee_tool: ArrayLike) -> float:
+        """Width of the handle between the pads for grasp ``T_ee_tool`` (m): the handle box's
+        extent along the pad normal (the end-effector y axis)."""
+        T_handle_ee = invert(self.loaded.tool.handle.pose.matrix()) @ invert(
+            np.asarray(T_ee_tool, dtype=float))
+        return float(np.abs(T_handle_ee[:3, 1]) @ np.asarray(self.loaded.tool.handle.size_m))
 
     def _put_tool(self, T_world_tool: Array) -> None:
         self.client.resetBasePositionAndOrientation(
@@ -225,14 +238,18 @@ class World:
             matrix_to_quat_xyzw(T_world_tool[:3, :3]).tolist())
 
     def place_tool(self, T_world_tool: ArrayLike) -> None:
-        """Release the tool (if held) and put it at ``T_world_tool`` (4x4)."""
+        """Release the tool (if held), open the hand, put the tool at ``T_world_tool`` (4x4)."""
         self.T_ee_tool = None
+        self.set_finger_opening(self.loaded.robot.gripper.max_opening_m)
         self._put_tool(np.asarray(T_world_tool, dtype=float))
 
-    def attach_tool(self, T_ee_tool: ArrayLike) -> None:
+    def attach_tool(self, T_ee_tool: ArrayLike, close: bool = True) -> None:
         """Hold the tool at grasp ``T_ee_tool`` (pose of the tool frame in the end-effector
-        frame): from now on it follows the hand."""
-        self.T_ee_tool = np.asarray(T_ee_tool, dtype=float).copy()
+        frame): from now on it follows the hand. ``close`` closes the pads on the handle."""
+        T_ee_tool = np.asarray(T_ee_tool, dtype=float).copy()
+        if close:
+            self.set_finger_opening(self.grip_width(T_ee_tool))
+        self.T_ee_tool = T_ee_tool
         self._put_tool(self.fk(self.q) @ self.T_ee_tool)
 
     def tool_pose(self) -> Array:

@@ -1,0 +1,278 @@
+"""Engines that solve a compiled task, behind one protocol and a registry.
+
+Built-in engines:
+
+- ``rejection``: the thesis baseline (§6.5). Sample (G, T); check C0, C1, C2; plan xi_a; then
+  check C3 and plan the collision-free paths; on any failure resample both.
+- ``adaptive``: checks in the order of measured cost per rejection (cost / failure rate, the
+  fail-fast order that minimises E = cost + p E_rest), C2 in place of C1 (C2 passing implies
+  C1), C3 and the transit path kept per grasp, and, when a grasp passes but its tool pose fails
+  later, up to ``t_retries`` new tool poses for the same grasp before a new grasp.
+
+Other packages add engines through the ``tooluse.engines`` entry-point group: an entry point
+names a class (or factory) taking no arguments whose instances have ``name`` and
+``solve(problem, budget, rng) -> Plan``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+from importlib.metadata import entry_points
+from typing import Any, Protocol
+
+import numpy as np
+
+from tooluse.bench.follow import ActionProblem, follow_action
+from tooluse.constraints.feasibility import c1_kinematic, c2_force
+from tooluse.constraints.reachability import c3_reachable
+from tooluse.constraints.stability import c0_stable
+from tooluse.constraints.verdict import Verdict
+from tooluse.engine.connect import plan_path
+from tooluse.engine.problem import Budget, Plan, Problem
+from tooluse.engine.samplers import Grasp, sample_grasp, sample_tool_start
+from tooluse.errors import ToolUseError
+
+__all__ = ["ENTRY_POINT_GROUP", "AdaptiveEngine", "Engine", "RejectionEngine", "engines",
+           "make_engine"]
+
+ENTRY_POINT_GROUP = "tooluse.engines"
+
+
+class Engine(Protocol):
+    """Solves a :class:`Problem` within a :class:`Budget`, drawing randomness from ``rng``."""
+
+    name: str
+
+    def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan: ...
+
+
+def engines() -> dict[str, Callable[[], Engine]]:
+    """Every engine factory by name: the built-ins and the ``tooluse.engines`` entry points."""
+    found: dict[str, Callable[[], Engine]] = {"rejection": RejectionEngine,
+                                               "adaptive": AdaptiveEngine}
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name not in found:
+            found[ep.name] = ep.load()
+    return found
+
+
+def make_engine(name: str) -> Engine:
+    """The engine called ``name``; a ToolUseError listing the valid names otherwise."""
+    known = engines()
+    if name not in known:
+        raise ToolUseError(f"unknown engine {name!r}; valid: {', '.join(sorted(known))}")
+    return known[name]()
+
+
+class _Run:
+    """Shared bookkeeping of one solve: the plan under construction, the budget, failures."""
+
+    def __init__(self, name: str, problem: Problem, budget: Budget) -> None:
+        self.problem = problem
+        self.budget = budget
+        self.plan = Plan(status="failed", engine=name)
+        self.t0 = time.perf_counter()
+        self.failures: Counter[str] = Counter()
+
+    def time_left(self) -> bool:
+        return (time.perf_counter() - self.t0 < self.budget.seconds
+                and self.plan.counts.get("samples", 0) < self.budget.samples)
+
+    def verdict(self, v: Verdict, category: str) -> bool:
+        self.plan.spend(category, v.seconds)
+        self.plan.count(f"{v.constraint}_checks")
+        if not v.ok:
+            self.failures[v.constraint] += 1
+        return v.ok
+
+    def fail(self) -> Plan:
+        plan = self.plan
+        plan.spend("total", time.perf_counter() - self.t0)
+        worst, n = (self.failures.most_common(1)[0] if self.failures else ("budget", 0))
+        plan.failed_constraint = worst
+        tried = plan.counts.get("samples", 0)
+        summary = ", ".join(f"{k}: {v}" for k, v in self.failures.most_common())
+        plan.reason = (f"no plan within {self.budget.seconds:g} s / {self.budget.samples} "
+                       f"samples: {tried} (G, T) samples; failures {summary or 'none'}; "
+                       f"{worst} failed most ({n})")
+        return plan
+
+    def succeed(self, values: dict[str, Any], verdicts: list[Verdict]) -> Plan:
+        plan = self.plan
+        plan.status = "solved"
+        plan.values = values
+        plan.verdicts = [{"constraint": v.constraint, "ok": v.ok, "reason": v.reason,
+                          "detail": v.detail, "seconds": v.seconds} for v in verdicts]
+        plan.spend("total", time.perf_counter() - self.t0)
+        return plan
+
+
+def _action(run: _Run, grasp: Grasp, T_world_tool: np.ndarray,
+            rng: np.random.Generator) -> tuple[dict[str, Any] | None, str]:
+    """Plan xi_a for (G, T); the values it adds, or None and the failure key."""
+    p = run.problem
+    action = ActionProblem(p.loaded, grasp.T_ee_tool, T_world_tool, p.level)
+    t = time.perf_counter()
+    result = follow_action(p.world, action, rng)
+    p.world.place_tool(p.world.T_world_tool_rest)
+    dt = time.perf_counter() - t
+    run.plan.spend("xi_a", dt)
+    run.plan.count("xi_a_attempts")
+    if not result.ok:
+        run.failures["xi_a"] += 1
+        return None, "xi_a"
+    return {"action": action, "xi_a": result.path, "xi_a_seconds": dt,
+            "xi_a_frechet_m": result.frechet_m,
+            "xi_a_layers": [layer.kept for layer in result.layers]}, ""
+
+
+def _paths(run: _Run, values: dict[str, Any], rng: np.random.Generator,
+           transit_cache: dict[str, Any] | None = None) -> bool:
+    """Plan every transit/transfer node in dependency order into ``values``."""
+    p = run.problem
+    for node in p.paths():
+        if (transit_cache is not None and node.kind == "transit" and node.start == "start"
+                and node.end == "grasp" and transit_cache.get("transit_path") is not None):
+            values[node.name] = np.vstack([transit_cache["transit_path"],
+                                           transit_cache["approach_path"][1:]])
+            values[f"{node.name}_seconds"] = 0.0
+            continue
+        r = plan_path(p, node, values, rng)
+        run.plan.spend("paths", r.seconds)
+        run.plan.count("path_attempts")
+        if not r.ok:
+            run.failures[node.name] += 1
+            values["_why"] = r.reason
+            return False
+        values[node.name] = r.path
+        values[f"{node.name}_seconds"] = r.seconds
+    return True
+
+
+def _checks_for(problem: Problem) -> list[str]:
+    grasp = problem.node("grasp")
+    tool = problem.node("tool_pose")
+    names = [*(grasp.constraints if grasp else ()), *(tool.constraints if tool else ())]
+    return [c for c in ("C0", "C1", "C2") if c in names]
+
+
+def _check(name: str, problem: Problem, action: ActionProblem,
+           rng: np.random.Generator) -> Verdict:
+    w = problem.world
+    if name == "C0":
+        return c0_stable(problem.loaded, action)
+    if name == "C1":
+        return c1_kinematic(w, action, problem.ik, rng)
+    return c2_force(w, action, problem.ik, rng,
+                    include_gravity=problem.loaded.task.planner.include_arm_gravity)
+
+
+class RejectionEngine:
+    """The thesis's rejection sampling with backtracking (§6.5)."""
+
+    name = "rejection"
+
+    def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan:
+        run = _Run(self.name, problem, budget)
+        loaded = problem.loaded
+        checks = _checks_for(problem)
+        q_start = np.asarray(loaded.robot.start_configuration, dtype=float)
+        while run.time_left():
+            t = time.perf_counter()
+            grasp, T = sample_grasp(loaded, rng), sample_tool_start(loaded, rng)
+            run.plan.count("samples")
+            action = ActionProblem(loaded, grasp.T_ee_tool, T, problem.level)
+            run.plan.spend("sampling", time.perf_counter() - t)
+            verdicts = _run_checks(run, checks, problem, action, rng)
+            if verdicts is None:
+                continue
+            values, _ = _action(run, grasp, T, rng)
+            if values is None:
+                continue
+            c3, info = c3_reachable(problem.world, loaded, grasp, problem.ik, rng)
+            if not run.verdict(c3, "paths"):
+                continue
+            values.update({"G": grasp, "T": T, "q_start": q_start, "q_grasp": info["q_grasp"]})
+            if _paths(run, values, rng, info):
+                return run.succeed(values, [*verdicts, c3])
+        return run.fail()
+
+
+def _run_checks(run: _Run, order: list[str], problem: Problem, action: ActionProblem,
+                rng: np.random.Generator) -> list[Verdict] | None:
+    """Check ``order`` in turn, stopping at the first failure (None)."""
+    out = []
+    for c in order:
+        v = _check(c, problem, action, rng)
+        out.append(v)
+        if not run.verdict(v, "sampling"):
+            return None
+    return out
+
+
+class AdaptiveEngine:
+    """Fail-fast check order from measured costs, C3 cached per grasp, tool poses retried."""
+
+    name = "adaptive"
+
+    def __init__(self, t_retries: int = 4) -> None:
+        self.t_retries = t_retries
+
+    def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan:
+        run = _Run(self.name, problem, budget)
+        loaded = problem.loaded
+        checks = _checks_for(problem)
+        if "C2" in checks and "C1" in checks:
+            checks.remove("C1")  # C2 (an IK solution within torque limits) implies C1
+        stats = {c: [1e-3, 1.0, 2.0] for c in checks}  # total cost, failures + 1, trials + 2
+        q_start = np.asarray(loaded.robot.start_configuration, dtype=float)
+        while run.time_left():
+            grasp = sample_grasp(loaded, rng)
+            reach: tuple[Verdict, dict[str, Any] | None] | None = None
+            for _ in range(1 + self.t_retries):
+                if not run.time_left():
+                    break
+                t = time.perf_counter()
+                T = sample_tool_start(loaded, rng)
+                run.plan.count("samples")
+                action = ActionProblem(loaded, grasp.T_ee_tool, T, problem.level)
+                run.plan.spend("sampling", time.perf_counter() - t)
+                # fail fast: ascending expected cost per rejection
+                order = sorted(checks, key=lambda c: (stats[c][0] / stats[c][2])
+                               / (stats[c][1] / stats[c][2]))
+                verdicts, failed = [], None
+                for c in order:
+                    v = _check(c, problem, action, rng)
+                    s = stats[c]
+                    s[0] += v.seconds
+                    s[2] += 1
+                    s[1] += 0 if v.ok else 1
+                    verdicts.append(v)
+                    if not run.verdict(v, "sampling"):
+                        failed = c
+                        break
+                if failed == "C0" and self._grasp_bound(action):
+                    break  # the grasp cannot hold this task's wrench at any heading: new G
+                if failed:
+                    continue
+                if reach is None:  # C3 depends on G only: once per grasp
+                    reach = c3_reachable(problem.world, loaded, grasp, problem.ik, rng)
+                    if not run.verdict(reach[0], "paths"):
+                        break
+                values, _ = _action(run, grasp, T, rng)
+                if values is None:
+                    continue
+                info = reach[1]
+                values.update({"G": grasp, "T": T, "q_start": q_start,
+                               "q_grasp": info["q_grasp"]})
+                if _paths(run, values, rng, info):
+                    return run.succeed(values, [*verdicts, reach[0]])
+        return run.fail()
+
+    @staticmethod
+    def _grasp_bound(action: ActionProblem) -> bool:
+        """Whether the wrench is fixed to the part (the usual case): then a C0 failure is
+        mostly the grasp's, and retrying T for it rarely helps."""
+        return action.loaded.task.wrench.expressed_in == "start"
