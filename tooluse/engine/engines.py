@@ -158,8 +158,13 @@ def _checks_for(problem: Problem) -> list[str]:
     return [c for c in ("C0", "C1", "C2") if c in names]
 
 
-def _check(name: str, problem: Problem, action: ActionProblem,
-           rng: np.random.Generator) -> Verdict:
+_CHECK_STREAM = {"C0": 0, "C1": 1, "C2": 2}
+
+
+def _check(name: str, problem: Problem, action: ActionProblem, sample_seed: int) -> Verdict:
+    """Run check ``name`` with its own stream of the sample's seed, so the order in which an
+    engine runs the checks changes no result."""
+    rng = np.random.default_rng([sample_seed, _CHECK_STREAM[name]])
     w = problem.world
     if name == "C0":
         return c0_stable(problem.loaded, action)
@@ -185,7 +190,7 @@ class RejectionEngine:
             run.plan.count("samples")
             action = ActionProblem(loaded, grasp.T_ee_tool, T, problem.level)
             run.plan.spend("sampling", time.perf_counter() - t)
-            verdicts = _run_checks(run, checks, problem, action, rng)
+            verdicts = _run_checks(run, checks, problem, action, int(rng.integers(2**63)))
             if verdicts is None:
                 continue
             values, _ = _action(run, grasp, T, rng)
@@ -201,11 +206,11 @@ class RejectionEngine:
 
 
 def _run_checks(run: _Run, order: list[str], problem: Problem, action: ActionProblem,
-                rng: np.random.Generator) -> list[Verdict] | None:
+                sample_seed: int) -> list[Verdict] | None:
     """Check ``order`` in turn, stopping at the first failure (None)."""
     out = []
     for c in order:
-        v = _check(c, problem, action, rng)
+        v = _check(c, problem, action, sample_seed)
         out.append(v)
         if not run.verdict(v, "sampling"):
             return None
@@ -243,8 +248,9 @@ class AdaptiveEngine:
                 order = sorted(checks, key=lambda c: (stats[c][0] / stats[c][2])
                                / (stats[c][1] / stats[c][2]))
                 verdicts, failed = [], None
+                sample_seed = int(rng.integers(2**63))
                 for c in order:
-                    v = _check(c, problem, action, rng)
+                    v = _check(c, problem, action, sample_seed)
                     s = stats[c]
                     s[0] += v.seconds
                     s[2] += 1

@@ -91,13 +91,17 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
 
 
 def shortcut(path: Array, space: Space, rng: np.random.Generator, budget_s: float,
-             patience: int = 100) -> Array:
+             patience: int = 100, max_attempts: int = 120) -> Array:
     """Algorithm 3: replace random sub-paths by straight segments while that shortens the path,
-    until ``budget_s`` seconds pass or ``patience`` attempts in a row fail."""
+    until ``patience`` attempts in a row fail, ``max_attempts`` are made, or ``budget_s``
+    seconds pass. The attempt limits come first so that a seed gives the same path on any
+    machine; the time budget is the thesis's cap."""
     path = np.asarray(path, dtype=float)
     deadline = time.perf_counter() + budget_s
-    misses = 0
-    while time.perf_counter() < deadline and len(path) > 2 and misses < patience:
+    misses = attempts = 0
+    while (time.perf_counter() < deadline and len(path) > 2 and misses < patience
+           and attempts < max_attempts):
+        attempts += 1
         i, j = sorted(rng.choice(len(path), size=2, replace=False))
         if j - i < 2:
             misses += 1

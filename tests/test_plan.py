@@ -1,0 +1,120 @@
+"""``tooluse plan``: every built-in task solves and re-checks; determinism; infeasible tasks
+fail fast with the right constraint; engines come from entry points."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tooluse.cli import app
+from tooluse.engine.engines import engines, make_engine
+from tooluse.engine.solve import solve_task
+from tooluse.errors import ToolUseError
+
+from .conftest import SPECS, TASKS
+
+runner = CliRunner()
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_every_builtin_task_plans_and_passes_the_independent_recheck(task: str) -> None:
+    outcome = solve_task(SPECS / f"{task}.yaml", seed=0, engine="adaptive")
+    assert outcome.plan.status == "solved", outcome.plan.reason
+    assert outcome.problems == []  # collisions along every path, torques, stability, deviation
+    s = outcome.summary
+    assert all(r <= 1.0 for r in s["peak_torque_ratio"])
+    assert s["stability_margin"] > 0 and s["frechet_m"] <= 0.01
+    values = outcome.record["values"]
+    assert set(values) == {"G", "T", "xi_a", "xi_g", "xi_m", "xi_p"}
+    # the paths join up: xi_g ends where xi_m starts, xi_m ends where xi_a starts, ...
+    path = {k: np.array(values[k]["joint_path"]) for k in ("xi_g", "xi_m", "xi_a", "xi_p")}
+    np.testing.assert_allclose(path["xi_g"][-1], path["xi_m"][0], atol=1e-9)
+    np.testing.assert_allclose(path["xi_m"][-1], path["xi_a"][0], atol=1e-9)
+    np.testing.assert_allclose(path["xi_a"][-1], path["xi_p"][0], atol=1e-9)
+    np.testing.assert_allclose(path["xi_p"][-1], path["xi_g"][-1], atol=1e-9)
+
+
+def test_the_same_seed_gives_the_same_plan_with_either_engine() -> None:
+    for engine in ("rejection", "adaptive"):
+        a = solve_task(SPECS / "wrench_turning.yaml", seed=5, engine=engine, check=False)
+        b = solve_task(SPECS / "wrench_turning.yaml", seed=5, engine=engine, check=False)
+        assert a.plan.status == b.plan.status == "solved"
+        assert a.record["values"] == b.record["values"]
+
+
+def test_plan_cli_writes_plan_json_and_reports_json(tmp_path: Path) -> None:
+    out = tmp_path / "plan.json"
+    result = runner.invoke(app, ["plan", str(SPECS / "knife_cutting.yaml"), "--seed", "1",
+                                 "--out", str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert summary["status"] == "solved" and summary["plan_file"] == str(out)
+    assert summary["wall_seconds"] > 0
+    record = json.loads(out.read_text())
+    assert record["provenance"]["seed"] == 1 and len(record["spec_sha256"]) == 64
+    assert record["verdicts"] and all(v["ok"] for v in record["verdicts"])
+
+
+def test_a_wrench_far_beyond_the_grip_fails_fast_naming_c0(spec_copy: Path) -> None:
+    task = spec_copy / "knife_cutting.yaml"
+    text = task.read_text().replace("wrench: [-14.0, 0.0, 28.0, 0.0, 0.0, 0.0]",
+                                    "wrench: [-900.0, 0.0, 1800.0, 0.0, 0.0, 0.0]")
+    task.write_text(text)
+    result = runner.invoke(app, ["plan", str(task), "--max-samples", "40", "--out",
+                                 str(spec_copy / "plan.json"), "--json"])
+    assert result.exit_code == 1, result.output
+    summary = json.loads(result.stdout)
+    assert summary["status"] == "failed" and summary["failed_constraint"] == "C0"
+    assert "40 (G, T) samples" in summary["reason"] and "C0 failed most" in summary["reason"]
+    # (a force along the pad normal is not bounded by the limit surface of eq. 4.1, so a grasp
+    # with its pads facing the push can pass C0 even here)
+    assert summary["wall_seconds"] < 20
+
+
+def test_an_engine_from_the_entry_point_group_is_found_and_used(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pkg = tmp_path / "site"
+    (pkg / "dummy_engine_pkg").mkdir(parents=True)
+    (pkg / "dummy_engine_pkg" / "__init__.py").write_text(textwrap.dedent("""
+        from tooluse.engine.problem import Plan
+
+        class DummyEngine:
+            name = "dummy"
+
+            def solve(self, problem, budget, rng):
+                return Plan(status="failed", engine="dummy", failed_constraint="dummy",
+                            reason=f"dummy engine saw task {problem.loaded.task.name}")
+    """))
+    dist = pkg / "dummy_engine_pkg-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: dummy-engine-pkg\n"
+                                   "Version: 0.1\n")
+    (dist / "entry_points.txt").write_text("[tooluse.engines]\n"
+                                           "dummy = dummy_engine_pkg:DummyEngine\n")
+    monkeypatch.syspath_prepend(str(pkg))
+    assert "dummy" in engines() and {"rejection", "adaptive"} <= set(engines())
+    assert make_engine("dummy").name == "dummy"
+    result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--engine",
+                                 "dummy", "--out", str(tmp_path / "p.json"), "--json"])
+    assert result.exit_code == 1
+    assert "dummy engine saw task hammer_pulling" in json.loads(result.stdout)["reason"]
+    sys.modules.pop("dummy_engine_pkg", None)
+
+
+def test_unknown_engine_and_level_are_bad_input(tmp_path: Path) -> None:
+    with pytest.raises(ToolUseError, match=r"unknown engine 'magic'; valid: .*adaptive"):
+        make_engine("magic")
+    result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--engine",
+                                 "magic", "--out", str(tmp_path / "p.json")])
+    assert result.exit_code == 2 and "unknown engine" in result.output
+    result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--level",
+                                 "brutal", "--out", str(tmp_path / "p.json")])
+    assert result.exit_code == 2 and "valid: none, easy, hard" in result.output
+    shutil.rmtree(tmp_path, ignore_errors=True)
