@@ -423,5 +423,53 @@ def bench_follow(
         out.print(f"wrote {output}")
 
 
+@bench_app.command("solve")
+@user_errors
+def bench_solve(
+    task: Annotated[list[Path] | None, typer.Option(help="task file (repeat for several); "
+                                                    "default: the four built-in tasks")] = None,
+    engines: Annotated[str, typer.Option(help="comma-separated engine names")] =
+    "rejection,adaptive",
+    trials: Annotated[int, typer.Option(min=1, help="plans per task and engine")] = 25,
+    seed: Annotated[int, typer.Option(help="master seed")] = 0,
+    output: Annotated[Path | None, typer.Option("--out", help="also write the results (with "
+                                                "provenance) to this JSON file")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Thesis Fig. 6.7: time to a complete plan per task and engine, split into (G, T)
+    rejection sampling, xi_a, and the collision-free paths, with mean counts per category.
+
+    Example: tooluse bench solve --trials 25 --out results/bench_solve.json
+    """
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from tooluse.bench.provenance import provenance
+    from tooluse.bench.solve import run_solve_bench
+
+    tasks = task or BUILTIN_TASKS
+    names = [e.strip() for e in engines.split(",") if e.strip()]
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  console=err, transient=True) as bar:
+        tid = bar.add_task("plans", total=len(tasks) * len(names) * trials)
+        report = run_solve_bench(tasks, names, trials, seed, progress=lambda d: bar.update(
+            tid, advance=1, description=d))
+    report = {"benchmark": "solve", **report, "provenance": provenance(seed)}
+    if output is not None:
+        _write_text(output, json.dumps(report, indent=2) + "\n")
+    if as_json:
+        print(json.dumps(report))
+        return
+    table = Table("task", "engine", "solved", "median", "sampling", "xi_a", "paths",
+                  title=f"Time to a plan, {trials} trials (mean s; mean count)")
+    for r in report["tasks"]:
+        cells = [f"{r['mean_seconds'][c]:.2f} ({r['mean_counts'][c]:.1f})"
+                 for c in ("sampling", "xi_a", "paths")]
+        table.add_row(r["task"], r["engine"], f"{r['solved']}/{r['trials']}",
+                      f"{r['median_wall_seconds']:.2f} s", *cells)
+    out.print(table)
+    if output is not None:
+        out.print(f"wrote {output}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     app()

@@ -1,0 +1,70 @@
+"""``tooluse bench solve``: thesis Fig. 6.7 — time to a complete plan, split by stage.
+
+For each task and engine, ``trials`` plans with seeds derived from the master seed; each
+trial's wall time splits into (G, T) rejection sampling (sampling and the C0-C2 checks), xi_a
+(path following), and the collision-free paths (C3 and xi_g, xi_m, xi_p), with the counts of
+each category. One World per task is shared by the trials.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tooluse.engine.solve import solve_task
+from tooluse.spec.resolve import load_task
+from tooluse.world.world import World
+
+__all__ = ["run_solve_bench"]
+
+CATEGORIES = {"sampling": "samples", "xi_a": "xi_a_attempts", "paths": "path_attempts"}
+
+
+def run_solve_bench(tasks: Sequence[Path], engines: Sequence[str], trials: int, seed: int,
+                    progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Plan every task ``trials`` times with each engine; per-stage times and counts."""
+    rows = []
+    for t_index, task_file in enumerate(tasks):
+        loaded = load_task(task_file)
+        with World(loaded) as world:
+            for engine in engines:
+                trials_out = []
+                for k in range(trials):
+                    trial_seed = int(np.random.SeedSequence([seed, t_index, k]).generate_state(
+                        1)[0])
+                    outcome = solve_task(task_file, seed=trial_seed, engine=engine, check=False,
+                                         world=world)
+                    p = outcome.plan
+                    trials_out.append({
+                        "seed": trial_seed, "status": p.status,
+                        "failed_constraint": p.failed_constraint,
+                        "wall_seconds": p.seconds.get("total", 0.0),
+                        "seconds": {c: p.seconds.get(c, 0.0) for c in CATEGORIES},
+                        "counts": {c: p.counts.get(n, 0) for c, n in CATEGORIES.items()},
+                    })
+                    if progress:
+                        progress(f"{loaded.task.name} {engine}")
+                solved = [t for t in trials_out if t["status"] == "solved"]
+                rows.append({
+                    "task": loaded.task.name, "engine": engine, "trials": trials,
+                    "solved": len(solved),
+                    "median_wall_seconds": float(np.median([t["wall_seconds"] for t in
+                                                            trials_out])),
+                    "mean_seconds": {c: float(np.mean([t["seconds"][c] for t in trials_out]))
+                                     for c in CATEGORIES},
+                    "mean_counts": {c: float(np.mean([t["counts"][c] for t in trials_out]))
+                                    for c in CATEGORIES},
+                    "trial_records": trials_out,
+                })
+    ratio = {}
+    for row in rows:
+        if row["engine"] == "rejection":
+            for other in rows:
+                if other["task"] == row["task"] and other["engine"] != "rejection":
+                    ratio[f"{row['task']}/{other['engine']}"] = (
+                        other["median_wall_seconds"] / row["median_wall_seconds"])
+    return {"trials": trials, "seed": seed, "engines": list(engines), "tasks": rows,
+            "median_ratio_over_rejection": ratio}
