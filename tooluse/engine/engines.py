@@ -137,7 +137,7 @@ def _paths(run: _Run, values: dict[str, Any], rng: np.random.Generator,
                 and node.end == "grasp" and transit_cache.get("transit_path") is not None):
             values[node.name] = np.vstack([transit_cache["transit_path"],
                                            transit_cache["approach_path"][1:]])
-            values[f"{node.name}_seconds"] = 0.0
+            values[f"{node.name}_seconds"] = transit_cache.get("seconds", 0.0)  # planned by C3
             continue
         r = plan_path(p, node, values, rng)
         run.plan.spend("paths", r.seconds)
@@ -199,6 +199,7 @@ class RejectionEngine:
             c3, info = c3_reachable(problem.world, loaded, grasp, problem.ik, rng)
             if not run.verdict(c3, "paths"):
                 continue
+            info = {**info, "seconds": c3.seconds}
             values.update({"G": grasp, "T": T, "q_start": q_start, "q_grasp": info["q_grasp"]})
             if _paths(run, values, rng, info):
                 return run.succeed(values, [*verdicts, c3])
@@ -270,7 +271,7 @@ class AdaptiveEngine:
                 values, _ = _action(run, grasp, T, rng)
                 if values is None:
                     continue
-                info = reach[1]
+                info = {**reach[1], "seconds": reach[0].seconds}
                 values.update({"G": grasp, "T": T, "q_start": q_start,
                                "q_grasp": info["q_grasp"]})
                 if _paths(run, values, rng, info):
