@@ -238,7 +238,8 @@ def _print_plan(s: dict[str, Any]) -> None:
     out.print(f"[green]✓ solved[/] by {s['engine']} in {s['wall_seconds']:.2f} s; "
               f"plan in {s['plan_file']}")
     out.print(f"grasp {g['family']} at {g['offset_along_handle_m'] * 1000:+.1f} mm along the "
-              f"handle; stability margin {s['stability_margin']:.3f} (1 - worst limit-surface value)")
+              f"handle; stability margin {s['stability_margin']:.3f} "
+              "(1 - worst limit-surface value)")
     out.print("tool start T: xyz " + " ".join(f"{x:.3f}" for x in t["xyz"]) + " m, rpy "
               + " ".join(f"{x:.2f}" for x in t["rpy"]) + " rad")
     table = Table("path", "waypoints", "length (rad)", "planning (s)")
