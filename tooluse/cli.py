@@ -253,6 +253,27 @@ def _print_plan(s: dict[str, Any]) -> None:
         err.print("[red]re-check found problems:[/] " + "; ".join(s["recheck_problems"]))
 
 
+def _run_bench(name: str, title: str, total: int, seed: int, output: Path | None,
+               run: Callable[[Callable[[str], None]], dict[str, Any]],
+               **header: Any) -> dict[str, Any]:
+    """Run a benchmark under a progress bar (stderr) and add its provenance; write ``output``.
+
+    ``run(advance)`` does the work and calls ``advance(description)`` once per unit of
+    ``total``."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from tooluse.bench.provenance import provenance
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  console=err, transient=True) as bar:
+        tid = bar.add_task(title, total=total)
+        report = run(lambda d: bar.update(tid, advance=1, description=d))
+    report = {"benchmark": name, **header, **report, "provenance": provenance(seed)}
+    if output is not None:
+        _write_text(output, json.dumps(report, indent=2) + "\n")
+    return report
+
+
 DEFAULT_TASK = Path("specs/hammer_pulling.yaml")
 
 
@@ -275,26 +296,18 @@ def bench_ik(
 
     Example: tooluse bench ik --targets 1000 --solvers fast,pybullet --out results/bench_ik.json
     """
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
     from tooluse.bench.ik import run_ik_bench
-    from tooluse.bench.provenance import provenance
     from tooluse.spec import load_task
     from tooluse.world import World
 
     names = [s.strip() for s in solvers.split(",") if s.strip()]
     if not names:
         raise ToolUseError("--solvers: expected at least one solver name")
-    with World(load_task(task)) as world, Progress(
-        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), console=err,
-        transient=True,
-    ) as bar:
-        ids = {n: bar.add_task(f"IK {n}", total=targets) for n in names}
-        report = run_ik_bench(world, names, targets, seed, max_solutions=solutions,
-                              progress=lambda n, done: bar.update(ids[n], completed=done))
-    report = {"benchmark": "ik", "task": str(task), **report, "provenance": provenance(seed)}
-    if output is not None:
-        _write_text(output, json.dumps(report, indent=2) + "\n")
+    with World(load_task(task)) as world:
+        report = _run_bench("ik", "IK", targets * len(names), seed, output, lambda advance:
+                            run_ik_bench(world, names, targets, seed, max_solutions=solutions,
+                                         progress=lambda n, done: advance(f"IK {n}")),
+                            task=str(task))
     if as_json:
         print(json.dumps(report))
         return
@@ -339,22 +352,13 @@ def bench_birrt(
 
     Example: tooluse bench birrt --runs 20 --out results/bench_birrt.json
     """
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
     from tooluse.bench.birrt import available_planners, run_birrt_bench
-    from tooluse.bench.provenance import provenance
 
     tasks = task or BUILTIN_TASKS
     names = [p.strip() for p in planners.split(",")] if planners else available_planners()
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  console=err, transient=True) as bar:
-        tid = bar.add_task("BiRRT", total=len(tasks) * 3 * len(names) * runs)
-        report = run_birrt_bench(tasks, runs, seed, names, progress=lambda d: bar.update(
-            tid, advance=1, description=d))
-    report = {"benchmark": "birrt", "tasks": [str(t) for t in tasks], **report,
-              "provenance": provenance(seed)}
-    if output is not None:
-        _write_text(output, json.dumps(report, indent=2) + "\n")
+    report = _run_bench("birrt", "BiRRT", len(tasks) * 3 * len(names) * runs, seed, output,
+                        lambda advance: run_birrt_bench(tasks, runs, seed, names, advance),
+                        tasks=[str(t) for t in tasks])
     if as_json:
         print(json.dumps(report))
         return
@@ -394,21 +398,12 @@ def bench_follow(
 
     Example: tooluse bench follow --runs 20 --out results/bench_follow.json
     """
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
     from tooluse.bench.follow import run_follow_bench
-    from tooluse.bench.provenance import provenance
 
     tasks = task or BUILTIN_TASKS
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  console=err, transient=True) as bar:
-        tid = bar.add_task("path following", total=len(tasks) * runs)
-        report = run_follow_bench(tasks, runs, seed, progress=lambda d: bar.update(
-            tid, advance=1, description=d))
-    report = {"benchmark": "follow", "tasks": [str(t) for t in tasks], **report,
-              "provenance": provenance(seed)}
-    if output is not None:
-        _write_text(output, json.dumps(report, indent=2) + "\n")
+    report = _run_bench("follow", "path following", len(tasks) * runs, seed, output,
+                        lambda advance: run_follow_bench(tasks, runs, seed, advance),
+                        tasks=[str(t) for t in tasks])
     if as_json:
         print(json.dumps(report))
         return
@@ -442,21 +437,12 @@ def bench_solve(
 
     Example: tooluse bench solve --trials 25 --out results/bench_solve.json
     """
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
-    from tooluse.bench.provenance import provenance
     from tooluse.bench.solve import run_solve_bench
 
     tasks = task or BUILTIN_TASKS
     names = [e.strip() for e in engines.split(",") if e.strip()]
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  console=err, transient=True) as bar:
-        tid = bar.add_task("plans", total=len(tasks) * len(names) * trials)
-        report = run_solve_bench(tasks, names, trials, seed, progress=lambda d: bar.update(
-            tid, advance=1, description=d))
-    report = {"benchmark": "solve", **report, "provenance": provenance(seed)}
-    if output is not None:
-        _write_text(output, json.dumps(report, indent=2) + "\n")
+    report = _run_bench("solve", "plans", len(tasks) * len(names) * trials, seed, output,
+                        lambda advance: run_solve_bench(tasks, names, trials, seed, advance))
     if as_json:
         print(json.dumps(report))
         return
