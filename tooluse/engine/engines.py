@@ -4,10 +4,11 @@ Built-in engines:
 
 - ``rejection``: the thesis baseline (§6.5). Sample (G, T); check C0, C1, C2; plan xi_a; then
   check C3 and plan the collision-free paths; on any failure resample both.
-- ``adaptive``: checks in the order of measured cost per rejection (cost / failure rate, the
-  fail-fast order that minimises E = cost + p E_rest), C2 in place of C1 (C2 passing implies
-  C1), C3 and the transit path kept per grasp, and, when a grasp passes but its tool pose fails
-  later, up to ``t_retries`` new tool poses for the same grasp before a new grasp.
+- ``adaptive``: C0-C2 in the order of measured cost per rejection (mean cost / failure rate,
+  the fail-fast order that minimises E = cost + p E_rest), and likewise C3 against xi_a; C3
+  (and the transit path it plans) computed once per grasp; a grasp that fails C0 is dropped
+  (the task wrench is fixed to the part, so its heading rarely helps); one that fails C1/C2 for
+  its tool pose gets up to ``t_retries`` new tool poses before a new grasp.
 
 Other packages add engines through the ``tooluse.engines`` entry-point group: an entry point
 names a class (or factory) taking no arguments whose instances have ``name`` and
@@ -218,21 +219,36 @@ def _run_checks(run: _Run, order: list[str], problem: Problem, action: ActionPro
     return out
 
 
+def _ratio(s: list[float]) -> float:
+    """Expected cost per rejection of a check: mean cost / failure probability."""
+    return (s[0] / s[2]) / (s[1] / s[2])
+
+
+def _record(s: list[float], seconds: float, ok: bool) -> None:
+    s[0] += seconds
+    s[1] += 0 if ok else 1
+    s[2] += 1
+
+
 class AdaptiveEngine:
     """Fail-fast check order from measured costs, C3 cached per grasp, tool poses retried."""
 
     name = "adaptive"
 
-    def __init__(self, t_retries: int = 4) -> None:
+    def __init__(self, t_retries: int = 4, retry_after_xi_a: bool = False,
+                 keep_c1: bool = True) -> None:
         self.t_retries = t_retries
+        self.keep_c1 = keep_c1
+        self._retry_after_xi_a = retry_after_xi_a
 
     def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan:
         run = _Run(self.name, problem, budget)
         loaded = problem.loaded
         checks = _checks_for(problem)
-        if "C2" in checks and "C1" in checks:
+        if "C2" in checks and "C1" in checks and not self.keep_c1:
             checks.remove("C1")  # C2 (an IK solution within torque limits) implies C1
-        stats = {c: [1e-3, 1.0, 2.0] for c in checks}  # total cost, failures + 1, trials + 2
+        # per check: [total seconds, failures + 1, trials + 2] (a Laplace prior)
+        stats = {c: [1e-3, 1.0, 2.0] for c in [*checks, "C3", "xi_a"]}
         q_start = np.asarray(loaded.robot.start_configuration, dtype=float)
         while run.time_left():
             grasp = sample_grasp(loaded, rng)
@@ -246,16 +262,12 @@ class AdaptiveEngine:
                 action = ActionProblem(loaded, grasp.T_ee_tool, T, problem.level)
                 run.plan.spend("sampling", time.perf_counter() - t)
                 # fail fast: ascending expected cost per rejection
-                order = sorted(checks, key=lambda c: (stats[c][0] / stats[c][2])
-                               / (stats[c][1] / stats[c][2]))
+                order = sorted(checks, key=lambda c: _ratio(stats[c]))
                 verdicts, failed = [], None
                 sample_seed = int(rng.integers(2**63))
                 for c in order:
                     v = _check(c, problem, action, sample_seed)
-                    s = stats[c]
-                    s[0] += v.seconds
-                    s[2] += 1
-                    s[1] += 0 if v.ok else 1
+                    _record(stats[c], v.seconds, v.ok)
                     verdicts.append(v)
                     if not run.verdict(v, "sampling"):
                         failed = c
@@ -264,19 +276,37 @@ class AdaptiveEngine:
                     break  # the grasp cannot hold this task's wrench at any heading: new G
                 if failed:
                     continue
-                if reach is None:  # C3 depends on G only: once per grasp
-                    reach = c3_reachable(problem.world, loaded, grasp, problem.ik, rng)
-                    if not run.verdict(reach[0], "paths"):
+                # C3 (once per grasp) and xi_a: the cheaper per rejection goes first
+                c3_first = reach is None and _ratio(stats["C3"]) < _ratio(stats["xi_a"])
+                if c3_first:
+                    reach = self._reach(run, problem, grasp, rng, stats)
+                    if not reach[0].ok:
                         break
+                t = time.perf_counter()
                 values, _ = _action(run, grasp, T, rng)
+                _record(stats["xi_a"], time.perf_counter() - t, values is not None)
                 if values is None:
-                    continue
+                    if self._retry_after_xi_a:
+                        continue
+                    break
+                if reach is None:
+                    reach = self._reach(run, problem, grasp, rng, stats)
+                    if not reach[0].ok:
+                        break
                 info = {**reach[1], "seconds": reach[0].seconds}
                 values.update({"G": grasp, "T": T, "q_start": q_start,
                                "q_grasp": info["q_grasp"]})
                 if _paths(run, values, rng, info):
                     return run.succeed(values, [*verdicts, reach[0]])
         return run.fail()
+
+    @staticmethod
+    def _reach(run: _Run, problem: Problem, grasp: Grasp, rng: np.random.Generator,
+               stats: dict[str, list[float]]) -> tuple[Verdict, dict[str, Any] | None]:
+        reach = c3_reachable(problem.world, problem.loaded, grasp, problem.ik, rng)
+        _record(stats["C3"], reach[0].seconds, reach[0].ok)
+        run.verdict(reach[0], "paths")
+        return reach
 
     @staticmethod
     def _grasp_bound(action: ActionProblem) -> bool:
