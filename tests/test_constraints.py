@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from tooluse.bench.follow import ActionProblem
+from tooluse.constraints.action import ActionProblem
 from tooluse.constraints.feasibility import c1_kinematic, c2_force, for_any_tool_pose
 from tooluse.constraints.reachability import c3_reachable
 from tooluse.constraints.stability import c0_stable, limit_surface_value

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from tooluse.bench.birrt import build_problems
-from tooluse.bench.follow import ActionProblem, action_problem, follow_action
+from tooluse.constraints.action import ActionProblem
 from tooluse.constraints.wrench import motor_torques
+from tooluse.engine.action import action_problem, follow_action
 from tooluse.planners.birrt import birrt
 from tooluse.spec import load_task
 from tooluse.spec.resolve import LoadedTask

@@ -262,7 +262,7 @@ def _run_bench(name: str, title: str, total: int, seed: int, output: Path | None
     ``total``."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
-    from tooluse.bench.provenance import provenance
+    from tooluse.provenance import provenance
 
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   console=err, transient=True) as bar:

@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from tooluse.bench.follow import ActionProblem
+from tooluse.constraints.action import ActionProblem
 from tooluse.constraints.verdict import Verdict, with_detail
 from tooluse.constraints.wrench import motor_torques
 from tooluse.engine.samplers import Grasp, sample_tool_start

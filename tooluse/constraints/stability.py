@@ -19,7 +19,7 @@ import time
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tooluse.bench.follow import ActionProblem
+from tooluse.constraints.action import ActionProblem
 from tooluse.constraints.verdict import Verdict
 from tooluse.spec.resolve import LoadedTask
 

@@ -25,11 +25,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from tooluse.bench.follow import ActionProblem, follow_action
+from tooluse.constraints.action import ActionProblem
 from tooluse.constraints.feasibility import c1_kinematic, c2_force
 from tooluse.constraints.reachability import c3_reachable
 from tooluse.constraints.stability import c0_stable
 from tooluse.constraints.verdict import Verdict
+from tooluse.engine.action import follow_action
 from tooluse.engine.connect import plan_path
 from tooluse.engine.problem import Budget, Plan, Problem
 from tooluse.engine.samplers import Grasp, sample_grasp, sample_tool_start

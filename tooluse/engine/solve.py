@@ -17,13 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from tooluse.bench.provenance import provenance
 from tooluse.constraints.stability import c0_stable
 from tooluse.constraints.wrench import motor_torques
 from tooluse.engine.engines import make_engine
 from tooluse.engine.problem import Budget, Plan, Problem, as_jsonable, compile_task
 from tooluse.geometry.frechet import discrete_frechet, pose_curve_distance
 from tooluse.geometry.se3 import matrix_to_rpy
+from tooluse.provenance import provenance
 from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.world.world import World
 

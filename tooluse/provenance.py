@@ -18,7 +18,7 @@ __all__ = ["git_commit", "provenance"]
 
 def git_commit(root: Path | None = None) -> dict[str, Any]:
     """The git commit of the code that runs (and whether the tree had uncommitted changes)."""
-    root = root or Path(__file__).resolve().parents[2]
+    root = root or Path(__file__).resolve().parents[1]
     try:
         sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                              text=True, check=True, timeout=10).stdout.strip()
