@@ -101,18 +101,11 @@ def test_tool_rest_poses_match_the_holder_pockets() -> None:
         np.testing.assert_allclose(T[:3, 3] * 1000.0, T_mm[:3, 3], atol=1e-6)
 
 
-def _fixture_pose(loaded, ref: str) -> np.ndarray:
-    name, _, frame = ref.partition(".")
-    fixture = next(f for f in loaded.scene.fixtures if f.name == name)
-    T = fixture.pose.matrix()
-    return T @ fixture.frames[frame].matrix() if frame else T
-
-
 def _tool_at_start(task: str) -> tuple[object, trimesh.Trimesh, np.ndarray]:
     """The tool mesh (m) placed at the nominal start pose (TSR displacement zero)."""
     loaded = load_task(SPECS / f"{task}.yaml")
     ts = loaded.task.tool_start
-    T_world_action = _fixture_pose(loaded, ts.relative_to)
+    T_world_action = loaded.scene.frame_pose(ts.relative_to)
     for tsr in ts.chain:
         T_world_action = T_world_action @ tsr.T0_w.matrix() @ tsr.Tw_e.matrix()
     T_tool_action = loaded.tool.action_frames[ts.action_frame].pose.matrix()
@@ -124,7 +117,7 @@ def _tool_at_start(task: str) -> tuple[object, trimesh.Trimesh, np.ndarray]:
 
 def test_hammer_start_rests_the_claw_back_on_the_block_and_rolls_without_sinking() -> None:
     loaded, mesh, T_wa = _tool_at_start("hammer_pulling")
-    block_top = _fixture_pose(loaded, "nail_block.nail_entry")[2, 3]
+    block_top = loaded.scene.frame_pose("nail_block.nail_entry")[2, 3]
     assert mesh.bounds[0][2] == pytest.approx(block_top, abs=2e-4)  # touches, 48-gon facets
     assert T_wa[2, 2] == pytest.approx(1.0)  # claw z (nail axis) points up
     # rolling keeps the lowest point on the block and lifts the claw point
@@ -139,11 +132,11 @@ def test_hammer_start_rests_the_claw_back_on_the_block_and_rolls_without_sinking
 
 def test_screwdriver_tip_sits_in_the_slot_and_knife_edge_on_the_sheet() -> None:
     loaded, mesh, T_wa = _tool_at_start("screw_driving")
-    slot = _fixture_pose(loaded, "screw_block.slot")
+    slot = loaded.scene.frame_pose("screw_block.slot")
     np.testing.assert_allclose(T_wa[:3, 3], slot[:3, 3], atol=1e-9)
     assert mesh.bounds[0][2] == pytest.approx(slot[2, 3], abs=1e-6)  # the blade edge is lowest
     loaded, mesh, T_wa = _tool_at_start("knife_cutting")
-    sheet_top = _fixture_pose(loaded, "cutting_block.cut_start")[2, 3]
+    sheet_top = loaded.scene.frame_pose("cutting_block.cut_start")[2, 3]
     assert mesh.bounds[0][2] == pytest.approx(sheet_top, abs=1e-6)
     end = T_wa @ loaded.task.tool_path.poses()[-1]
     assert end[2, 3] == pytest.approx(sheet_top - 0.003, abs=1e-5)  # 3 mm deep at the end
@@ -151,6 +144,6 @@ def test_screwdriver_tip_sits_in_the_slot_and_knife_edge_on_the_sheet() -> None:
 
 def test_wrench_jaw_is_coaxial_with_the_bolt() -> None:
     loaded, _, T_wa = _tool_at_start("wrench_turning")
-    nut = _fixture_pose(loaded, "bolt_base.nut_center")
+    nut = loaded.scene.frame_pose("bolt_base.nut_center")
     np.testing.assert_allclose(T_wa[:3, 3], nut[:3, 3], atol=1e-9)
     np.testing.assert_allclose(T_wa[:3, 2], [0, 0, 1], atol=1e-9)

@@ -31,6 +31,7 @@ from tooluse.planners.cartesian import cartesian_path, straight_line
 from tooluse.planners.space import Space, path_length
 from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.world.ik import IKSolver, make_ik_solver
+from tooluse.world.ik.base import nearest_solution
 from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
@@ -54,13 +55,6 @@ def _free_ik(world: World, ik: IKSolver, T: np.ndarray, rng: np.random.Generator
             if not world.in_collision(q, allowed)]
 
 
-def _nearest_ik(ik: IKSolver, rng: np.random.Generator) -> Callable[..., np.ndarray | None]:
-    def solve(T: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
-        result = ik.solve(T, rng, seed=seed, max_solutions=1)
-        return result.solutions[0] if result.ok else None
-    return solve
-
-
 def _offset(T: np.ndarray, local: np.ndarray) -> np.ndarray:
     """``T`` moved by ``local`` expressed in its own axes."""
     out = T.copy()
@@ -79,7 +73,7 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
     tool lifted out of its holder to the pre-action pose, ``return`` back.
     """
     ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-    nearest = _nearest_ik(ik, rng)
+    nearest = nearest_solution(ik, rng)
     params = loaded.task.planner
     q0 = np.asarray(loaded.robot.start_configuration, dtype=float)
     move = stage_contacts(loaded, path_variable(loaded, "transfer", "grasp", "action_start")

@@ -21,6 +21,7 @@ from tooluse.planners.birrt import birrt
 from tooluse.planners.cartesian import cartesian_path, straight_line
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.ik import IKSolver
+from tooluse.world.ik.base import nearest_solution
 from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
@@ -73,10 +74,7 @@ def c3_reachable(world: World, loaded: LoadedTask, grasp: Grasp, ik: IKSolver,
                            f"resting tool collide{what}"), None
         space = configuration_space(world, allowed, resolution=params.collision_resolution_rad)
         back = T_grasp[:3, :3] @ np.array([0.0, 0.0, -params.grasp_approach_m])
-
-        def nearest(T: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
-            r = ik.solve(T, rng, seed=seed, max_solutions=1)
-            return r.solutions[0] if r.ok else None
+        nearest = nearest_solution(ik, rng)
 
         retreat = None
         reasons = []

@@ -13,6 +13,7 @@ from tooluse.errors import ToolUseError
 from tooluse.planners.layered import FollowResult, follow_path
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.ik import make_ik_solver
+from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
 __all__ = ["action_problem", "follow_action"]
@@ -40,12 +41,11 @@ def follow_action(world: World, problem: ActionProblem, rng: np.random.Generator
             return "torque"
         return "collision" if world.in_collision(q, allowed) else ""
 
+    space = configuration_space(world, allowed, resolution=params.collision_resolution_rad)
+
     def edge_fn(qa: np.ndarray, qb: np.ndarray, i: int) -> str:
-        steps = max(1, int(np.ceil(np.max(np.abs(qb - qa)) / params.collision_resolution_rad)))
-        for s in range(1, steps):
-            if world.in_collision(qa + (qb - qa) * s / steps, allowed):
-                return "collision"
-        return ""
+        # the end configurations passed valid_fn already: check the interior
+        return "" if space.edge_free(qa, qb, check_end=False) else "collision"
 
     return follow_path(problem.reference, ik_fn=ik_fn, fk_fn=world.fk, valid_fn=valid_fn,
                        edge_fn=edge_fn, rng=rng, k=params.ik_solutions_per_layer,

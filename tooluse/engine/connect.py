@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from tooluse.engine.problem import Node, Problem
 from tooluse.planners.birrt import birrt
 from tooluse.planners.cartesian import cartesian_path, straight_line
+from tooluse.world.ik.base import nearest_solution
 from tooluse.world.spaces import configuration_space
 
 __all__ = ["PathResult", "configuration", "plan_path"]
@@ -50,13 +51,6 @@ def configuration(values: dict[str, Any], name: str) -> Array:
     raise KeyError(name)
 
 
-def _nearest(problem: Problem, rng: np.random.Generator):
-    def solve(T: Array, seed: Array) -> Array | None:
-        r = problem.ik.solve(T, rng, seed=seed, max_solutions=1)
-        return r.solutions[0] if r.ok else None
-    return solve
-
-
 def _segment(problem: Problem, node: Node, name: str, q: Array, held: bool,
              values: dict[str, Any], rng: np.random.Generator) -> tuple[Array | None, str]:
     """The straight motion leaving configuration ``name`` at ``q``: (k, n) from q, or None."""
@@ -76,7 +70,7 @@ def _segment(problem: Problem, node: Node, name: str, q: Array, held: bool,
         offset = T_action[:3, :3] @ np.array([0.0, 0.0, params.tool_approach_m])
         allowed = node.allowed
     space = configuration_space(world, allowed, resolution=params.collision_resolution_rad)
-    r = cartesian_path(q, straight_line(T_ee, offset), _nearest(problem, rng), space)
+    r = cartesian_path(q, straight_line(T_ee, offset), nearest_solution(problem.ik, rng), space)
     return (r.path, "") if r.ok else (None, f"straight motion out of {name}: {r.reason}")
 
 

@@ -19,7 +19,6 @@ from tooluse.spec.resolve import LoadedTask
 
 __all__ = [
     "Grasp",
-    "fixture_frame",
     "grasp_set",
     "sample_grasp",
     "sample_tool_start",
@@ -60,19 +59,11 @@ def tool_start_set(loaded: LoadedTask) -> TsrChain:
     return TsrChain(tuple(t.to_geometry() for t in loaded.task.tool_start.chain))
 
 
-def fixture_frame(loaded: LoadedTask, ref: str) -> Array:
-    """World pose of ``<fixture>`` or ``<fixture>.<frame>`` (4x4)."""
-    name, _, frame = ref.partition(".")
-    fixture = next(f for f in loaded.scene.fixtures if f.name == name)
-    T = fixture.pose.matrix()
-    return T @ fixture.frames[frame].matrix() if frame else T
-
-
 def tool_start_world(loaded: LoadedTask, T_ref_action: Array) -> Array:
     """``T_world_tool`` for an action-frame pose ``T_ref_action`` drawn from the tool start set."""
     ts = loaded.task.tool_start
     T_tool_action = loaded.tool.action_frames[ts.action_frame].pose.matrix()
-    return fixture_frame(loaded, ts.relative_to) @ T_ref_action @ invert(T_tool_action)
+    return loaded.scene.frame_pose(ts.relative_to) @ T_ref_action @ invert(T_tool_action)
 
 
 def sample_tool_start(loaded: LoadedTask, rng: np.random.Generator) -> Array:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
 
 from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, Vec3
@@ -88,3 +89,10 @@ class SceneSpec(StrictModel):
                 f"got '{self.tool_rest.fixture}'"
             )
         return self
+
+    def frame_pose(self, ref: str) -> np.ndarray:
+        """World pose (4x4) of fixture ``<fixture>`` or of its named frame ``<fixture>.<frame>``."""
+        name, _, frame = ref.partition(".")
+        fixture = next(f for f in self.fixtures if f.name == name)
+        T = fixture.pose.matrix()
+        return T @ fixture.frames[frame].matrix() if frame else T

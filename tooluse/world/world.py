@@ -262,10 +262,7 @@ class World:
 
     def fixture_pose(self, ref: str) -> Array:
         """World pose of a fixture, or of ``<fixture>.<frame>``, from the scene spec (4x4)."""
-        name, _, frame = ref.partition(".")
-        fixture = next(f for f in self.loaded.scene.fixtures if f.name == name)
-        T = fixture.pose.matrix()
-        return T @ fixture.frames[frame].matrix() if frame else T
+        return self.loaded.scene.frame_pose(ref)
 
     # -- kinematics ---------------------------------------------------------------------------
 

@@ -16,6 +16,7 @@ returning several members of a redundant robot's continuous self-motion family.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -30,6 +31,7 @@ __all__ = [
     "POSITION_TOL_M",
     "IKResult",
     "IKSolver",
+    "nearest_solution",
     "order_and_select",
     "pose_error",
     "pose_errors",
@@ -102,6 +104,16 @@ def check_query(T_target: ArrayLike, seed: ArrayLike | None,
         return T, None, IKResult(np.empty((0, n)), f"seed: expected shape ({n},), got "
                                  f"{q.shape}", 0)
     return T, q, None
+
+
+def nearest_solution(ik: IKSolver, rng: np.random.Generator
+                     ) -> Callable[[Array, Array], Array | None]:
+    """``f(T, seed)``: the IK solution of ``T`` nearest ``seed``, or None (for following a
+    sequence of poses with each solution seeded from the last)."""
+    def solve(T: Array, seed: Array) -> Array | None:
+        result = ik.solve(T, rng, seed=seed, max_solutions=1)
+        return result.solutions[0] if result.ok else None
+    return solve
 
 
 def pose_errors(T_a: ArrayLike, T_b: ArrayLike) -> tuple[Array, Array]:
