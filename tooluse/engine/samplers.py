@@ -41,10 +41,26 @@ class Grasp:
         return invert(self.T_tool_ee)
 
 
+_CACHE: dict[tuple[str, int], tuple[object, object]] = {}
+
+
+def _cached(kind: str, task: object, build):
+    """Build once per task spec object (specs are frozen, so the geometry never changes)."""
+    key = (kind, id(task))
+    hit = _CACHE.get(key)
+    if hit is None or hit[0] is not task:  # guard against a reused id
+        hit = (task, build())
+        _CACHE[key] = hit
+    return hit[1]
+
+
 def grasp_set(loaded: LoadedTask) -> TsrUnion:
     """The task's grasp set as a union of TSR chains from the handle frame to the hand."""
-    chains = [TsrChain(tuple(t.to_geometry() for t in g.chain)) for g in loaded.task.grasp_set]
-    return TsrUnion(chains, names=[g.name for g in loaded.task.grasp_set])
+    def build() -> TsrUnion:
+        chains = [TsrChain(tuple(t.to_geometry() for t in g.chain))
+                  for g in loaded.task.grasp_set]
+        return TsrUnion(chains, names=[g.name for g in loaded.task.grasp_set])
+    return _cached("grasps", loaded.task, build)
 
 
 def sample_grasp(loaded: LoadedTask, rng: np.random.Generator) -> Grasp:
@@ -56,7 +72,8 @@ def sample_grasp(loaded: LoadedTask, rng: np.random.Generator) -> Grasp:
 
 def tool_start_set(loaded: LoadedTask) -> TsrChain:
     """The TSR chain of the action frame's start pose, relative to its reference frame."""
-    return TsrChain(tuple(t.to_geometry() for t in loaded.task.tool_start.chain))
+    return _cached("tool_start", loaded.task, lambda: TsrChain(
+        tuple(t.to_geometry() for t in loaded.task.tool_start.chain)))
 
 
 def tool_start_world(loaded: LoadedTask, T_ref_action: Array) -> Array:
