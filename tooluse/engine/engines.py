@@ -236,18 +236,13 @@ class AdaptiveEngine:
 
     name = "adaptive"
 
-    def __init__(self, t_retries: int = 4, retry_after_xi_a: bool = False,
-                 keep_c1: bool = True) -> None:
+    def __init__(self, t_retries: int = 4) -> None:
         self.t_retries = t_retries
-        self.keep_c1 = keep_c1
-        self._retry_after_xi_a = retry_after_xi_a
 
     def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan:
         run = _Run(self.name, problem, budget)
         loaded = problem.loaded
         checks = _checks_for(problem)
-        if "C2" in checks and "C1" in checks and not self.keep_c1:
-            checks.remove("C1")  # C2 (an IK solution within torque limits) implies C1
         # per check: [total seconds, failures + 1, trials + 2] (a Laplace prior)
         stats = {c: [1e-3, 1.0, 2.0] for c in [*checks, "C3", "xi_a"]}
         q_start = np.asarray(loaded.robot.start_configuration, dtype=float)
@@ -287,9 +282,7 @@ class AdaptiveEngine:
                 values, _ = _action(run, grasp, T, rng)
                 _record(stats["xi_a"], time.perf_counter() - t, values is not None)
                 if values is None:
-                    if self._retry_after_xi_a:
-                        continue
-                    break
+                    break  # xi_a failing is taken as the grasp's fault: a new grasp
                 if reach is None:
                     reach = self._reach(run, problem, grasp, rng, stats)
                     if not reach[0].ok:
