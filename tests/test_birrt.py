@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tooluse.planners.birrt import birrt, shortcut
-from tooluse.planners.space import Space, path_length
+from tooluse.planners.space import Space, coarse_to_fine, path_length
 
 
 def wall(gap: bool):
@@ -98,3 +98,23 @@ def test_shortcutting_never_lengthens_and_keeps_the_endpoints() -> None:
 def test_space_rejects_a_bad_resolution(resolution: float) -> None:
     with pytest.raises(ValueError, match="resolution"):
         Space(np.zeros(2), np.ones(2), lambda q: False, resolution=resolution)
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 64, 101])
+def test_edge_checks_visit_every_point_once_coarse_to_fine(n: int) -> None:
+    order = coarse_to_fine(n)
+    assert sorted(order) == list(range(1, n + 1))
+    assert order[0] == n  # the end first
+    if n > 2:
+        assert abs(order[1] - n / 2) <= 1  # then the middle
+
+
+def test_an_edge_through_a_wall_is_rejected_after_few_checks() -> None:
+    """A 1-rad edge at 0.01 rad has 100 check points; the wall in its middle is found at the
+    second, and a free edge still checks all of them."""
+    s = space(gap=False)
+    assert not s.edge_free(np.array([0.0, 0.2]), np.array([1.0, 0.2]))
+    assert s.checks == 2
+    s.checks = 0
+    assert s.edge_free(np.array([0.0, 0.2]), np.array([0.4, 0.2]))
+    assert s.checks == 40

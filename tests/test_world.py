@@ -92,6 +92,25 @@ def test_gravity_torques_agree_with_pybullet_inverse_dynamics(world: World) -> N
                                np.stack([world.kinematics.gravity_torques(q) for q in Q]))
 
 
+def test_static_torques_equal_gravity_minus_jacobian_transpose_wrench(world: World) -> None:
+    """The one-pass torques (used by C2 and xi_a) against the explicit Jacobian at the point,
+    single and batched: g(q) - J_p^T w."""
+    rng = np.random.default_rng(4)
+    km = world.kinematics
+    Q = _random_q(world, rng, 12)
+    points = rng.uniform(-0.5, 0.8, size=(12, 3))
+    wrenches = rng.normal(0.0, 20.0, size=(12, 6))
+    batch = km.static_torques(Q, link=world.ee_link, point_world=points, wrench_world=wrenches)
+    for q, p, w, tau in zip(Q, points, wrenches, batch, strict=True):
+        point_ee = (invert(world.fk(q)) @ np.append(p, 1.0))[:3]
+        J = km.jacobian(q, world.ee_link, point=point_ee)
+        expected = km.gravity_torques(q) - J.T @ w
+        np.testing.assert_allclose(tau, expected, atol=1e-9)
+        single = km.static_torques(q, link=world.ee_link, point_world=p, wrench_world=w,
+                                   include_gravity=False)
+        np.testing.assert_allclose(single, -J.T @ w, atol=1e-9)
+
+
 def test_limits_are_arrays_from_the_urdf(world: World) -> None:
     np.testing.assert_allclose(world.torque_limits, [87, 87, 87, 87, 12, 12, 12])
     assert world.lower.shape == world.upper.shape == (7,)
@@ -114,6 +133,32 @@ def test_a_tool_sunk_into_the_table_is_a_collision_unless_allowed(world: World) 
         assert world.contacts(allowed=[("tool", "table")]) == []
     finally:
         world.place_tool(world.T_world_tool_rest)
+
+
+def test_in_collision_agrees_with_the_contact_list(world: World) -> None:
+    """The fast test (id lookups, first hit) and the full contact list give the same answer
+    for random configurations, held and not, with and without allowed pairs."""
+    rng = np.random.default_rng(5)
+    allowed_sets = [(), (("tool", "table"),), (("robot", "table"), ("tool", "robot"))]
+    hits = 0
+    try:
+        for held in (False, True):
+            if held:
+                world.attach_tool(tool_grasp_offset())
+            for _ in range(60):
+                q = _random_q(world, rng)
+                for allowed in allowed_sets:
+                    expected = bool(world.contacts(q, allowed))
+                    assert world.in_collision(q, allowed) == expected
+                    hits += expected
+    finally:
+        world.place_tool(world.T_world_tool_rest)
+    assert 0 < hits < 360  # both answers occur
+
+
+def tool_grasp_offset() -> np.ndarray:
+    """A grasp 5 cm along the tool's z from the end-effector frame."""
+    return make_pose([0.0, 0.0, 0.05])
 
 
 def test_self_collision_is_found_and_allowed_pairs_are_ignored(world: World) -> None:

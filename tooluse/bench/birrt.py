@@ -27,7 +27,7 @@ from tooluse.engine.stages import path_variable, stage_contacts
 from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import invert
 from tooluse.planners.birrt import birrt
-from tooluse.planners.cartesian import cartesian_path, straight_line
+from tooluse.planners.cartesian import MAX_JOINT_STEP, cartesian_path, straight_line
 from tooluse.planners.space import Space, path_length
 from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.world.ik import IKSolver, make_ik_solver
@@ -73,7 +73,7 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
     tool lifted out of its holder to the pre-action pose, ``return`` back.
     """
     ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-    nearest = nearest_solution(ik, rng)
+    nearest = nearest_solution(ik, rng, MAX_JOINT_STEP)
     params = loaded.task.planner
     q0 = np.asarray(loaded.robot.start_configuration, dtype=float)
     move = stage_contacts(loaded, path_variable(loaded, "transfer", "grasp", "action_start")

@@ -18,7 +18,7 @@ from tooluse.constraints.verdict import Verdict
 from tooluse.engine.samplers import Grasp
 from tooluse.engine.stages import stage_contacts
 from tooluse.planners.birrt import birrt
-from tooluse.planners.cartesian import cartesian_path, straight_line
+from tooluse.planners.cartesian import MAX_JOINT_STEP, cartesian_path, straight_line
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.ik import IKSolver
 from tooluse.world.ik.base import nearest_solution
@@ -74,7 +74,7 @@ def c3_reachable(world: World, loaded: LoadedTask, grasp: Grasp, ik: IKSolver,
                            f"resting tool collide{what}"), None
         space = configuration_space(world, allowed, resolution=params.collision_resolution_rad)
         back = T_grasp[:3, :3] @ np.array([0.0, 0.0, -params.grasp_approach_m])
-        nearest = nearest_solution(ik, rng)
+        nearest = nearest_solution(ik, rng, MAX_JOINT_STEP)
 
         retreat = None
         reasons = []

@@ -16,7 +16,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from tooluse.geometry.se3 import invert
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.world import World
 
@@ -40,12 +39,9 @@ def task_wrench_world(loaded: LoadedTask, level: str, T_world_start: Array,
 
 def motor_torques(world: World, q: Array, point_world: Array, wrench_world: Array,
                   include_gravity: bool = True) -> Array:
-    """Joint torques (N·m) holding ``q`` against ``wrench_world`` acting at ``point_world``
-    (both world frame) and, by default, gravity on the arm and the held tool."""
-    T_ee = world.fk(q)
-    point_ee = (invert(T_ee) @ np.append(point_world, 1.0))[:3]
-    J = world.kinematics.jacobian(q, world.ee_link, point=point_ee)
-    tau = -J.T @ np.asarray(wrench_world, dtype=float)
-    if include_gravity:
-        tau = tau + world.gravity_torques(q)
-    return tau
+    """Joint torques (N·m) holding ``q`` ((n,) or (N, n)) against ``wrench_world`` ((6,) or
+    (N, 6)) acting on the hand at ``point_world`` ((3,) or (N, 3); both world frame) and, by
+    default, gravity on the arm and the held tool: (n,) or (N, n)."""
+    return world.kinematics.static_torques(
+        q, world.payloads(), link=world.ee_link, point_world=point_world,
+        wrench_world=wrench_world, include_gravity=include_gravity)

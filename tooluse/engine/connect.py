@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from tooluse.engine.problem import Node, Problem
 from tooluse.planners.birrt import birrt
-from tooluse.planners.cartesian import cartesian_path, straight_line
+from tooluse.planners.cartesian import MAX_JOINT_STEP, cartesian_path, straight_line
 from tooluse.world.ik.base import nearest_solution
 from tooluse.world.spaces import configuration_space
 
@@ -70,7 +70,8 @@ def _segment(problem: Problem, node: Node, name: str, q: Array, held: bool,
         offset = T_action[:3, :3] @ np.array([0.0, 0.0, params.tool_approach_m])
         allowed = node.allowed
     space = configuration_space(world, allowed, resolution=params.collision_resolution_rad)
-    r = cartesian_path(q, straight_line(T_ee, offset), nearest_solution(problem.ik, rng), space)
+    nearest = nearest_solution(problem.ik, rng, MAX_JOINT_STEP)
+    r = cartesian_path(q, straight_line(T_ee, offset), nearest, space)
     return (r.path, "") if r.ok else (None, f"straight motion out of {name}: {r.reason}")
 
 

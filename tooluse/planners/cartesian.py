@@ -16,9 +16,13 @@ from numpy.typing import NDArray
 
 from tooluse.planners.space import Space
 
-__all__ = ["CartesianResult", "cartesian_path", "straight_line"]
+__all__ = ["MAX_JOINT_STEP", "CartesianResult", "cartesian_path", "straight_line"]
 
 Array = NDArray[np.float64]
+
+MAX_JOINT_STEP = 0.25
+"""Largest joint change (rad, max-norm) between consecutive poses of a straight motion; more
+is a jump to another IK branch."""
 
 
 @dataclass(frozen=True)
@@ -41,7 +45,7 @@ def straight_line(T_start: Array, offset_world: Array, step_m: float = 0.005) ->
 
 
 def cartesian_path(q_start: Array, poses: Array, ik_fn: Callable[[Array, Array], Array | None],
-                   space: Space, max_joint_step: float = 0.25) -> CartesianResult:
+                   space: Space, max_joint_step: float = MAX_JOINT_STEP) -> CartesianResult:
     """Follow ``poses`` (k, 4, 4) from ``q_start``.
 
     ``ik_fn(T, seed)`` returns the IK solution of T nearest ``seed`` (or None). A step whose

@@ -8,6 +8,8 @@ from them. Nothing here knows about PyBullet: the World builds a Space from its 
 
 from __future__ import annotations
 
+import collections
+import functools
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -15,13 +17,31 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Space", "path_length"]
+__all__ = ["Space", "coarse_to_fine", "path_length"]
 
 Array = NDArray[np.float64]
 
 
 def _euclidean(a: Array, b: Array) -> float:
     return float(np.linalg.norm(b - a))
+
+
+@functools.lru_cache(maxsize=512)
+def coarse_to_fine(n: int) -> tuple[int, ...]:
+    """``1..n`` in the order of a breadth-first bisection (the end, the middle, the quarters,
+    ...): an edge check that stops at the first collision finds an obstacle in the middle of a
+    long edge after a few checks instead of half of them; a free edge costs the same."""
+    if n < 1:
+        return ()
+    order, queue = [n], collections.deque([(1, n - 1)])
+    while queue:
+        lo, hi = queue.popleft()
+        if lo > hi:
+            continue
+        mid = (lo + hi) // 2
+        order.append(mid)
+        queue.extend(((lo, mid - 1), (mid + 1, hi)))
+    return tuple(order)
 
 
 def path_length(path: Array, distance_fn: Callable[[Array, Array], float] = _euclidean) -> float:
@@ -88,7 +108,8 @@ class Space:
         d = float(np.max(np.abs(b - a))) if a.size else 0.0
         steps = max(1, int(np.ceil(d / self.resolution)))
         last = steps if check_end else steps - 1
-        return all(not self.collides(a + (b - a) * (i / steps)) for i in range(1, last + 1))
+        return all(not self.collides(a + (b - a) * (i / steps))
+                   for i in coarse_to_fine(last))
 
     def interpolate(self, path: Array) -> Array:
         """``path`` (m, n) with points inserted so no step exceeds ``resolution`` (max-norm)."""

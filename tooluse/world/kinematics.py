@@ -112,6 +112,9 @@ class KinematicModel:
                 self._moves[jt.child, jt.var] = True
         self._arm_joint_child = np.array(
             [next(jt.child for jt in joints if jt.var == k) for k in range(n)], dtype=int)
+        arm = [self._parent_joint[k] for k in self._arm_joint_child]
+        self._axes = np.stack([jt.axis for jt in arm])  # (n, 3), in each joint's child frame
+        self._prismatic = np.array([jt.kind == "prismatic" for jt in arm])
         lim = [urdf.joints[name] for name in self.arm_joints]
         self.lower: Array = np.array([j.lower if j.lower is not None else -np.inf for j in lim])
         self.upper: Array = np.array([j.upper if j.upper is not None else np.inf for j in lim])
@@ -277,32 +280,63 @@ class KinematicModel:
         The motor torque at zero velocity, as PyBullet's ``calculateInverseDynamics`` returns:
         ``tau = sum_l J_com_l^T (m_l g z_up)``. Shape (n,) or (N, n).
         """
+        return self.static_torques(q, payloads, g=g)
+
+    def static_torques(self, q: ArrayLike, payloads: Sequence[Payload] = (),
+                       link: str | None = None, point_world: ArrayLike | None = None,
+                       wrench_world: ArrayLike | None = None, g: float = GRAVITY,
+                       include_gravity: bool = True) -> Array:
+        """Motor torques holding ``q`` still (N·m): ``g(q) - J_p(q)^T w``, shape (n,) or (N, n).
+
+        ``g(q)`` holds the links and ``payloads`` against gravity (omitted unless
+        ``include_gravity``); ``w = [f, m]`` (``wrench_world``, (6,) or (N, 6), N and N·m, world
+        axes) is an external wrench on ``link`` acting at ``point_world`` ((3,) or (N, 3), m,
+        world frame). For a revolute joint upstream of ``link`` with world axis ``a_i`` through
+        ``p_i``, ``(J_p^T w)_i = a_i . ((p - p_i) x f + m)``; for a prismatic one ``a_i . f``;
+        0 for the other joints. One pass of forward kinematics serves both terms.
+        """
         q2, single = self._batch(q)
+        N = q2.shape[0]
         poses = self.link_poses(q2)
-        bodies = [(k, m, self.coms[k]) for k, m in enumerate(self.masses) if m > 0]
-        bodies += [(self.link_index(pl.link), pl.mass_kg, np.asarray(pl.com, float))
-                   for pl in payloads]
-        links = np.array([b[0] for b in bodies], dtype=int)
-        m = np.array([b[1] for b in bodies])
-        com_local = np.array([b[2] for b in bodies])
-        # world COMs (N, B, 3); joint i carries the bodies downstream of it (mask (B, n)):
-        # tau_i = a_i . ((sum_b m_b c_b - M_i p_i) x m g z_up), summed over those bodies
-        body_T = poses[:, links]  # (N, B, 4, 4); index first: mixing an index array, a slice and
-        # an integer in one subscript would move the broadcast axis to the front
-        c = body_T[:, :, :3, 3] + np.einsum("nbij,bj->nbi", body_T[:, :, :3, :3], com_local)
-        mask = self._moves[links].astype(float)
-        S = np.einsum("b,nbi,bk->nki", m, c, mask)  # (N, n, 3)
-        M = m @ mask  # (n,)
         joint_T = poses[:, self._arm_joint_child]  # (N, n, 4, 4)
         p = joint_T[:, :, :3, 3]
-        axes = np.stack([self._parent_joint[k].axis for k in self._arm_joint_child])  # (n, 3)
-        a = np.einsum("nkij,kj->nki", joint_T[:, :, :3, :3], axes)
-        up = np.array([0.0, 0.0, g])
-        tau = np.einsum("nki,nki->nk", a, np.cross(S - M[None, :, None] * p, up))
-        prismatic = np.array([self._parent_joint[k].kind == "prismatic"
-                              for k in self._arm_joint_child])
-        if prismatic.any():  # a prismatic joint holds the weight along its axis
-            tau[:, prismatic] = (a[:, prismatic] @ up) * M[prismatic]
+        a = np.einsum("nkij,kj->nki", joint_T[:, :, :3, :3], self._axes)  # (N, n, 3)
+        tau = np.zeros((N, self.n))
+        if include_gravity:
+            bodies = [(k, m, self.coms[k]) for k, m in enumerate(self.masses) if m > 0]
+            bodies += [(self.link_index(pl.link), pl.mass_kg, np.asarray(pl.com, float))
+                       for pl in payloads]
+            links = np.array([b[0] for b in bodies], dtype=int)
+            m = np.array([b[1] for b in bodies])
+            com_local = np.array([b[2] for b in bodies])
+            # world COMs (N, B, 3); joint i carries the bodies downstream of it (mask (B, n)):
+            # tau_i = a_i . ((sum_b m_b c_b - M_i p_i) x m g z_up), summed over those bodies
+            body_T = poses[:, links]  # (N, B, 4, 4); index first: mixing an index array, a
+            # slice and an integer in one subscript would move the broadcast axis to the front
+            c = body_T[:, :, :3, 3] + np.einsum("nbij,bj->nbi", body_T[:, :, :3, :3],
+                                                com_local)
+            mask = self._moves[links].astype(float)
+            S = np.einsum("b,nbi,bk->nki", m, c, mask)  # (N, n, 3)
+            M = m @ mask  # (n,)
+            r = S - M[None, :, None] * p
+            up = np.array([0.0, 0.0, g])  # r x up = (r_y g, -r_x g, 0)
+            tau += (a[..., 0] * r[..., 1] - a[..., 1] * r[..., 0]) * g
+            if self._prismatic.any():  # a prismatic joint holds the weight along its axis
+                tau[:, self._prismatic] = (a[:, self._prismatic] @ up) * M[self._prismatic]
+        if wrench_world is not None:
+            if point_world is None or link is None:
+                raise ValueError("wrench_world needs link and point_world")
+            w = np.broadcast_to(np.asarray(wrench_world, dtype=float), (N, 6))
+            x = np.broadcast_to(np.asarray(point_world, dtype=float), (N, 3))
+            f, mom = w[:, None, :3], w[:, None, 3:]
+            r = x[:, None, :] - p  # (N, n, 3)
+            rxf = np.stack([r[..., 1] * f[..., 2] - r[..., 2] * f[..., 1],
+                            r[..., 2] * f[..., 0] - r[..., 0] * f[..., 2],
+                            r[..., 0] * f[..., 1] - r[..., 1] * f[..., 0]], axis=-1)
+            lever = np.where(self._prismatic[None, :, None], 0.0, rxf + mom) + np.where(
+                self._prismatic[None, :, None], f, 0.0)
+            jtw = np.einsum("nki,nki->nk", a, lever)
+            tau -= jtw * self._moves[self.link_index(link)]
         return tau[0] if single else tau
 
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:

@@ -17,7 +17,7 @@ always, the finger links against a held tool always, and the pairs a stage allow
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,6 +130,8 @@ class World:
         self.body_name = {self.robot_id: ROBOT, self.tool_id: TOOL,
                           **{i: n for n, i in self.fixture_ids.items()}}
         self.T_ee_tool: Array | None = None
+        self._allowed_cache: dict[tuple[tuple[tuple[str, str], ...], bool],
+                                  frozenset[tuple[int, int, int, int]]] = {}
         self.T_world_tool_rest = self.fixture_pose(loaded.scene.tool_rest.fixture) @ \
             loaded.scene.tool_rest.pose.matrix()
         self.place_tool(self.T_world_tool_rest)
@@ -188,9 +190,7 @@ class World:
         q = np.asarray(q, dtype=float)
         if q.shape != (len(self._arm),):
             raise ValueError(f"q: expected shape ({len(self._arm)},), got {q.shape}")
-        c = self.client
-        for j, v in zip(self._arm, q, strict=True):
-            c.resetJointState(self.robot_id, j, float(v))
+        self.client.resetJointStatesMultiDof(self.robot_id, self._arm, [[v] for v in q.tolist()])
         self.q = q.copy()
         if self.T_ee_tool is not None:
             self._put_tool(self._ee_pose_from_bullet() @ self.T_ee_tool)
@@ -295,15 +295,18 @@ class World:
 
         ``with_tool`` defaults to whether the tool is held.
         """
+        return self.kinematics.gravity_torques(q, self.payloads(with_tool))
+
+    def payloads(self, with_tool: bool | None = None) -> tuple[Payload, ...]:
+        """The held tool as a point-mass payload on the end effector (empty when not held);
+        ``with_tool`` defaults to whether the tool is held."""
         held = self.T_ee_tool is not None if with_tool is None else with_tool
-        payloads: Sequence[Payload] = ()
-        if held:
-            if self.T_ee_tool is None:
-                raise ValueError("with_tool=True but no tool is held")
-            com = self.T_ee_tool @ np.array([*self.loaded.tool.mass.com_m, 1.0])
-            payloads = (Payload(self.ee_link, self.loaded.tool.mass.mass_kg,
-                                tuple(com[:3])),)
-        return self.kinematics.gravity_torques(q, payloads)
+        if not held:
+            return ()
+        if self.T_ee_tool is None:
+            raise ValueError("with_tool=True but no tool is held")
+        com = self.T_ee_tool @ np.array([*self.loaded.tool.mass.com_m, 1.0])
+        return (Payload(self.ee_link, self.loaded.tool.mass.mass_kg, tuple(com[:3])),)
 
     # -- collisions ---------------------------------------------------------------------------
 
@@ -334,8 +337,40 @@ class World:
 
     def in_collision(self, q: ArrayLike | None = None, allowed: Iterable[tuple[str, str]] = (),
                      tolerance: float = 0.0) -> bool:
-        """Whether :meth:`contacts` finds anything."""
-        return bool(self.contacts(q, allowed, tolerance))
+        """Whether :meth:`contacts` finds anything (the same test, stopping at the first
+        contact that is not allowed; the allowed pairs are looked up by body and link ids)."""
+        if q is not None:
+            self.set_configuration(q)
+        c = self.client
+        c.performCollisionDetection()
+        points = c.getContactPoints()
+        if not points:
+            return False
+        ok = self._allowed_ids(tuple(allowed))
+        return any(pt[8] < -tolerance and (pt[1], pt[3], pt[2], pt[4]) not in ok
+                   for pt in points)
+
+    def _allowed_ids(self, allowed: tuple[tuple[str, str], ...]) -> frozenset[
+            tuple[int, int, int, int]]:
+        """Every ``(body_a, link_a, body_b, link_b)`` (both orders) whose contact is allowed by
+        ``allowed``, the robot's allowed pairs and, when the tool is held, the fingers on it;
+        contacts of a body with itself (a fixture's parts, a tool's convex pieces)
+        included. Cached per argument and held state."""
+        key = (allowed, self.T_ee_tool is not None)
+        found = self._allowed_cache.get(key)
+        if found is None:
+            pairs = [*allowed, *self._self_allowed]
+            if self.T_ee_tool is not None:
+                pairs += [(TOOL, f) for f in self._finger_links]
+            c = self.client
+            parts = [(b, link) for b in self.body_name
+                     for link in range(-1, c.getNumJoints(b))]
+            names = {part: self._name(*part) for part in parts}
+            found = frozenset((*pa, *pb) for pa in parts for pb in parts
+                              if names[pa] == names[pb]
+                              or pair_allowed(names[pa], names[pb], pairs))
+            self._allowed_cache[key] = found
+        return found
 
     def _name(self, body: int, link: int) -> str:
         name = self.body_name.get(body, f"body{body}")
