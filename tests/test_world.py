@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 
 import numpy as np
@@ -118,9 +119,27 @@ def test_limits_are_arrays_from_the_urdf(world: World) -> None:
     assert (world.lower[3], world.upper[3]) == (-3.1416, 0.0)  # panda_joint4's URDF <limit>
 
 
-def test_start_is_free_and_the_tool_rests_in_its_holder_without_contact(world: World) -> None:
-    world.place_tool(world.T_world_tool_rest)
-    assert world.contacts(world.loaded.robot.start_configuration) == []
+@pytest.mark.parametrize("task", ["hammer_pulling", "screw_driving", "wrench_turning",
+                                  "knife_cutting"])
+def test_start_is_free_and_the_tool_rests_in_its_holder_without_contact(task: str) -> None:
+    with World(load_task(SPECS / f"{task}.yaml")) as w:
+        assert w.rest_contacts == []  # measured with every pair enabled, on loading
+        assert w.contacts(w.loaded.robot.start_configuration) == []
+
+
+def test_a_rest_pose_inside_the_holder_keeps_its_contacts_checked() -> None:
+    """Skipping the resting tool's fixture pairs is only for a rest pose that touches
+    nothing: sunk 2 cm (its tip into the table), the contacts are reported and always checked."""
+    loaded = load_task(SPECS / "screw_driving.yaml")
+    rest = loaded.scene.tool_rest
+    xyz = list(rest.pose.xyz)
+    xyz[2] -= 0.02
+    sunk = rest.model_copy(update={"pose": rest.pose.model_copy(update={"xyz": xyz})})
+    loaded = dataclasses.replace(loaded, scene=loaded.scene.model_copy(
+        update={"tool_rest": sunk}))
+    with World(loaded) as w:
+        assert w.rest_contacts and all("tool" in (k.a, k.b) for k in w.rest_contacts)
+        assert w.in_collision(w.loaded.robot.start_configuration)
 
 
 def test_a_tool_sunk_into_the_table_is_a_collision_unless_allowed(world: World) -> None:

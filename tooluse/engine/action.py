@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from tooluse.constraints.action import ActionProblem
+from tooluse.constraints.table import WaypointTable
 from tooluse.constraints.wrench import motor_torques
 from tooluse.engine.samplers import sample_grasp, sample_tool_start
 from tooluse.engine.stages import stage_contacts
@@ -20,8 +21,13 @@ __all__ = ["action_problem", "follow_action"]
 
 
 def follow_action(world: World, problem: ActionProblem, rng: np.random.Generator,
-                  include_gravity: bool = True) -> FollowResult:
-    """Run the layered-graph planner on ``problem`` with the torque and collision filters."""
+                  include_gravity: bool = True,
+                  table: WaypointTable | None = None) -> FollowResult:
+    """Run the layered-graph planner on ``problem`` with the torque and collision filters.
+
+    With a ``table`` of the same (G, T) (built with the action stage's allowed contacts), each
+    layer's unseeded IK solutions are the table's torque-feasible, collision-free ones, already
+    known to pass the filters, instead of a new IK call."""
     loaded = problem.loaded
     params = loaded.task.planner
     act = next(v.name for v in loaded.task.skeleton.variables if v.kind == "action")
@@ -29,12 +35,21 @@ def follow_action(world: World, problem: ActionProblem, rng: np.random.Generator
     ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
     limits = world.torque_limits
     world.attach_tool(problem.T_ee_tool)
+    layer_of = {T.tobytes(): i for i, T in enumerate(problem.reference)}
+    known: set[tuple[int, bytes]] = set()
 
     def ik_fn(T: np.ndarray, r: np.random.Generator, seed: np.ndarray | None,
               k: int) -> np.ndarray:
+        if table is not None and seed is None:
+            i = layer_of[np.asarray(T).tobytes()]
+            Q = table.free_solutions(i)[:k]
+            known.update((i, q.tobytes()) for q in Q)
+            return Q
         return ik.solve(T, r, seed=seed, max_solutions=k).solutions
 
     def valid_fn(q: np.ndarray, i: int) -> str:
+        if (i, q.tobytes()) in known:
+            return ""
         tau = motor_torques(world, q, problem.actions[i][:3, 3], problem.wrenches[i],
                             include_gravity and params.include_arm_gravity)
         if np.any(np.abs(tau) > limits):

@@ -4,11 +4,10 @@ Built-in engines:
 
 - ``rejection``: the thesis baseline (§6.5). Sample (G, T); check C0, C1, C2; plan xi_a; then
   check C3 and plan the collision-free paths; on any failure resample both.
-- ``adaptive``: C0-C2 in the order of measured cost per rejection (mean cost / failure rate,
-  the fail-fast order that minimises E = cost + p E_rest), and likewise C3 against xi_a; C3
-  (and the transit path it plans) computed once per grasp; a grasp that fails C0 is dropped
-  (the task wrench is fixed to the part, so its heading rarely helps); one that fails C1/C2 for
-  its tool pose gets up to ``t_retries`` new tool poses before a new grasp.
+- ``adaptive``: C0-C2 in the order of measured cost per rejection, read from one IK table per
+  (G, T) that xi_a reuses; a (G, T) whose table has a waypoint without a torque-feasible,
+  collision-free solution is dropped before the layered graph is built; C3 and xi_a ordered
+  likewise. See :class:`AdaptiveEngine`.
 
 Other packages add engines through the ``tooluse.engines`` entry-point group: an entry point
 names a class (or factory) taking no arguments whose instances have ``name`` and
@@ -29,6 +28,7 @@ from tooluse.constraints.action import ActionProblem
 from tooluse.constraints.feasibility import c1_kinematic, c2_force
 from tooluse.constraints.reachability import c3_reachable
 from tooluse.constraints.stability import c0_stable
+from tooluse.constraints.table import WaypointTable, c1_from_table, c2_from_table
 from tooluse.constraints.verdict import Verdict
 from tooluse.engine.action import follow_action
 from tooluse.engine.connect import plan_path
@@ -111,13 +111,15 @@ class _Run:
         return plan
 
 
-def _action(run: _Run, grasp: Grasp, T_world_tool: np.ndarray,
-            rng: np.random.Generator) -> tuple[dict[str, Any] | None, str]:
-    """Plan xi_a for (G, T); the values it adds, or None and the failure key."""
+def _action(run: _Run, grasp: Grasp, T_world_tool: np.ndarray, rng: np.random.Generator,
+            table: WaypointTable | None = None) -> tuple[dict[str, Any] | None, str]:
+    """Plan xi_a for (G, T) (with the IK ``table`` of that pair when given); the values it
+    adds, or None and the failure key."""
     p = run.problem
-    action = ActionProblem(p.loaded, grasp.T_ee_tool, T_world_tool, p.level)
+    action = table.action if table is not None else ActionProblem(
+        p.loaded, grasp.T_ee_tool, T_world_tool, p.level)
     t = time.perf_counter()
-    result = follow_action(p.world, action, rng)
+    result = follow_action(p.world, action, rng, table=table)
     p.world.place_tool(p.world.T_world_tool_rest)
     dt = time.perf_counter() - t
     run.plan.spend("xi_a", dt)
@@ -232,11 +234,31 @@ def _record(s: list[float], seconds: float, ok: bool) -> None:
 
 
 class AdaptiveEngine:
-    """Fail-fast check order from measured costs, C3 cached per grasp, tool poses retried."""
+    """Fail-fast check order from measured costs; one IK table per (G, T) shared by C1, C2
+    and xi_a; a cheap necessary condition of xi_a before the planner runs.
+
+    Per (G, T) sample:
+
+    1. C0-C2 in ascending measured cost per rejection (mean cost / failure rate, the order
+       that minimises ``E = cost + p E_rest``). C1 and C2 read one
+       :class:`~tooluse.constraints.table.WaypointTable`: each waypoint's IK is solved once,
+       with the torque ratio of every solution.
+    2. Every waypoint must keep a torque-feasible, collision-free solution in the table
+       (tool held, the action stage's contacts allowed); a waypoint without one fails the
+       sample before the layered graph is built (failure ``xi_a``, reason
+       ``blocked_waypoint``).
+    3. C3 and xi_a, the cheaper per rejection first; xi_a's layers take the table's free
+       solutions as their unseeded half, already filtered.
+    4. The collision-free paths, C3's transit path reused for xi_g.
+
+    ``t_retries`` > 0 keeps a grasp that failed C1, C2 or the xi_a condition for up to that
+    many new tool poses (the thesis's "for any of n tool poses"); measured on the built-in
+    tasks it does not pay (the grasps it keeps are the marginal ones), so the default is 0.
+    """
 
     name = "adaptive"
 
-    def __init__(self, t_retries: int = 4) -> None:
+    def __init__(self, t_retries: int = 0) -> None:
         self.t_retries = t_retries
 
     def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan:
@@ -246,6 +268,9 @@ class AdaptiveEngine:
         # per check: [total seconds, failures + 1, trials + 2] (a Laplace prior)
         stats = {c: [1e-3, 1.0, 2.0] for c in [*checks, "C3", "xi_a"]}
         q_start = np.asarray(loaded.robot.start_configuration, dtype=float)
+        act = problem.node("action")
+        allowed = act.allowed if act is not None else ()
+        gravity = loaded.task.planner.include_arm_gravity
         while run.time_left():
             grasp = sample_grasp(loaded, rng)
             reach: tuple[Verdict, dict[str, Any] | None] | None = None
@@ -256,33 +281,39 @@ class AdaptiveEngine:
                 T = sample_tool_start(loaded, rng)
                 run.plan.count("samples")
                 action = ActionProblem(loaded, grasp.T_ee_tool, T, problem.level)
-                run.plan.spend("sampling", time.perf_counter() - t)
-                # fail fast: ascending expected cost per rejection
-                order = sorted(checks, key=lambda c: _ratio(stats[c]))
-                verdicts, failed = [], None
                 sample_seed = int(rng.integers(2**63))
-                for c in order:
-                    v = _check(c, problem, action, sample_seed)
+                table = WaypointTable(problem.world, action, problem.ik, sample_seed,
+                                      include_gravity=gravity, allowed=allowed)
+                run.plan.spend("sampling", time.perf_counter() - t)
+                verdicts, failed = [], None
+                for c in sorted(checks, key=lambda c: _ratio(stats[c])):
+                    v = self._check(c, problem, action, table)
                     _record(stats[c], v.seconds, v.ok)
                     verdicts.append(v)
                     if not run.verdict(v, "sampling"):
                         failed = c
                         break
-                if failed == "C0" and self._grasp_bound(action):
-                    break  # the grasp cannot hold this task's wrench at any heading: new G
+                if failed == "C0":
+                    break  # the task wrench is fixed to the part: a new grasp, not a new T
                 if failed:
                     continue
+                t = time.perf_counter()
+                blocked = table.first_blocked()
+                run.plan.spend("xi_a", time.perf_counter() - t)
+                if blocked is not None:
+                    run.failures["xi_a"] += 1
+                    run.plan.count("xi_a_blocked")
+                    continue
                 # C3 (once per grasp) and xi_a: the cheaper per rejection goes first
-                c3_first = reach is None and _ratio(stats["C3"]) < _ratio(stats["xi_a"])
-                if c3_first:
+                if reach is None and _ratio(stats["C3"]) < _ratio(stats["xi_a"]):
                     reach = self._reach(run, problem, grasp, rng, stats)
                     if not reach[0].ok:
                         break
                 t = time.perf_counter()
-                values, _ = _action(run, grasp, T, rng)
+                values, _ = _action(run, grasp, T, rng, table)
                 _record(stats["xi_a"], time.perf_counter() - t, values is not None)
                 if values is None:
-                    break  # xi_a failing is taken as the grasp's fault: a new grasp
+                    continue
                 if reach is None:
                     reach = self._reach(run, problem, grasp, rng, stats)
                     if not reach[0].ok:
@@ -295,15 +326,16 @@ class AdaptiveEngine:
         return run.fail()
 
     @staticmethod
+    def _check(name: str, problem: Problem, action: ActionProblem,
+               table: WaypointTable) -> Verdict:
+        if name == "C0":
+            return c0_stable(problem.loaded, action)
+        return c1_from_table(table) if name == "C1" else c2_from_table(table)
+
+    @staticmethod
     def _reach(run: _Run, problem: Problem, grasp: Grasp, rng: np.random.Generator,
                stats: dict[str, list[float]]) -> tuple[Verdict, dict[str, Any] | None]:
         reach = c3_reachable(problem.world, problem.loaded, grasp, problem.ik, rng)
         _record(stats["C3"], reach[0].seconds, reach[0].ok)
         run.verdict(reach[0], "paths")
         return reach
-
-    @staticmethod
-    def _grasp_bound(action: ActionProblem) -> bool:
-        """Whether the wrench is fixed to the part (the usual case): then a C0 failure is
-        mostly the grasp's, and retrying T for it rarely helps."""
-        return action.loaded.task.wrench.expressed_in == "start"

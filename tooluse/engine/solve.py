@@ -89,8 +89,18 @@ def summarise(problem: Problem, plan: Plan) -> dict[str, Any]:
     return out
 
 
-def recheck(problem: Problem, plan: Plan, resolution: float = 0.01) -> list[str]:
-    """Every problem an independent check finds in a solved plan (empty when sound)."""
+RECHECK_PENETRATION_M = 1e-4
+"""Contacts deeper than this (m) are collisions in :func:`recheck`. Planning checks edges at
+``collision_resolution_rad`` (0.02 rad), the recheck at half of that, so a path may graze an
+obstacle between the planner's checks; a graze under 0.1 mm is below the accuracy of the
+collision geometry itself (the tools' convex parts lie within 1.5 mm of their meshes)."""
+
+
+def recheck(problem: Problem, plan: Plan, resolution: float = 0.01,
+            penetration_m: float = RECHECK_PENETRATION_M) -> list[str]:
+    """Every problem an independent check finds in a solved plan (empty when sound):
+    contacts deeper than ``penetration_m`` every ``resolution`` rad along every path, joint
+    limits, torques at every xi_a waypoint, stability, xi_a's deviation."""
     if plan.status != "solved":
         return []
     world, loaded, v = problem.world, problem.loaded, plan.values
@@ -109,7 +119,7 @@ def recheck(problem: Problem, plan: Plan, resolution: float = 0.01) -> list[str]
                 q = a + (b - a) * s / steps
                 if not world.kinematics.within_limits(q, tol=1e-9):
                     found.append(f"{node.name}: a configuration leaves the joint limits")
-                contacts = world.contacts(q, allowed)
+                contacts = world.contacts(q, allowed, tolerance=penetration_m)
                 if contacts:
                     found.append(f"{node.name}: collision {contacts[0]}")
                     break

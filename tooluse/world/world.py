@@ -134,8 +134,15 @@ class World:
                                   frozenset[tuple[int, int, int, int]]] = {}
         self.T_world_tool_rest = self.fixture_pose(loaded.scene.tool_rest.fixture) @ \
             loaded.scene.tool_rest.pose.matrix()
-        self.place_tool(self.T_world_tool_rest)
+        self._tool_fixture_skipped = False
+        self._rest_is_free = False
         self.set_configuration(robot.start_configuration)
+        self.place_tool(self.T_world_tool_rest)
+        self.rest_contacts = [k for k in self.contacts()
+                              if TOOL in (k.a, k.b) and ({k.a, k.b} & set(self.fixture_ids))]
+        """Contacts of the resting tool with the fixtures (a scene error when not empty)."""
+        self._rest_is_free = not self.rest_contacts
+        self.place_tool(self.T_world_tool_rest)
 
     # -- loading ----------------------------------------------------------------------------
 
@@ -238,10 +245,27 @@ class World:
             matrix_to_quat_xyzw(T_world_tool[:3, :3]).tolist())
 
     def place_tool(self, T_world_tool: ArrayLike) -> None:
-        """Release the tool (if held), open the hand, put the tool at ``T_world_tool`` (4x4)."""
+        """Release the tool (if held), open the hand, put the tool at ``T_world_tool`` (4x4).
+
+        At its rest pose in the holder, when that pose touches no fixture (checked once, on
+        loading), the tool's contacts with the fixtures are not computed: neither moves, so
+        they cannot change, and a tool nested in a concave holder costs PyBullet most of a
+        collision query (the screwdriver's pocket: 0.5 ms of 0.53 ms)."""
         self.T_ee_tool = None
         self.set_finger_opening(self.loaded.robot.gripper.max_opening_m)
-        self._put_tool(np.asarray(T_world_tool, dtype=float))
+        T = np.asarray(T_world_tool, dtype=float)
+        self._put_tool(T)
+        self._skip_tool_fixture_pairs(self._rest_is_free and np.array_equal(
+            T, self.T_world_tool_rest))
+
+    def _skip_tool_fixture_pairs(self, skip: bool) -> None:
+        if skip == self._tool_fixture_skipped:
+            return
+        c = self.client
+        for body in self.fixture_ids.values():
+            for link in range(-1, c.getNumJoints(self.tool_id)):
+                c.setCollisionFilterPair(self.tool_id, body, link, -1, int(not skip))
+        self._tool_fixture_skipped = skip
 
     def attach_tool(self, T_ee_tool: ArrayLike, close: bool = True) -> None:
         """Hold the tool at grasp ``T_ee_tool`` (pose of the tool frame in the end-effector
@@ -250,6 +274,7 @@ class World:
         if close:
             self.set_finger_opening(self.grip_width(T_ee_tool))
         self.T_ee_tool = T_ee_tool
+        self._skip_tool_fixture_pairs(False)
         self._put_tool(self.fk(self.q) @ self.T_ee_tool)
 
     def tool_pose(self) -> Array:
