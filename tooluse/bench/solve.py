@@ -3,7 +3,8 @@
 For each task and engine, ``trials`` plans with seeds derived from the master seed; each
 trial's wall time splits into (G, T) rejection sampling (sampling and the C0-C2 checks), xi_a
 (path following), and the collision-free paths (C3 and xi_g, xi_m, xi_p), with the counts of
-each category. One World per task is shared by the trials.
+each category. One World per task is shared by the trials; the engines take turns trial by
+trial (a paired comparison under the same machine load).
 """
 
 from __future__ import annotations
@@ -29,16 +30,18 @@ def run_solve_bench(tasks: Sequence[Path], engines: Sequence[str], trials: int, 
     rows = []
     for t_index, task_file in enumerate(tasks):
         loaded = load_task(task_file)
+        records: dict[str, list[dict[str, Any]]] = {e: [] for e in engines}
         with World(loaded) as world:
-            for engine in engines:
-                trials_out = []
-                for k in range(trials):
-                    trial_seed = int(np.random.SeedSequence([seed, t_index, k]).generate_state(
-                        1)[0])
+            # interleaved: trial k of every engine runs before trial k + 1 of any, so a slow
+            # spell of the machine falls on all engines alike (a paired comparison)
+            for k in range(trials):
+                trial_seed = int(np.random.SeedSequence([seed, t_index, k]).generate_state(
+                    1)[0])
+                for engine in engines:
                     outcome = solve_task(task_file, seed=trial_seed, engine=engine, check=False,
                                          world=world)
                     p = outcome.plan
-                    trials_out.append({
+                    records[engine].append({
                         "seed": trial_seed, "status": p.status,
                         "failed_constraint": p.failed_constraint,
                         "wall_seconds": p.seconds.get("total", 0.0),
@@ -47,18 +50,20 @@ def run_solve_bench(tasks: Sequence[Path], engines: Sequence[str], trials: int, 
                     })
                     if progress:
                         progress(f"{loaded.task.name} {engine}")
-                solved = [t for t in trials_out if t["status"] == "solved"]
-                rows.append({
-                    "task": loaded.task.name, "engine": engine, "trials": trials,
-                    "solved": len(solved),
-                    "median_wall_seconds": float(np.median([t["wall_seconds"] for t in
-                                                            trials_out])),
-                    "mean_seconds": {c: float(np.mean([t["seconds"][c] for t in trials_out]))
-                                     for c in CATEGORIES},
-                    "mean_counts": {c: float(np.mean([t["counts"][c] for t in trials_out]))
-                                    for c in CATEGORIES},
-                    "trial_records": trials_out,
-                })
+        for engine in engines:
+            trials_out = records[engine]
+            solved = [t for t in trials_out if t["status"] == "solved"]
+            rows.append({
+                "task": loaded.task.name, "engine": engine, "trials": trials,
+                "solved": len(solved),
+                "median_wall_seconds": float(np.median([t["wall_seconds"] for t in
+                                                        trials_out])),
+                "mean_seconds": {c: float(np.mean([t["seconds"][c] for t in trials_out]))
+                                 for c in CATEGORIES},
+                "mean_counts": {c: float(np.mean([t["counts"][c] for t in trials_out]))
+                                for c in CATEGORIES},
+                "trial_records": trials_out,
+            })
     ratio = {}
     for row in rows:
         if row["engine"] == "rejection":

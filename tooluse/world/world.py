@@ -40,6 +40,7 @@ from tooluse.world.shapes import convex_decomposition
 __all__ = ["Contact", "World", "pair_allowed", "tool_grasp"]
 
 Array = NDArray[np.float64]
+Pair = tuple[int, int, int, int]  # (body_a, link_a, body_b, link_b) of a contact
 ROBOT = "robot"
 TOOL = "tool"
 
@@ -130,12 +131,13 @@ class World:
         self.body_name = {self.robot_id: ROBOT, self.tool_id: TOOL,
                           **{i: n for n, i in self.fixture_ids.items()}}
         self.T_ee_tool: Array | None = None
-        self._allowed_cache: dict[tuple[tuple[tuple[str, str], ...], bool],
-                                  frozenset[tuple[int, int, int, int]]] = {}
+        self._allowed_cache: dict[tuple[tuple[tuple[str, str], ...], bool, bool],
+                                  tuple[frozenset[Pair], frozenset[Pair]]] = {}
         self.T_world_tool_rest = self.fixture_pose(loaded.scene.tool_rest.fixture) @ \
             loaded.scene.tool_rest.pose.matrix()
-        self._tool_fixture_skipped = False
+        self._resting = False  # the tool at its (contact-free) rest pose
         self._rest_is_free = False
+        self._disabled: frozenset[tuple[int, int, int, int]] = frozenset()
         self.set_configuration(robot.start_configuration)
         self.place_tool(self.T_world_tool_rest)
         self.rest_contacts = [k for k in self.contacts()
@@ -255,17 +257,7 @@ class World:
         self.set_finger_opening(self.loaded.robot.gripper.max_opening_m)
         T = np.asarray(T_world_tool, dtype=float)
         self._put_tool(T)
-        self._skip_tool_fixture_pairs(self._rest_is_free and np.array_equal(
-            T, self.T_world_tool_rest))
-
-    def _skip_tool_fixture_pairs(self, skip: bool) -> None:
-        if skip == self._tool_fixture_skipped:
-            return
-        c = self.client
-        for body in self.fixture_ids.values():
-            for link in range(-1, c.getNumJoints(self.tool_id)):
-                c.setCollisionFilterPair(self.tool_id, body, link, -1, int(not skip))
-        self._tool_fixture_skipped = skip
+        self._resting = self._rest_is_free and np.array_equal(T, self.T_world_tool_rest)
 
     def attach_tool(self, T_ee_tool: ArrayLike, close: bool = True) -> None:
         """Hold the tool at grasp ``T_ee_tool`` (pose of the tool frame in the end-effector
@@ -274,7 +266,7 @@ class World:
         if close:
             self.set_finger_opening(self.grip_width(T_ee_tool))
         self.T_ee_tool = T_ee_tool
-        self._skip_tool_fixture_pairs(False)
+        self._resting = False
         self._put_tool(self.fk(self.q) @ self.T_ee_tool)
 
     def tool_pose(self) -> Array:
@@ -340,21 +332,13 @@ class World:
         """Contacts deeper than ``tolerance`` (m) that are not allowed, at ``q`` (default: the
         current configuration). ``allowed`` adds pairs of body names (``robot``, ``robot.<link>``,
         ``tool``, fixture names) to the always-allowed ones."""
-        if q is not None:
-            self.set_configuration(q)
-        c = self.client
-        c.performCollisionDetection()
-        allowed = [*allowed, *self._self_allowed]
-        if self.T_ee_tool is not None:
-            allowed += [(TOOL, f) for f in self._finger_links]
+        ok = self._prepare(q, tuple(allowed))
         out: dict[tuple[str, str], Contact] = {}
-        for pt in c.getContactPoints():
+        for pt in self.client.getContactPoints():
             distance = pt[8]
-            if distance >= -tolerance:
+            if distance >= -tolerance or (pt[1], pt[3], pt[2], pt[4]) in ok:
                 continue
             a, b = self._name(pt[1], pt[3]), self._name(pt[2], pt[4])
-            if a == b or pair_allowed(a, b, allowed):
-                continue
             key = (min(a, b), max(a, b))
             if key not in out or distance < out[key].distance:
                 out[key] = Contact(key[0], key[1], float(distance), tuple(pt[5]))
@@ -363,25 +347,42 @@ class World:
     def in_collision(self, q: ArrayLike | None = None, allowed: Iterable[tuple[str, str]] = (),
                      tolerance: float = 0.0) -> bool:
         """Whether :meth:`contacts` finds anything (the same test, stopping at the first
-        contact that is not allowed; the allowed pairs are looked up by body and link ids)."""
+        contact that is not allowed)."""
+        ok = self._prepare(q, tuple(allowed))
+        return any(pt[8] < -tolerance and (pt[1], pt[3], pt[2], pt[4]) not in ok
+                   for pt in self.client.getContactPoints())
+
+    def _prepare(self, q: ArrayLike | None, allowed: tuple[tuple[str, str], ...]
+                 ) -> frozenset[Pair]:
+        """Set ``q``, let PyBullet skip the pairs whose contacts cannot matter, run its
+        collision detection; the allowed ``(body_a, link_a, body_b, link_b)`` (both orders).
+
+        Skipped (collision filter off): the allowed pairs between different bodies, and, with
+        the tool at its contact-free rest pose, the tool's pairs with the fixtures (neither
+        moves; a tool nested in a concave holder is most of the cost of a query: 0.5 of
+        0.53 ms for the screwdriver's pocket). The filters change only when the allowed set or
+        the tool's state does, so a planner's many queries of one stage pay once."""
         if q is not None:
             self.set_configuration(q)
-        c = self.client
-        c.performCollisionDetection()
-        points = c.getContactPoints()
-        if not points:
-            return False
-        ok = self._allowed_ids(tuple(allowed))
-        return any(pt[8] < -tolerance and (pt[1], pt[3], pt[2], pt[4]) not in ok
-                   for pt in points)
+        ok, skip = self._allowed_ids(allowed)
+        if skip != self._disabled:
+            c = self.client
+            for ba, la, bb, lb in self._disabled - skip:
+                c.setCollisionFilterPair(ba, bb, la, lb, 1)
+            for ba, la, bb, lb in skip - self._disabled:
+                c.setCollisionFilterPair(ba, bb, la, lb, 0)
+            self._disabled = skip
+        self.client.performCollisionDetection()
+        return ok
 
-    def _allowed_ids(self, allowed: tuple[tuple[str, str], ...]) -> frozenset[
-            tuple[int, int, int, int]]:
-        """Every ``(body_a, link_a, body_b, link_b)`` (both orders) whose contact is allowed by
-        ``allowed``, the robot's allowed pairs and, when the tool is held, the fingers on it;
-        contacts of a body with itself (a fixture's parts, a tool's convex pieces)
-        included. Cached per argument and held state."""
-        key = (allowed, self.T_ee_tool is not None)
+    def _allowed_ids(self, allowed: tuple[tuple[str, str], ...]
+                     ) -> tuple[frozenset[Pair], frozenset[Pair]]:
+        """For ``allowed`` in the current state: every ``(body_a, link_a, body_b, link_b)``
+        (both orders) whose contact is allowed (``allowed``, the robot's allowed pairs, the
+        fingers on a held tool, a body with itself), and the pairs of different bodies
+        PyBullet may skip (one order; the robot's own pairs are filtered once, on loading).
+        Cached per argument and state."""
+        key = (allowed, self.T_ee_tool is not None, self._resting)
         found = self._allowed_cache.get(key)
         if found is None:
             pairs = [*allowed, *self._self_allowed]
@@ -391,10 +392,17 @@ class World:
             parts = [(b, link) for b in self.body_name
                      for link in range(-1, c.getNumJoints(b))]
             names = {part: self._name(*part) for part in parts}
-            found = frozenset((*pa, *pb) for pa in parts for pb in parts
-                              if names[pa] == names[pb]
-                              or pair_allowed(names[pa], names[pb], pairs))
-            self._allowed_cache[key] = found
+            ok = frozenset((*pa, *pb) for pa in parts for pb in parts
+                           if names[pa] == names[pb]
+                           or pair_allowed(names[pa], names[pb], pairs))
+            skip = {(ba, la, bb, lb) for ba, la, bb, lb in ok if ba < bb}
+            if self._resting:
+                fixtures = set(self.fixture_ids.values())
+                skip |= {(min(pa[0], pb[0]), pa[1] if pa[0] < pb[0] else pb[1],
+                          max(pa[0], pb[0]), pb[1] if pa[0] < pb[0] else pa[1])
+                         for pa in parts if pa[0] == self.tool_id
+                         for pb in parts if pb[0] in fixtures}
+            found = self._allowed_cache[key] = (ok, frozenset(skip))
         return found
 
     def _name(self, body: int, link: int) -> str:
