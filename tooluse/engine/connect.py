@@ -10,6 +10,8 @@ xi_a).
 
 from __future__ import annotations
 
+import itertools
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,8 +19,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tooluse.engine.problem import Node, Problem
-from tooluse.planners.birrt import birrt
+from tooluse.planners.birrt import birrt, shortcut
 from tooluse.planners.cartesian import MAX_JOINT_STEP, cartesian_path, straight_line
+from tooluse.planners.space import Space
 from tooluse.world.ik.base import nearest_solution
 from tooluse.world.spaces import configuration_space
 
@@ -29,13 +32,19 @@ Array = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class PathResult:
-    """A planned path variable, or why it failed; ``seconds`` of planning."""
+    """A planned path variable, or why it failed; ``seconds`` of planning.
+
+    ``free`` is the part between the straight segments (k, n), from the end of the segment
+    leaving the start to the end of the segment entering the goal; ``reused`` tells whether
+    it came from a hint rather than BiRRT."""
 
     ok: bool
     reason: str
     path: Array | None
     seconds: float
     birrt_seconds: float
+    free: Array | None = None
+    reused: bool = False
 
 
 def configuration(values: dict[str, Any], name: str) -> Array:
@@ -75,11 +84,28 @@ def _segment(problem: Problem, node: Node, name: str, q: Array, held: bool,
     return (r.path, "") if r.ok else (None, f"straight motion out of {name}: {r.reason}")
 
 
-def plan_path(problem: Problem, node: Node, values: dict[str, Any],
-              rng: np.random.Generator) -> PathResult:
-    """Plan ``node`` (a transit or transfer variable) for the current assignment ``values``."""
-    import time
+def _via_hint(a: Array, b: Array, hint: Array, space: Space) -> Array | None:
+    """``a``, then the configurations of ``hint`` (k, n), then ``b``, when every edge of that
+    chain is free (hint's own edges included: its stage may allow other contacts); else
+    None."""
+    chain = np.vstack([a[None], hint, b[None]])
+    keep = [chain[0]]
+    for q in chain[1:]:
+        if float(np.max(np.abs(q - keep[-1]))) > 1e-12:
+            keep.append(q)
+    if any(not space.edge_free(x, y) for x, y in itertools.pairwise(keep)):
+        return None
+    return np.asarray(keep)
 
+
+def plan_path(problem: Problem, node: Node, values: dict[str, Any],
+              rng: np.random.Generator, hint: Array | None = None) -> PathResult:
+    """Plan ``node`` (a transit or transfer variable) for the current assignment ``values``.
+
+    ``hint`` (k, n) is a free-space path to try before BiRRT, e.g. an earlier path of the
+    plan reversed: when the straight connection of the two segments collides and the chain
+    (end of the leaving segment, hint, end of the entering segment) is free, the chain is the
+    free part, shortened like a BiRRT path (Algorithm 3)."""
     t0 = time.perf_counter()
     world, loaded = problem.world, problem.loaded
     params = loaded.task.planner
@@ -95,6 +121,14 @@ def plan_path(problem: Problem, node: Node, values: dict[str, Any],
         if out is None or into is None:
             return PathResult(False, why or why_b, None, time.perf_counter() - t0, 0.0)
         space = configuration_space(world, node.allowed, resolution=params.collision_resolution_rad)
+        if hint is not None and not space.edge_free(out[-1], into[-1]):  # BiRRT's first try
+            t1 = time.perf_counter()
+            free = _via_hint(out[-1], into[-1], hint, space)
+            if free is not None:
+                free = shortcut(free, space, rng, params.shortcut_timeout_s)
+                path = np.vstack([out, free[1:], into[::-1][1:]])
+                return PathResult(True, "", path, time.perf_counter() - t0,
+                                  time.perf_counter() - t1, free=free, reused=True)
         r = birrt(out[-1], space, rng, goals=[into[-1]], step=params.birrt_step_rad,
                   timeout_s=params.birrt_timeout_s, shortcut_s=params.shortcut_timeout_s,
                   goal_sample_probability=params.goal_sample_probability)
@@ -103,6 +137,6 @@ def plan_path(problem: Problem, node: Node, values: dict[str, Any],
                               r.plan_seconds + r.shortcut_seconds)
         path = np.vstack([out, r.path[1:], into[::-1][1:]])
         return PathResult(True, "", path, time.perf_counter() - t0,
-                          r.plan_seconds + r.shortcut_seconds)
+                          r.plan_seconds + r.shortcut_seconds, free=r.path)
     finally:
         world.place_tool(world.T_world_tool_rest)

@@ -32,7 +32,7 @@ from tooluse.constraints.table import WaypointTable, c1_from_table, c2_from_tabl
 from tooluse.constraints.verdict import Verdict
 from tooluse.engine.action import follow_action
 from tooluse.engine.connect import plan_path
-from tooluse.engine.problem import Budget, Plan, Problem
+from tooluse.engine.problem import Budget, Node, Plan, Problem
 from tooluse.engine.samplers import Grasp, sample_grasp, sample_tool_start
 from tooluse.errors import ToolUseError
 
@@ -133,9 +133,14 @@ def _action(run: _Run, grasp: Grasp, T_world_tool: np.ndarray, rng: np.random.Ge
 
 
 def _paths(run: _Run, values: dict[str, Any], rng: np.random.Generator,
-           transit_cache: dict[str, Any] | None = None) -> bool:
-    """Plan every transit/transfer node in dependency order into ``values``."""
+           transit_cache: dict[str, Any] | None = None, reuse: bool = False) -> bool:
+    """Plan every transit/transfer node in dependency order into ``values``.
+
+    With ``reuse``, a node is first tried along the free part of an earlier path of the same
+    kind that shares one of its end configurations (xi_p along xi_m reversed, say), BiRRT
+    only when that chain collides."""
     p = run.problem
+    planned: list[tuple[Node, np.ndarray]] = []
     for node in p.paths():
         if (transit_cache is not None and node.kind == "transit" and node.start == "start"
                 and node.end == "grasp" and transit_cache.get("transit_path") is not None):
@@ -143,16 +148,34 @@ def _paths(run: _Run, values: dict[str, Any], rng: np.random.Generator,
                                            transit_cache["approach_path"][1:]])
             values[f"{node.name}_seconds"] = transit_cache.get("seconds", 0.0)  # planned by C3
             continue
-        r = plan_path(p, node, values, rng)
+        hint = _hint(node, planned) if reuse else None
+        r = plan_path(p, node, values, rng, hint=hint)
         run.plan.spend("paths", r.seconds)
         run.plan.count("path_attempts")
+        if r.reused:
+            run.plan.count("paths_reused")
         if not r.ok:
             run.failures[node.name] += 1
             values["_why"] = r.reason
             return False
         values[node.name] = r.path
         values[f"{node.name}_seconds"] = r.seconds
+        if r.free is not None:
+            planned.append((node, r.free))
     return True
+
+
+def _hint(node: Node, planned: list[tuple[Node, np.ndarray]]) -> np.ndarray | None:
+    """The free part of a planned path of ``node``'s kind sharing an end configuration with
+    it, oriented from ``node``'s start side to its end side; None when there is none."""
+    for other, free in planned:
+        if other.kind != node.kind:
+            continue
+        if other.start == node.start or other.end == node.end:
+            return free
+        if other.start == node.end or other.end == node.start:
+            return free[::-1]
+    return None
 
 
 def _checks_for(problem: Problem) -> list[str]:
@@ -249,7 +272,8 @@ class AdaptiveEngine:
        ``blocked_waypoint``).
     3. C3 and xi_a, the cheaper per rejection first; xi_a's layers take the table's free
        solutions as their unseeded half, already filtered.
-    4. The collision-free paths, C3's transit path reused for xi_g.
+    4. The collision-free paths, C3's transit path reused for xi_g, and a path tried first
+       along an earlier path that shares an end (xi_p along xi_m reversed) before BiRRT.
 
     ``t_retries`` > 0 keeps a grasp that failed C1, C2 or the xi_a condition for up to that
     many new tool poses (the thesis's "for any of n tool poses"); measured on the built-in
@@ -321,7 +345,7 @@ class AdaptiveEngine:
                 info = {**reach[1], "seconds": reach[0].seconds}
                 values.update({"G": grasp, "T": T, "q_start": q_start,
                                "q_grasp": info["q_grasp"]})
-                if _paths(run, values, rng, info):
+                if _paths(run, values, rng, info, reuse=True):
                     return run.succeed(values, [*verdicts, reach[0]])
         return run.fail()
 

@@ -93,24 +93,32 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
 def shortcut(path: Array, space: Space, rng: np.random.Generator, budget_s: float,
              patience: int = 100, max_attempts: int = 120) -> Array:
     """Algorithm 3: replace random sub-paths by straight segments while that shortens the path,
-    until ``patience`` attempts in a row fail, ``max_attempts`` are made, or ``budget_s``
-    seconds pass. The attempt limits come first so that a seed gives the same path on any
-    machine; the time budget is the thesis's cap."""
+    until ``patience`` attempts in a row fail, ``max_attempts`` are made, ``budget_s`` seconds
+    pass, or every pair of non-neighbouring configurations of the current path is known not
+    to connect. The attempt limits come first so that a seed gives the same path on any
+    machine; the time budget is the thesis's cap. A pair that failed is not checked again
+    until the path changes (it would fail again: the check is deterministic)."""
     path = np.asarray(path, dtype=float)
     deadline = time.perf_counter() + budget_s
     misses = attempts = 0
+    failed: set[tuple[int, int]] = set()
     while (time.perf_counter() < deadline and len(path) > 2 and misses < patience
            and attempts < max_attempts):
+        n = len(path)
+        if len(failed) >= (n - 1) * (n - 2) // 2:  # every pair (i, j >= i + 2) failed
+            break
         attempts += 1
-        i, j = sorted(rng.choice(len(path), size=2, replace=False))
-        if j - i < 2:
+        i, j = sorted(int(x) for x in rng.choice(n, size=2, replace=False))
+        if j - i < 2 or (i, j) in failed:
             misses += 1
             continue
         old = path_length(path[i: j + 1], space.distance)
         if space.distance(path[i], path[j]) < old - 1e-12 and space.edge_free(path[i], path[j]):
             path = np.vstack([path[: i + 1], path[j:]])
             misses = 0
+            failed.clear()
         else:
+            failed.add((i, j))
             misses += 1
     return path
 
