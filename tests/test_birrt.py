@@ -118,3 +118,32 @@ def test_an_edge_through_a_wall_is_rejected_after_few_checks() -> None:
     s.checks = 0
     assert s.edge_free(np.array([0.0, 0.2]), np.array([0.4, 0.2]))
     assert s.checks == 40
+
+
+def test_a_hint_path_is_used_only_when_every_edge_of_the_chain_is_free() -> None:
+    """The path reuse of the adaptive engine (xi_p along xi_m reversed): the chain start,
+    hint, goal is taken when free, refused when an edge crosses the wall."""
+    from tooluse.engine.connect import _via_hint
+
+    s = space(gap=True)
+    a, b = np.array([0.2, 0.2]), np.array([0.8, 0.2])
+    through_gap = np.array([[0.3, 0.5], [0.7, 0.5]])
+    chain = _via_hint(a, b, through_gap, s)
+    assert chain is not None and edges_free(chain, wall(True), 0.01)
+    np.testing.assert_allclose(chain[[0, -1]], [a, b])
+    assert _via_hint(a, b, np.array([[0.3, 0.3], [0.7, 0.3]]), s) is None
+    assert _via_hint(a, b, through_gap, space(gap=False)) is None
+
+
+def test_shortcutting_stops_when_no_pair_is_left_to_try() -> None:
+    """A path around a wall that cannot be shortened: every non-neighbouring pair fails once,
+    then shortcutting stops instead of redrawing them until the attempt limit."""
+    s = Space(np.zeros(2), np.ones(2), lambda q: bool(0.45 <= q[0] <= 0.55 and q[1] < 0.9),
+              resolution=0.01)  # a wall open at the top
+    detour = np.array([[0.2, 0.5], [0.4, 0.95], [0.6, 0.95], [0.8, 0.5]])
+    assert edges_free(detour, s.collision_fn, 0.01)
+    # the only shortcuts cross the wall: (0, 2), (1, 3), (0, 3)
+    out = shortcut(detour, s, np.random.default_rng(0), budget_s=10.0, patience=10**6,
+                   max_attempts=10**6)
+    np.testing.assert_allclose(out, detour)
+    assert s.checks <= 3 * 100  # each failing pair checked once (<= 100 points per edge)

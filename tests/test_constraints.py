@@ -319,3 +319,47 @@ def test_c3_reachable_and_not() -> None:
         world.T_world_tool_rest[:3, 3] += np.array([2.0, 0.0, 0.0])
         v, m = c3_reachable(world, loaded, grasp, ik, rng)
         assert not v.ok and m is None and "no IK solution" in v.reason
+
+
+# -- the shared IK table ----------------------------------------------------------------------
+
+def test_the_ik_table_gives_the_verdicts_of_c1_and_c2(knife: tuple[LoadedTask, World]) -> None:
+    """C1/C2 read from one WaypointTable agree with the plain functions on random (G, T)
+    (passing and failing ones), in either order, with the same failure reasons' waypoint;
+    the free solutions it hands to xi_a pass xi_a's own filter (torques, collisions)."""
+    from tooluse.constraints.table import WaypointTable, c1_from_table, c2_from_table
+    from tooluse.engine.samplers import sample_grasp
+    from tooluse.engine.stages import stage_contacts
+
+    loaded, world = knife
+    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
+    allowed = stage_contacts(loaded, "xi_a")
+    rng = np.random.default_rng(11)
+    outcomes = set()
+    for k in range(40):
+        grasp, T = sample_grasp(loaded, rng), sample_tool_start(loaded, rng)
+        if k % 4 == 3:  # part of the path out of reach: failures at a later waypoint
+            T = T.copy()
+            T[0, 3] += 0.35
+        action = ActionProblem(loaded, grasp.T_ee_tool, T)
+        plain = (c1_kinematic(world, action, ik, np.random.default_rng(k)),
+                 c2_force(world, action, ik, np.random.default_rng(k)))
+        first, second = (c1_from_table, c2_from_table) if k % 2 else (c2_from_table,
+                                                                      c1_from_table)
+        table = WaypointTable(world, action, ik, seed=k, allowed=allowed)
+        got = {v.constraint: v for v in (first(table), second(table))}
+        for v in plain:
+            assert got[v.constraint].ok == v.ok, (k, v.reason, got[v.constraint].reason)
+            if not v.ok:
+                assert got[v.constraint].detail["failing_waypoint"] == \
+                    v.detail["failing_waypoint"]
+        outcomes.add(tuple(v.ok for v in plain))
+        if got["C2"].ok:
+            world.attach_tool(action.T_ee_tool)
+            for i in range(len(table)):
+                for q in table.free_solutions(i):
+                    tau = motor_torques(world, q, action.actions[i][:3, 3], action.wrenches[i])
+                    assert np.all(np.abs(tau) <= world.torque_limits)
+                    assert not world.in_collision(q, allowed)
+            world.place_tool(world.T_world_tool_rest)
+    assert len(outcomes) >= 2  # some pass and some fail

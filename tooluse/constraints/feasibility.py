@@ -22,9 +22,46 @@ from tooluse.spec.resolve import LoadedTask
 from tooluse.world.ik import IKSolver
 from tooluse.world.world import World
 
-__all__ = ["c1_kinematic", "c2_force", "for_any_tool_pose"]
+__all__ = ["c1_kinematic", "c2_force", "for_any_tool_pose", "no_ik_verdict", "torque_verdict",
+           "worst_joint_ratios"]
 
 C2_IK_SOLUTIONS = 8
+
+
+def no_ik_verdict(constraint: str, i: int, m: int, reason: str, t0: float) -> Verdict:
+    """The failing verdict of C1 or C2 when waypoint ``i`` of ``m`` has no IK solution."""
+    why = f" ({reason})" if reason else ""
+    return Verdict(constraint, False, f"no IK solution at waypoint {i} of {m}{why}",
+                   {"waypoints": m, "failing_waypoint": i}, time.perf_counter() - t0)
+
+
+def torque_verdict(world: World, i: int, m: int, solutions: int, joint: int, ratio: float,
+                   t0: float) -> Verdict:
+    """The failing C2 verdict when the best of ``solutions`` IK solutions at waypoint ``i``
+    loads ``joint`` (index in the arm's joint order) to ``ratio`` times its limit."""
+    name = world.loaded.robot.arm_joints[joint]
+    limit = float(np.asarray(world.torque_limits, dtype=float)[joint])
+    return Verdict(
+        "C2", False,
+        f"torque limit exceeded at waypoint {i} of {m}: the best of {solutions} IK solutions "
+        f"loads joint {joint + 1} ({name}) to {ratio:.2f} x its limit {limit:g} N·m",
+        {"waypoints": m, "failing_waypoint": i, "torque_ratio": ratio, "joint": joint},
+        time.perf_counter() - t0)
+
+
+def worst_joint_ratios(world: World, Q: np.ndarray, point_world: np.ndarray,
+                       wrench_world: np.ndarray, include_gravity: bool
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """For configurations ``Q`` (k, n): each one's worst ``|tau_i| / tau_lim_i`` (k,) and that
+    joint (k,), under ``wrench_world`` (6,) at ``point_world`` (3,) (world frame) and, with
+    ``include_gravity``, gravity on the arm and the held tool."""
+    Q = np.asarray(Q, dtype=float).reshape(-1, world.lower.size)
+    if not len(Q):
+        return np.zeros(0), np.zeros(0, dtype=np.intp)
+    tau = motor_torques(world, Q, point_world, wrench_world, include_gravity=include_gravity)
+    ratios = np.abs(np.atleast_2d(tau)) / np.asarray(world.torque_limits, dtype=float)
+    joint = np.argmax(ratios, axis=1)
+    return ratios[np.arange(len(Q)), joint], joint
 
 
 def c1_kinematic(world: World, problem: ActionProblem, ik: IKSolver,
@@ -39,9 +76,7 @@ def c1_kinematic(world: World, problem: ActionProblem, ik: IKSolver,
     for i, T in enumerate(problem.reference):
         result = ik.solve(T, rng, seed=seed, max_solutions=1)
         if not result.ok:
-            why = f" ({result.reason})" if result.reason else ""
-            return Verdict("C1", False, f"no IK solution at waypoint {i} of {m}{why}",
-                           {"waypoints": m, "failing_waypoint": i}, time.perf_counter() - t0)
+            return no_ik_verdict("C1", i, m, result.reason, t0)
         seed = result.solutions[0]
     return Verdict("C1", True, "", {"waypoints": m}, time.perf_counter() - t0)
 
@@ -64,7 +99,6 @@ def c2_force(world: World, problem: ActionProblem, ik: IKSolver, rng: np.random.
     """
     t0 = time.perf_counter()
     gravity = include_gravity and problem.loaded.task.planner.include_arm_gravity
-    limits = np.asarray(world.torque_limits, dtype=float)
     m = len(problem.reference)
     held = world.T_ee_tool
     world.attach_tool(problem.T_ee_tool)
@@ -74,26 +108,13 @@ def c2_force(world: World, problem: ActionProblem, ik: IKSolver, rng: np.random.
                                               problem.wrenches, strict=True)):
             result = ik.solve(T, rng, max_solutions=C2_IK_SOLUTIONS)
             if not result.ok:
-                why = f" ({result.reason})" if result.reason else ""
-                return Verdict("C2", False, f"no IK solution at waypoint {i} of {m}{why}",
-                               {"waypoints": m, "failing_waypoint": i},
-                               time.perf_counter() - t0)
-            best_ratio, best_joint = np.inf, -1
-            for q in result.solutions:
-                tau = motor_torques(world, q, T_act[:3, 3], w, include_gravity=gravity)
-                ratios = np.abs(tau) / limits
-                j = int(np.argmax(ratios))
-                if ratios[j] < best_ratio:
-                    best_ratio, best_joint = float(ratios[j]), j
+                return no_ik_verdict("C2", i, m, result.reason, t0)
+            ratio, joint = worst_joint_ratios(world, result.solutions, T_act[:3, 3], w, gravity)
+            k = int(np.argmin(ratio))
+            best_ratio, best_joint = float(ratio[k]), int(joint[k])
             if best_ratio > 1.0:
-                name = world.loaded.robot.arm_joints[best_joint]
-                return Verdict(
-                    "C2", False,
-                    f"torque limit exceeded at waypoint {i} of {m}: the best of "
-                    f"{len(result.solutions)} IK solutions loads joint {best_joint + 1} ({name}) "
-                    f"to {best_ratio:.2f} x its limit {limits[best_joint]:g} N·m",
-                    {"waypoints": m, "failing_waypoint": i, "torque_ratio": best_ratio,
-                     "joint": best_joint}, time.perf_counter() - t0)
+                return torque_verdict(world, i, m, len(result.solutions), best_joint,
+                                      best_ratio, t0)
             worst_ok = max(worst_ok, best_ratio)
         return Verdict("C2", True, "", {"waypoints": m, "max_torque_ratio": worst_ok},
                        time.perf_counter() - t0)

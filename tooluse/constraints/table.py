@@ -24,9 +24,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tooluse.constraints.action import ActionProblem
-from tooluse.constraints.feasibility import C2_IK_SOLUTIONS
+from tooluse.constraints.feasibility import (
+    C2_IK_SOLUTIONS,
+    no_ik_verdict,
+    torque_verdict,
+    worst_joint_ratios,
+)
 from tooluse.constraints.verdict import Verdict
-from tooluse.constraints.wrench import motor_torques
 from tooluse.world.ik import IKSolver
 from tooluse.world.world import World
 
@@ -70,7 +74,6 @@ class WaypointTable:
         self.gravity = include_gravity and action.loaded.task.planner.include_arm_gravity
         self.allowed = tuple(allowed)
         self.max_solutions = max_solutions
-        self.limits = np.asarray(world.torque_limits, dtype=float)
         self.rows: dict[int, WaypointSolutions] = {}
         self.ik_seconds = self.torque_seconds = self.collision_seconds = 0.0
 
@@ -107,14 +110,8 @@ class WaypointTable:
         t2 = time.perf_counter()
         self.ik_seconds += t2 - t
         Q = np.asarray(result.solutions, dtype=float).reshape(-1, self.world.lower.size)
-        if len(Q):
-            tau = motor_torques(self.world, Q, self.action.actions[i][:3, 3],
-                                self.action.wrenches[i], include_gravity=self.gravity)
-            ratios = np.abs(np.atleast_2d(tau)) / self.limits
-            joint = np.argmax(ratios, axis=1)
-            ratio = ratios[np.arange(len(Q)), joint]
-        else:
-            joint, ratio = np.zeros(0, dtype=np.intp), np.zeros(0)
+        ratio, joint = worst_joint_ratios(self.world, Q, self.action.actions[i][:3, 3],
+                                          self.action.wrenches[i], self.gravity)
         self.torque_seconds += time.perf_counter() - t2
         row = WaypointSolutions(Q, ratio, joint, result.reason)
         self.rows[i] = row
@@ -159,10 +156,7 @@ def c1_from_table(table: WaypointTable) -> Verdict:
     m = len(table)
     bad = table.rows_until_failure("ik")
     if bad is not None:
-        i, row = bad
-        why = f" ({row.reason})" if row.reason else ""
-        return Verdict("C1", False, f"no IK solution at waypoint {i} of {m}{why}",
-                       {"waypoints": m, "failing_waypoint": i}, time.perf_counter() - t0)
+        return no_ik_verdict("C1", bad[0], m, bad[1].reason, t0)
     return Verdict("C1", True, "", {"waypoints": m}, time.perf_counter() - t0)
 
 
@@ -175,19 +169,10 @@ def c2_from_table(table: WaypointTable) -> Verdict:
     if bad is not None:
         i, row = bad
         if not len(row.solutions):
-            why = f" ({row.reason})" if row.reason else ""
-            return Verdict("C2", False, f"no IK solution at waypoint {i} of {m}{why}",
-                           {"waypoints": m, "failing_waypoint": i}, time.perf_counter() - t0)
+            return no_ik_verdict("C2", i, m, row.reason, t0)
         k = int(np.argmin(row.ratio))
-        j, ratio = int(row.joint[k]), float(row.ratio[k])
-        name = table.world.loaded.robot.arm_joints[j]
-        return Verdict(
-            "C2", False,
-            f"torque limit exceeded at waypoint {i} of {m}: the best of {len(row.solutions)} "
-            f"IK solutions loads joint {j + 1} ({name}) to {ratio:.2f} x its limit "
-            f"{table.limits[j]:g} N·m",
-            {"waypoints": m, "failing_waypoint": i, "torque_ratio": ratio, "joint": j},
-            time.perf_counter() - t0)
+        return torque_verdict(table.world, i, m, len(row.solutions), int(row.joint[k]),
+                              float(row.ratio[k]), t0)
     worst = max(float(np.min(table.rows[i].ratio)) for i in range(m))
     return Verdict("C2", True, "", {"waypoints": m, "max_torque_ratio": worst},
                    time.perf_counter() - t0)
