@@ -268,16 +268,17 @@ class AdaptiveEngine:
        with the torque ratio of every solution.
     2. Every waypoint must keep a torque-feasible, collision-free solution in the table
        (tool held, the action stage's contacts allowed); a waypoint without one fails the
-       sample before the layered graph is built (failure ``xi_a``, reason
-       ``blocked_waypoint``).
+       sample before the layered graph is built (an ``xi_a`` failure, counted in
+       ``xi_a_blocked``).
     3. C3 and xi_a, the cheaper per rejection first; xi_a's layers take the table's free
        solutions as their unseeded half, already filtered.
     4. The collision-free paths, C3's transit path reused for xi_g, and a path tried first
        along an earlier path that shares an end (xi_p along xi_m reversed) before BiRRT.
 
     ``t_retries`` > 0 keeps a grasp that failed C1, C2 or the xi_a condition for up to that
-    many new tool poses (the thesis's "for any of n tool poses"); measured on the built-in
-    tasks it does not pay (the grasps it keeps are the marginal ones), so the default is 0.
+    many new tool poses (the thesis's "for any of n tool poses"). On the built-in tasks (25
+    seeds each, 4 retries against none) it drew more samples on every task and its median was
+    higher on hammer_pulling and knife_cutting and even on the other two, so the default is 0.
     """
 
     name = "adaptive"
