@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tooluse.planners.space import Space, path_length
+from tooluse.planners.space import Space, coarse_to_fine, path_length
 
 __all__ = ["PlanResult", "birrt", "shortcut"]
 
@@ -73,7 +73,34 @@ class _Tree:
 
 
 def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) -> int:
-    """Algorithm 2: grow ``tree`` from node ``near`` toward ``target``; the last node reached."""
+    """Algorithm 2: grow ``tree`` from node ``near`` toward ``target``; the last node reached.
+
+    With the Euclidean metric the nodes lie on the straight segment ``step`` apart, which
+    stays inside the joint limits (both ends do), so they are computed at once; each new edge
+    is checked like :meth:`Space.edge_free` (new node first, then coarse to fine). A custom
+    ``distance_fn`` takes the step-by-step form of the algorithm."""
+    if space.distance_fn is not None:
+        return _extend_stepwise(space, tree, near, target, step)
+    q0 = tree.nodes[near].copy()
+    delta = target - q0
+    gap = float(np.linalg.norm(delta))
+    if gap < 1e-12:
+        return near
+    n = int(np.ceil(gap / step - 1e-12))
+    nodes = q0 + (np.minimum(np.arange(1, n + 1) * step, gap) / gap)[:, None] * delta
+    k, prev = near, q0
+    for q_new in nodes:
+        d = q_new - prev
+        m = max(1, int(np.ceil(float(np.max(np.abs(d))) / space.resolution)))
+        if any(space.collides(prev + d * (i / m)) for i in coarse_to_fine(m)):
+            return k
+        k = tree.add(q_new, k)
+        prev = q_new
+    return k
+
+
+def _extend_stepwise(space: Space, tree: _Tree, near: int, target: Array, step: float) -> int:
+    """Algorithm 2 as written: step toward ``target``, clamping to the joint limits."""
     q = tree.nodes[near].copy()
     k = near
     while True:

@@ -17,7 +17,7 @@ always, the finger links against a held tool always, and the pairs a stage allow
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,6 +70,24 @@ def pair_allowed(a: str, b: str, allowed: Iterable[tuple[str, str]]) -> bool:
                for x, y in allowed)
 
 
+def _compose(p: Sequence[float], q: Sequence[float], p2: Sequence[float],
+             q2: Sequence[float]) -> tuple[list[float], list[float]]:
+    """The pose (p, q) * (p2, q2): positions in m, quaternions xyzw (unit), in plain floats."""
+    x, y, z, w = q
+    x2, y2, z2, w2 = q2
+    # p + R(q) p2, with R(q) v = v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z)
+    vx, vy, vz = p2
+    tx, ty, tz = 2 * (y * vz - z * vy), 2 * (z * vx - x * vz), 2 * (x * vy - y * vx)
+    rx = vx + w * tx + (y * tz - z * ty)
+    ry = vy + w * ty + (z * tx - x * tz)
+    rz = vz + w * tz + (x * ty - y * tx)
+    return ([p[0] + rx, p[1] + ry, p[2] + rz],
+            [w * x2 + x * w2 + y * z2 - z * y2,
+             w * y2 - x * z2 + y * w2 + z * x2,
+             w * z2 + x * y2 - y * x2 + z * w2,
+             w * w2 - x * x2 - y * y2 - z * z2])
+
+
 class World:
     """PyBullet world of one task: robot, tool and fixtures, with kinematics and collisions."""
 
@@ -87,6 +105,13 @@ class World:
         robot = loaded.robot
         self._p = pybullet
         c = self.client
+        # the calls of every collision query, bound once (BulletClient builds a partial per
+        # attribute access)
+        self._reset_joints = c.resetJointStatesMultiDof
+        self._link_state = c.getLinkState
+        self._reset_base = c.resetBasePositionAndOrientation
+        self._detect = c.performCollisionDetection
+        self._contact_points = c.getContactPoints
         c.setGravity(0.0, 0.0, -9.81)
         T_base = robot.base_pose.matrix()
         self.robot_id = c.loadURDF(
@@ -112,6 +137,7 @@ class World:
                                      strict=True)))
         self._models = {tuple(round(v, 9) for v in self.finger_positions): self.kinematics}
         self.ee_link = robot.end_effector_link
+        self._ee_index = self.link_index[self.ee_link]
         inertial = loaded.urdf.inertials.get(self.ee_link) if loaded.urdf.inertials else None
         self._ee_com_inv = invert(make_pose(inertial.com_xyz, rpy_to_matrix(inertial.com_rpy))) \
             if inertial is not None else np.eye(4)
@@ -199,20 +225,16 @@ class World:
         q = np.asarray(q, dtype=float)
         if q.shape != (len(self._arm),):
             raise ValueError(f"q: expected shape ({len(self._arm)},), got {q.shape}")
-        self.client.resetJointStatesMultiDof(self.robot_id, self._arm, [[v] for v in q.tolist()])
+        self._reset_joints(self.robot_id, self._arm, [[v] for v in q.tolist()])
         self.q = q.copy()
         if self.T_ee_tool is not None:
-            self._put_tool(self._ee_pose_from_bullet() @ self.T_ee_tool)
-
-    def _ee_pose_from_bullet(self) -> Array:
-        """End-effector pose from PyBullet's (double precision) COM frame of the EE link; the
-        same as ``fk(q)`` to ~1e-15 m and cheaper than the numpy chain for one configuration."""
-        state = self.client.getLinkState(self.robot_id, self.link_index[self.ee_link],
-                                         computeForwardKinematics=True)
-        T_com = np.eye(4)
-        T_com[:3, :3] = quat_xyzw_to_matrix(state[1])
-        T_com[:3, 3] = state[0]
-        return T_com @ self._ee_com_inv
+            # the tool from PyBullet's (double precision) COM frame of the hand, composed in
+            # plain floats (PyBullet's multiplyTransforms rounds to ~1e-7): the same pose as
+            # fk(q) @ T_ee_tool to ~1e-15 m, no numpy on the way
+            state = self._link_state(self.robot_id, self._ee_index,
+                                     computeForwardKinematics=True)
+            pos, orn = _compose(state[0], state[1], *self._com_to_tool)
+            self._reset_base(self.tool_id, pos, orn)
 
     def _set_fingers(self) -> None:
         for j, v in zip(self._fingers, self.finger_positions, strict=True):
@@ -267,6 +289,8 @@ class World:
             self.set_finger_opening(self.grip_width(T_ee_tool))
         self.T_ee_tool = T_ee_tool
         self._resting = False
+        C = self._ee_com_inv @ T_ee_tool  # the tool in the hand's COM frame
+        self._com_to_tool = (C[:3, 3].tolist(), matrix_to_quat_xyzw(C[:3, :3]).tolist())
         self._put_tool(self.fk(self.q) @ self.T_ee_tool)
 
     def tool_pose(self) -> Array:
@@ -350,7 +374,7 @@ class World:
         contact that is not allowed)."""
         ok = self._prepare(q, tuple(allowed))
         return any(pt[8] < -tolerance and (pt[1], pt[3], pt[2], pt[4]) not in ok
-                   for pt in self.client.getContactPoints())
+                   for pt in self._contact_points())
 
     def _prepare(self, q: ArrayLike | None, allowed: tuple[tuple[str, str], ...]
                  ) -> frozenset[Pair]:
@@ -372,7 +396,7 @@ class World:
             for ba, la, bb, lb in skip - self._disabled:
                 c.setCollisionFilterPair(ba, bb, la, lb, 0)
             self._disabled = skip
-        self.client.performCollisionDetection()
+        self._detect()
         return ok
 
     def _allowed_ids(self, allowed: tuple[tuple[str, str], ...]
