@@ -42,6 +42,11 @@ err = Console(stderr=True)
 F = TypeVar("F", bound=Callable[..., Any])
 
 JsonOption = Annotated[bool, typer.Option("--json", help="print one JSON object on stdout")]
+TasksOption = Annotated[list[Path] | None, typer.Option(
+    "--task", help="task file (repeat for several); default: the four built-in tasks")]
+SeedOption = Annotated[int, typer.Option("--seed", help="master seed")]
+BenchOutOption = Annotated[Path | None, typer.Option(
+    "--out", help="also write the results (with provenance) to this JSON file")]
 
 
 def user_errors(func: F) -> F:
@@ -287,8 +292,7 @@ def bench_ik(
                                          "compared with the last")] = "fast,pybullet",
     solutions: Annotated[int, typer.Option(min=1, help="solutions asked for when counting "
                                            "distinct solutions")] = 8,
-    output: Annotated[Path | None, typer.Option("--out", help="also write the results (with "
-                                                "provenance) to this JSON file")] = None,
+    output: BenchOutOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Time IK solvers on the same random reachable targets: success, time per solved target,
@@ -335,15 +339,13 @@ BUILTIN_TASKS = [Path(f"specs/{t}.yaml") for t in
 @bench_app.command("birrt")
 @user_errors
 def bench_birrt(
-    task: Annotated[list[Path] | None, typer.Option(help="task file (repeat for several); "
-                                                    "default: the four built-in tasks")] = None,
+    task: TasksOption = None,
     runs: Annotated[int, typer.Option(min=1, help="runs per problem and planner")] = 10,
     seed: Annotated[int, typer.Option(help="master seed of problems and runs")] = 0,
     planners: Annotated[str | None, typer.Option(help="comma-separated: tooluse, "
                                                  "pybullet-planning (default: those "
                                                  "installed)")] = None,
-    output: Annotated[Path | None, typer.Option("--out", help="also write the results (with "
-                                                "provenance) to this JSON file")] = None,
+    output: BenchOutOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """BiRRT on each task's transit (start to grasp), transfer (grasp to tool start pose, tool
@@ -384,12 +386,10 @@ def bench_birrt(
 @bench_app.command("follow")
 @user_errors
 def bench_follow(
-    task: Annotated[list[Path] | None, typer.Option(help="task file (repeat for several); "
-                                                    "default: the four built-in tasks")] = None,
+    task: TasksOption = None,
     runs: Annotated[int, typer.Option(min=1, help="runs per task")] = 10,
-    seed: Annotated[int, typer.Option(help="master seed")] = 0,
-    output: Annotated[Path | None, typer.Option("--out", help="also write the results (with "
-                                                "provenance) to this JSON file")] = None,
+    seed: SeedOption = 0,
+    output: BenchOutOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Force-aware layered-graph path following of each task's tool path (one feasible grasp
@@ -422,14 +422,12 @@ def bench_follow(
 @bench_app.command("solve")
 @user_errors
 def bench_solve(
-    task: Annotated[list[Path] | None, typer.Option(help="task file (repeat for several); "
-                                                    "default: the four built-in tasks")] = None,
+    task: TasksOption = None,
     engines: Annotated[str, typer.Option(help="comma-separated engine names")] =
     "rejection,adaptive",
     trials: Annotated[int, typer.Option(min=1, help="plans per task and engine")] = 25,
-    seed: Annotated[int, typer.Option(help="master seed")] = 0,
-    output: Annotated[Path | None, typer.Option("--out", help="also write the results (with "
-                                                "provenance) to this JSON file")] = None,
+    seed: SeedOption = 0,
+    output: BenchOutOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Thesis Fig. 6.7: time to a complete plan per task and engine, split into (G, T)

@@ -22,16 +22,15 @@ from typing import Any
 
 import numpy as np
 
+from tooluse.constraints.action import ActionProblem
+from tooluse.constraints.reachability import c3_reachable
+from tooluse.engine.connect import segment
+from tooluse.engine.problem import compile_task
 from tooluse.engine.samplers import sample_grasp, sample_tool_start
-from tooluse.engine.stages import path_variable, stage_contacts
 from tooluse.errors import ToolUseError
-from tooluse.geometry.se3 import invert
 from tooluse.planners.birrt import birrt
-from tooluse.planners.cartesian import MAX_JOINT_STEP, cartesian_path, straight_line
 from tooluse.planners.space import Space, path_length
 from tooluse.spec.resolve import LoadedTask, load_task
-from tooluse.world.ik import IKSolver, make_ik_solver
-from tooluse.world.ik.base import nearest_solution
 from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
@@ -49,78 +48,62 @@ class MotionProblem:
     allowed: tuple[tuple[str, str], ...]
 
 
-def _free_ik(world: World, ik: IKSolver, T: np.ndarray, rng: np.random.Generator,
-             allowed: Sequence[tuple[str, str]] = ()) -> list[np.ndarray]:
-    return [q for q in ik.solve(T, rng, max_solutions=8).solutions
-            if not world.in_collision(q, allowed)]
-
-
-def _offset(T: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """``T`` moved by ``local`` expressed in its own axes."""
-    out = T.copy()
-    out[:3, 3] += T[:3, :3] @ local
-    return out
-
-
 def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
                    attempts: int = 500) -> list[MotionProblem]:
     """The transit, transfer and return problems of one task (raises if none can be built).
 
-    BiRRT plans the free-space part of each path; the straight approach and retreat motions at
-    its ends (into the grasp along the hand's z, out of the holder straight up, onto T along the
-    action frame's z) are checked here with :func:`cartesian_path` so every problem is part of
-    a complete path: ``transit`` goes from the start to the pre-grasp, ``transfer`` from the
-    tool lifted out of its holder to the pre-action pose, ``return`` back.
+    BiRRT plans the free-space part of each path; the straight motions at its ends are the
+    engine's own: C3 (:func:`~tooluse.constraints.reachability.c3_reachable`) gives the grasp
+    and the pre-grasp 5 cm back along the hand's z, and :func:`tooluse.engine.connect.segment`
+    the lift out of the holder and the approach onto T along the action frame's z, with the
+    tool held (the first xi_a configuration a collision-free IK solution of the tool path's
+    first waypoint). ``transit`` goes from the start to the pre-grasp, ``transfer`` from the
+    tool lifted out of its holder to the pre-action pose, ``return`` back (contacts of the
+    skeleton's move and place path variables).
     """
-    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-    nearest = nearest_solution(ik, rng, MAX_JOINT_STEP)
-    params = loaded.task.planner
+    problem = compile_task(loaded, world)
+    move = next((n for n in problem.paths() if n.kind == "transfer" and n.start == "grasp"),
+                None)
+    back = next((n for n in problem.paths() if n.kind == "transfer" and n.end == "grasp"),
+                move)
+    if move is None or back is None:
+        raise ToolUseError(f"{loaded.task.name}: the skeleton has no transfer path from the "
+                           "grasp: nothing to benchmark")
+    act = problem.node("action")
+    allowed = act.allowed if act is not None else ()
     q0 = np.asarray(loaded.robot.start_configuration, dtype=float)
-    move = stage_contacts(loaded, path_variable(loaded, "transfer", "grasp", "action_start")
-                          or "xi_m")
-    place = stage_contacts(loaded, path_variable(loaded, "transfer", "action_end", "grasp")
-                           or "xi_p")
-    lift = np.array([0.0, 0.0, loaded.scene.tool_rest.lift_m])
-    approach = loaded.task.tool_start
-    T_tool_action = loaded.tool.action_frames[approach.action_frame].pose.matrix()
     for _ in range(attempts):
         grasp = sample_grasp(loaded, rng)
-        world.place_tool(world.T_world_tool_rest)
-        T_grasp = world.T_world_tool_rest @ grasp.T_tool_ee
-        at_rest = _free_ik(world, ik, T_grasp, rng)
-        if not at_rest:
+        reach, info = c3_reachable(world, loaded, grasp, problem.ik, rng)
+        if not reach.ok or info is None:
             continue
-        q_grasp = at_rest[0]
-        free = configuration_space(world, resolution=params.collision_resolution_rad)
-        retreat = cartesian_path(q_grasp, straight_line(T_grasp, T_grasp[:3, :3] @ np.array(
-            [0.0, 0.0, -params.grasp_approach_m])), nearest, free)
-        if not retreat.ok:
-            continue
-        T_ee_tool = invert(world.fk(q_grasp)) @ world.T_world_tool_rest
-        world.set_configuration(q_grasp)
-        world.attach_tool(T_ee_tool)
-        held = configuration_space(world, [("tool", loaded.scene.tool_rest.fixture)],
-                                   resolution=params.collision_resolution_rad)
-        lifted = cartesian_path(q_grasp, straight_line(world.fk(q_grasp), lift), nearest, held)
-        T_world_tool = sample_tool_start(loaded, rng)
-        T_pre = _offset(T_world_tool @ T_tool_action,
-                        np.array([0.0, 0.0, params.tool_approach_m])) @ invert(T_tool_action)
-        at_pre = _free_ik(world, ik, T_pre @ invert(T_ee_tool), rng)
-        ok_approach = False
-        if at_pre and lifted.ok:
-            onto = configuration_space(world, move, resolution=params.collision_resolution_rad)
-            down = (T_world_tool - T_pre)[:3, 3]
-            ok_approach = cartesian_path(at_pre[0], straight_line(
-                T_pre @ invert(T_ee_tool), down), nearest, onto).ok
+        action = ActionProblem(loaded, grasp.T_ee_tool, sample_tool_start(loaded, rng),
+                               problem.level)
+        world.attach_tool(grasp.T_ee_tool)
+        first = [q for q in problem.ik.solve(action.reference[0], rng, max_solutions=8).solutions
+                 if not world.in_collision(q, allowed)]
         world.place_tool(world.T_world_tool_rest)
-        if ok_approach:
-            name = loaded.task.name
-            q_lift = lifted.path[-1]
-            return [
-                MotionProblem(f"{name}/transit", q0, retreat.path[-1], None, ()),
-                MotionProblem(f"{name}/transfer", q_lift, at_pre[0], T_ee_tool, tuple(move)),
-                MotionProblem(f"{name}/return", at_pre[0], q_lift, T_ee_tool, tuple(place)),
-            ]
+        if not first:
+            continue
+        values = {"G": grasp, "action": action, "q_grasp": info["q_grasp"],
+                  "xi_a": np.asarray(first[:1])}
+        ends = []
+        for name, q in (("grasp", info["q_grasp"]), ("action_start", first[0])):
+            world.place_tool(world.T_world_tool_rest)
+            world.set_configuration(q)
+            world.attach_tool(grasp.T_ee_tool)
+            ends.append(segment(problem, move, name, q, True, values, rng)[0])
+            world.place_tool(world.T_world_tool_rest)
+        lifted, onto = ends
+        if lifted is None or onto is None:
+            continue
+        name = loaded.task.name
+        T_ee_tool = grasp.T_ee_tool
+        return [
+            MotionProblem(f"{name}/transit", q0, info["q_pregrasp"], None, ()),
+            MotionProblem(f"{name}/transfer", lifted[-1], onto[-1], T_ee_tool, move.allowed),
+            MotionProblem(f"{name}/return", onto[-1], lifted[-1], T_ee_tool, back.allowed),
+        ]
     raise ToolUseError(f"{loaded.task.name}: no grasp and tool pose with collision-free IK "
                        f"and approach motions in {attempts} samples")
 
@@ -142,7 +125,8 @@ def _ours(world: World, loaded: LoadedTask, problem: MotionProblem,
               goal_sample_probability=p.goal_sample_probability)
     return {"ok": r.ok, "seconds": r.plan_seconds, "shortcut_seconds": r.shortcut_seconds,
             "length_before": r.length_before, "length_after": r.length_after,
-            "collision_checks": r.collision_checks, "reason": r.reason}
+            "collision_checks": r.collision_checks, "shortcut_checks": r.shortcut_checks,
+            "reason": r.reason}
 
 
 def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionProblem,

@@ -25,7 +25,7 @@ from tooluse.planners.space import Space
 from tooluse.world.ik.base import nearest_solution
 from tooluse.world.spaces import configuration_space
 
-__all__ = ["PathResult", "configuration", "plan_path"]
+__all__ = ["PathResult", "configuration", "plan_path", "segment"]
 
 Array = NDArray[np.float64]
 
@@ -60,7 +60,7 @@ def configuration(values: dict[str, Any], name: str) -> Array:
     raise KeyError(name)
 
 
-def _segment(problem: Problem, node: Node, name: str, q: Array, held: bool,
+def segment(problem: Problem, node: Node, name: str, q: Array, held: bool,
              values: dict[str, Any], rng: np.random.Generator) -> tuple[Array | None, str]:
     """The straight motion leaving configuration ``name`` at ``q``: (k, n) from q, or None."""
     world, loaded = problem.world, problem.loaded
@@ -116,8 +116,8 @@ def plan_path(problem: Problem, node: Node, values: dict[str, Any],
     if held:
         world.attach_tool(values["G"].T_ee_tool)
     try:
-        out, why = _segment(problem, node, node.start, q_a, held, values, rng)
-        into, why_b = _segment(problem, node, node.end, q_b, held, values, rng)
+        out, why = segment(problem, node, node.start, q_a, held, values, rng)
+        into, why_b = segment(problem, node, node.end, q_b, held, values, rng)
         if out is None or into is None:
             return PathResult(False, why or why_b, None, time.perf_counter() - t0, 0.0)
         space = configuration_space(world, node.allowed, resolution=params.collision_resolution_rad)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from tooluse.spec.resolve import LoadedTask
 
-__all__ = ["path_variable", "stage_contacts"]
+__all__ = ["stage_contacts"]
 
 
 def stage_contacts(loaded: LoadedTask, variable: str) -> list[tuple[str, str]]:
@@ -13,11 +13,3 @@ def stage_contacts(loaded: LoadedTask, variable: str) -> list[tuple[str, str]]:
         if variable in stage.variables:
             return [tuple(p) for p in stage.allowed_contacts]  # type: ignore[misc]
     raise KeyError(f"variable {variable!r} is in no stage")
-
-
-def path_variable(loaded: LoadedTask, kind: str, start: str, end: str) -> str | None:
-    """The name of the skeleton's ``kind`` path variable from ``start`` to ``end``, if any."""
-    for v in loaded.task.skeleton.variables:
-        if v.kind == kind and v.from_ == start and v.to == end:
-            return v.name
-    return None

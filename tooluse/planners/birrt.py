@@ -39,7 +39,8 @@ class PlanResult:
     length_after: float
     iterations: int
     nodes: int
-    collision_checks: int
+    collision_checks: int  # while planning (shortcutting's are in shortcut_checks)
+    shortcut_checks: int = 0
 
 
 class _Tree:
@@ -174,6 +175,7 @@ def birrt(
 
     def done(ok: bool, reason: str, raw: Array | None, iterations: int, nodes: int) -> PlanResult:
         t_plan = time.perf_counter() - t0
+        checks = space.checks - checks0
         path, t_short = raw, 0.0
         if raw is not None:
             t1 = time.perf_counter()
@@ -182,7 +184,7 @@ def birrt(
         length = path_length(raw, space.distance) if raw is not None else float("nan")
         return PlanResult(ok, reason, path, raw, t_plan, t_short, length,
                           path_length(path, space.distance) if path is not None else float("nan"),
-                          iterations, nodes, space.checks - checks0)
+                          iterations, nodes, checks, space.checks - checks0 - checks)
 
     if space.collides(q_start):
         return done(False, "start configuration is in collision", None, 0, 0)
