@@ -355,7 +355,9 @@ class World:
                  tolerance: float = 0.0) -> list[Contact]:
         """Contacts deeper than ``tolerance`` (m) that are not allowed, at ``q`` (default: the
         current configuration). ``allowed`` adds pairs of body names (``robot``, ``robot.<link>``,
-        ``tool``, fixture names) to the always-allowed ones."""
+        ``tool``, fixture names) to the always-allowed ones. With the tool at its rest pose the
+        tool's contacts with fixtures are not computed when that pose is contact-free
+        (:attr:`rest_contacts` is empty; see :meth:`_prepare`)."""
         ok = self._prepare(q, tuple(allowed))
         out: dict[tuple[str, str], Contact] = {}
         for pt in self.client.getContactPoints():
