@@ -163,7 +163,7 @@ class World:
             loaded.scene.tool_rest.pose.matrix()
         self._resting = False  # the tool at its (contact-free) rest pose
         self._rest_is_free = False
-        self._disabled: frozenset[tuple[int, int, int, int]] = frozenset()
+        self._disabled: frozenset[Pair] = frozenset()  # pairs PyBullet now skips
         self.set_configuration(robot.start_configuration)
         self.place_tool(self.T_world_tool_rest)
         self.rest_contacts = [k for k in self.contacts()
@@ -360,7 +360,7 @@ class World:
         (:attr:`rest_contacts` is empty; see :meth:`_prepare`)."""
         ok = self._prepare(q, tuple(allowed))
         out: dict[tuple[str, str], Contact] = {}
-        for pt in self.client.getContactPoints():
+        for pt in self._contact_points():
             distance = pt[8]
             if distance >= -tolerance or (pt[1], pt[3], pt[2], pt[4]) in ok:
                 continue
