@@ -49,6 +49,23 @@ def test_the_same_seed_gives_the_same_plan_with_either_engine() -> None:
         assert a.record["values"] == b.record["values"]
 
 
+def test_the_adaptive_plan_does_not_depend_on_its_measured_check_order(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The adaptive engine orders C0-C2, and C3 against xi_a, by measured times, which differ
+    between machines; every step draws from its own stream of the sample's seed, so a random
+    order gives the same plan."""
+    import tooluse.engine.engines as engines
+
+    spec = SPECS / "wrench_turning.yaml"
+    a = solve_task(spec, seed=4, engine="adaptive", check=False)
+    shuffle = np.random.default_rng(123)
+    monkeypatch.setattr(engines, "_ratio", lambda s: float(shuffle.random()))
+    b = solve_task(spec, seed=4, engine="adaptive", check=False)
+    assert a.plan.status == b.plan.status == "solved"
+    assert a.plan.counts["samples"] > 5  # several samples rejected on the way
+    assert a.record["values"] == b.record["values"]
+
+
 def test_plan_cli_writes_plan_json_and_reports_json(tmp_path: Path) -> None:
     out = tmp_path / "plan.json"
     result = runner.invoke(app, ["plan", str(SPECS / "knife_cutting.yaml"), "--seed", "1",

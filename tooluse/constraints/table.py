@@ -7,8 +7,8 @@ end-effector path, and the path-following planner solves it again for its layers
 the waypoint's wrench, arm gravity included when the task says so) and, on request, whether
 each is collision-free; :func:`c1_from_table` and :func:`c2_from_table` give the verdicts of C1
 and C2 from it, with the same reasons and details as the plain functions. Waypoint ``i`` draws
-its randomness from its own stream (``[seed, i]``), so the table's contents do not depend on
-which check asked first.
+its randomness from its own stream (``[seed, TABLE_STREAM, i]``, apart from any ``[seed, k]``
+stream of the engine), so the table's contents do not depend on which check asked first.
 
 Poses are 4x4 world frames, joint values rad, torques N·m.
 """
@@ -34,9 +34,13 @@ from tooluse.constraints.verdict import Verdict
 from tooluse.world.ik import IKSolver
 from tooluse.world.world import World
 
-__all__ = ["WaypointSolutions", "WaypointTable", "c1_from_table", "c2_from_table"]
+__all__ = ["TABLE_STREAM", "WaypointSolutions", "WaypointTable", "c1_from_table",
+           "c2_from_table"]
 
 Array = NDArray[np.float64]
+
+TABLE_STREAM = 7
+"""The middle word of the waypoint streams ``[seed, TABLE_STREAM, i]``."""
 
 
 @dataclass
@@ -105,7 +109,7 @@ class WaypointTable:
 
     def _solve(self, i: int) -> WaypointSolutions:
         t = time.perf_counter()
-        rng = np.random.default_rng([self.seed, i])
+        rng = np.random.default_rng([self.seed, TABLE_STREAM, i])
         result = self.ik.solve(self.action.reference[i], rng, max_solutions=self.max_solutions)
         t2 = time.perf_counter()
         self.ik_seconds += t2 - t

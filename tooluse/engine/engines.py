@@ -329,24 +329,28 @@ class AdaptiveEngine:
                     run.failures["xi_a"] += 1
                     run.plan.count("xi_a_blocked")
                     continue
-                # C3 (once per grasp) and xi_a: the cheaper per rejection goes first
+                # C3 (once per grasp) and xi_a: the cheaper per rejection goes first. Each
+                # draws from its own stream of the sample's seed, so the order (which follows
+                # measured times) changes no result.
+                streams = {k: np.random.default_rng([sample_seed, i])
+                           for i, k in enumerate(("C3", "xi_a", "paths"), start=len(_CHECK_STREAM))}
                 if reach is None and _ratio(stats["C3"]) < _ratio(stats["xi_a"]):
-                    reach = self._reach(run, problem, grasp, rng, stats)
+                    reach = self._reach(run, problem, grasp, streams["C3"], stats)
                     if not reach[0].ok:
                         break
                 t = time.perf_counter()
-                values, _ = _action(run, grasp, T, rng, table)
+                values, _ = _action(run, grasp, T, streams["xi_a"], table)
                 _record(stats["xi_a"], time.perf_counter() - t, values is not None)
                 if values is None:
                     continue
                 if reach is None:
-                    reach = self._reach(run, problem, grasp, rng, stats)
+                    reach = self._reach(run, problem, grasp, streams["C3"], stats)
                     if not reach[0].ok:
                         break
                 info = {**reach[1], "seconds": reach[0].seconds}
                 values.update({"G": grasp, "T": T, "q_start": q_start,
                                "q_grasp": info["q_grasp"]})
-                if _paths(run, values, rng, info, reuse=True):
+                if _paths(run, values, streams["paths"], info, reuse=True):
                     return run.succeed(values, [*verdicts, reach[0]])
         return run.fail()
 
