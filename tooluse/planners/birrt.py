@@ -77,7 +77,8 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
     """Algorithm 2: grow ``tree`` from node ``near`` toward ``target``; the last node reached.
 
     With the Euclidean metric the nodes lie on the straight segment ``step`` apart, which
-    stays inside the joint limits (both ends do), so they are computed at once; each new edge
+    stays inside the joint limits when both ends do, so they are computed at once (and
+    clamped); each new edge
     is checked like :meth:`Space.edge_free` (new node first, then coarse to fine). A custom
     ``distance_fn`` takes the step-by-step form of the algorithm."""
     if space.distance_fn is not None:
@@ -88,7 +89,8 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
     if gap < 1e-12:
         return near
     n = int(np.ceil(gap / step - 1e-12))
-    nodes = q0 + (np.minimum(np.arange(1, n + 1) * step, gap) / gap)[:, None] * delta
+    nodes = space.clamp(q0 + (np.minimum(np.arange(1, n + 1) * step, gap) / gap)[:, None]
+                        * delta)  # a no-op unless an end lies outside the limits
     k, prev = near, q0
     for q_new in nodes:
         d = q_new - prev
