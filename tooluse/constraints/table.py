@@ -46,28 +46,22 @@ TABLE_STREAM = 7
 @dataclass
 class WaypointSolutions:
     """IK at one waypoint: ``solutions`` (k, n), their worst-joint torque ratios ``ratio`` (k,)
-    and worst joints ``joint`` (k,), the IK failure ``reason`` when k = 0, and ``free`` (k,)
-    collision flags once asked for (None before)."""
+    and worst joints ``joint`` (k,), the IK failure ``reason`` when k = 0, and, once asked for,
+    ``free`` (j, n): the torque-feasible, collision-free solutions, best ratio first."""
 
     solutions: Array
     ratio: Array
     joint: NDArray[np.intp]
     reason: str
-    free: NDArray[np.bool_] | None = None
+    free: Array | None = None
 
-    @property
-    def feasible(self) -> Array:
-        """The torque-feasible solutions (ratio <= 1), best first."""
-        order = np.argsort(self.ratio, kind="stable")
-        return self.solutions[order[self.ratio[order] <= 1.0]]
 
 
 class WaypointTable:
     """Lazily filled IK solutions, torque ratios and collision flags per waypoint of ``action``.
 
     ``seed`` (int) roots the per-waypoint random streams; ``allowed`` are the contacts the
-    action's stage allows (for :meth:`free_solutions`). ``ik_seconds``, ``torque_seconds`` and
-    ``collision_seconds`` accumulate the work done.
+    action's stage allows (for :meth:`free_solutions`).
     """
 
     def __init__(self, world: World, action: ActionProblem, ik: IKSolver, seed: int,
@@ -79,7 +73,6 @@ class WaypointTable:
         self.allowed = tuple(allowed)
         self.max_solutions = max_solutions
         self.rows: dict[int, WaypointSolutions] = {}
-        self.ik_seconds = self.torque_seconds = self.collision_seconds = 0.0
 
     def __len__(self) -> int:
         return len(self.action.reference)
@@ -87,9 +80,13 @@ class WaypointTable:
     @contextmanager
     def _holding(self) -> Iterator[None]:
         """The tool attached at the grasp for the duration (gravity and collisions need it);
-        afterwards back as it was."""
+        afterwards back as it was. Free when the world already holds it so (the path follower
+        asking from inside its own attachment, or one call inside another)."""
         w = self.world
         held = w.T_ee_tool
+        if held is not None and np.array_equal(held, self.action.T_ee_tool):
+            yield
+            return
         w.attach_tool(self.action.T_ee_tool)
         try:
             yield
@@ -105,28 +102,21 @@ class WaypointTable:
         if found is not None:
             return found
         with self._holding():
-            return self._solve(i)
-
-    def _solve(self, i: int) -> WaypointSolutions:
-        t = time.perf_counter()
-        rng = np.random.default_rng([self.seed, TABLE_STREAM, i])
-        result = self.ik.solve(self.action.reference[i], rng, max_solutions=self.max_solutions)
-        t2 = time.perf_counter()
-        self.ik_seconds += t2 - t
-        Q = np.asarray(result.solutions, dtype=float).reshape(-1, self.world.lower.size)
-        ratio, joint = worst_joint_ratios(self.world, Q, self.action.actions[i][:3, 3],
-                                          self.action.wrenches[i], self.gravity)
-        self.torque_seconds += time.perf_counter() - t2
-        row = WaypointSolutions(Q, ratio, joint, result.reason)
-        self.rows[i] = row
-        return row
+            rng = np.random.default_rng([self.seed, TABLE_STREAM, i])
+            result = self.ik.solve(self.action.reference[i], rng,
+                                   max_solutions=self.max_solutions)
+            Q = np.asarray(result.solutions, dtype=float).reshape(-1, self.world.lower.size)
+            ratio, joint = worst_joint_ratios(self.world, Q, self.action.actions[i][:3, 3],
+                                              self.action.wrenches[i], self.gravity)
+        found = self.rows[i] = WaypointSolutions(Q, ratio, joint, result.reason)
+        return found
 
     def rows_until_failure(self, ok: str) -> tuple[int, WaypointSolutions] | None:
         """Solve waypoints in order until one fails ``ok`` (``"ik"``: has a solution,
         ``"torque"``: has a torque-feasible one); that waypoint and its row, else None."""
         with self._holding():
             for i in range(len(self)):
-                row = self.rows.get(i) or self._solve(i)
+                row = self.row(i)
                 if not len(row.solutions) or (ok == "torque" and not np.any(row.ratio <= 1.0)):
                     return i, row
         return None
@@ -136,20 +126,20 @@ class WaypointTable:
         stage's contacts allowed), best torque ratio first."""
         row = self.row(i)
         if row.free is None:
-            t = time.perf_counter()
             with self._holding():
-                row.free = np.array([row.ratio[k] <= 1.0 and
-                                     not self.world.in_collision(q, self.allowed)
-                                     for k, q in enumerate(row.solutions)], dtype=bool)
-            self.collision_seconds += time.perf_counter() - t
-        order = np.argsort(row.ratio, kind="stable")
-        return row.solutions[order[row.free[order]]]
+                order = np.argsort(row.ratio, kind="stable")
+                row.free = np.asarray(
+                    [row.solutions[k] for k in order if row.ratio[k] <= 1.0
+                     and not self.world.in_collision(row.solutions[k], self.allowed)]
+                ).reshape(-1, self.world.lower.size)
+        return row.free
 
     def first_blocked(self) -> int | None:
         """The first waypoint with no torque-feasible, collision-free solution, or None."""
-        for i in range(len(self)):
-            if not len(self.free_solutions(i)):
-                return i
+        with self._holding():
+            for i in range(len(self)):
+                if not len(self.free_solutions(i)):
+                    return i
         return None
 
 

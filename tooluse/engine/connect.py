@@ -42,7 +42,6 @@ class PathResult:
     reason: str
     path: Array | None
     seconds: float
-    birrt_seconds: float
     free: Array | None = None
     reused: bool = False
 
@@ -119,24 +118,21 @@ def plan_path(problem: Problem, node: Node, values: dict[str, Any],
         out, why = segment(problem, node, node.start, q_a, held, values, rng)
         into, why_b = segment(problem, node, node.end, q_b, held, values, rng)
         if out is None or into is None:
-            return PathResult(False, why or why_b, None, time.perf_counter() - t0, 0.0)
+            return PathResult(False, why or why_b, None, time.perf_counter() - t0)
         space = configuration_space(world, node.allowed, resolution=params.collision_resolution_rad)
         if hint is not None and not space.edge_free(out[-1], into[-1]):  # BiRRT's first try
-            t1 = time.perf_counter()
             free = _via_hint(out[-1], into[-1], hint, space)
             if free is not None:
                 free = shortcut(free, space, rng, params.shortcut_timeout_s)
                 path = np.vstack([out, free[1:], into[::-1][1:]])
-                return PathResult(True, "", path, time.perf_counter() - t0,
-                                  time.perf_counter() - t1, free=free, reused=True)
+                return PathResult(True, "", path, time.perf_counter() - t0, free=free,
+                                  reused=True)
         r = birrt(out[-1], space, rng, goals=[into[-1]], step=params.birrt_step_rad,
                   timeout_s=params.birrt_timeout_s, shortcut_s=params.shortcut_timeout_s,
                   goal_sample_probability=params.goal_sample_probability)
         if not r.ok:
-            return PathResult(False, f"BiRRT: {r.reason}", None, time.perf_counter() - t0,
-                              r.plan_seconds + r.shortcut_seconds)
+            return PathResult(False, f"BiRRT: {r.reason}", None, time.perf_counter() - t0)
         path = np.vstack([out, r.path[1:], into[::-1][1:]])
-        return PathResult(True, "", path, time.perf_counter() - t0,
-                          r.plan_seconds + r.shortcut_seconds, free=r.path)
+        return PathResult(True, "", path, time.perf_counter() - t0, free=r.path)
     finally:
         world.place_tool(world.T_world_tool_rest)

@@ -111,13 +111,11 @@ class _Run:
         return plan
 
 
-def _action(run: _Run, grasp: Grasp, T_world_tool: np.ndarray, rng: np.random.Generator,
-            table: WaypointTable | None = None) -> tuple[dict[str, Any] | None, str]:
-    """Plan xi_a for (G, T) (with the IK ``table`` of that pair when given); the values it
-    adds, or None and the failure key."""
+def _action(run: _Run, action: ActionProblem, rng: np.random.Generator,
+            table: WaypointTable | None = None) -> dict[str, Any] | None:
+    """Plan xi_a for the (G, T) of ``action`` (with that pair's IK ``table`` when given); the
+    values it adds, or None."""
     p = run.problem
-    action = table.action if table is not None else ActionProblem(
-        p.loaded, grasp.T_ee_tool, T_world_tool, p.level)
     t = time.perf_counter()
     result = follow_action(p.world, action, rng, table=table)
     p.world.place_tool(p.world.T_world_tool_rest)
@@ -126,10 +124,10 @@ def _action(run: _Run, grasp: Grasp, T_world_tool: np.ndarray, rng: np.random.Ge
     run.plan.count("xi_a_attempts")
     if not result.ok:
         run.failures["xi_a"] += 1
-        return None, "xi_a"
+        return None
     return {"action": action, "xi_a": result.path, "xi_a_seconds": dt,
             "xi_a_frechet_m": result.frechet_m,
-            "xi_a_layers": [layer.kept for layer in result.layers]}, ""
+            "xi_a_layers": [layer.kept for layer in result.layers]}
 
 
 def _paths(run: _Run, values: dict[str, Any], rng: np.random.Generator,
@@ -156,7 +154,6 @@ def _paths(run: _Run, values: dict[str, Any], rng: np.random.Generator,
             run.plan.count("paths_reused")
         if not r.ok:
             run.failures[node.name] += 1
-            values["_why"] = r.reason
             return False
         values[node.name] = r.path
         values[f"{node.name}_seconds"] = r.seconds
@@ -220,7 +217,7 @@ class RejectionEngine:
             verdicts = _run_checks(run, checks, problem, action, int(rng.integers(2**63)))
             if verdicts is None:
                 continue
-            values, _ = _action(run, grasp, T, rng)
+            values = _action(run, action, rng)
             if values is None:
                 continue
             c3, info = c3_reachable(problem.world, loaded, grasp, problem.ik, rng)
@@ -339,7 +336,7 @@ class AdaptiveEngine:
                     if not reach[0].ok:
                         break
                 t = time.perf_counter()
-                values, _ = _action(run, grasp, T, streams["xi_a"], table)
+                values = _action(run, action, streams["xi_a"], table)
                 _record(stats["xi_a"], time.perf_counter() - t, values is not None)
                 if values is None:
                     continue

@@ -159,7 +159,7 @@ class World:
         self.T_ee_tool: Array | None = None
         self._allowed_cache: dict[tuple[tuple[tuple[str, str], ...], bool, bool],
                                   tuple[frozenset[Pair], frozenset[Pair]]] = {}
-        self.T_world_tool_rest = self.fixture_pose(loaded.scene.tool_rest.fixture) @ \
+        self.T_world_tool_rest = loaded.scene.frame_pose(loaded.scene.tool_rest.fixture) @ \
             loaded.scene.tool_rest.pose.matrix()
         self._resting = False  # the tool at its (contact-free) rest pose
         self._rest_is_free = False
@@ -300,10 +300,6 @@ class World:
         T[:3, :3] = quat_xyzw_to_matrix(orn)
         T[:3, 3] = pos
         return T
-
-    def fixture_pose(self, ref: str) -> Array:
-        """World pose of a fixture, or of ``<fixture>.<frame>``, from the scene spec (4x4)."""
-        return self.loaded.scene.frame_pose(ref)
 
     # -- kinematics ---------------------------------------------------------------------------
 
