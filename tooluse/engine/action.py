@@ -13,7 +13,7 @@ from tooluse.engine.stages import stage_contacts
 from tooluse.errors import ToolUseError
 from tooluse.planners.layered import FollowResult, follow_path
 from tooluse.spec.resolve import LoadedTask
-from tooluse.world.ik import make_ik_solver
+from tooluse.world.ik import IKSolver, make_ik_solver
 from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
@@ -21,18 +21,19 @@ __all__ = ["action_problem", "follow_action"]
 
 
 def follow_action(world: World, problem: ActionProblem, rng: np.random.Generator,
-                  include_gravity: bool = True,
-                  table: WaypointTable | None = None) -> FollowResult:
+                  include_gravity: bool = True, table: WaypointTable | None = None,
+                  ik: IKSolver | None = None) -> FollowResult:
     """Run the layered-graph planner on ``problem`` with the torque and collision filters.
 
     With a ``table`` of the same (G, T) (built with the action stage's allowed contacts), each
     layer's unseeded IK solutions are the table's torque-feasible, collision-free ones, already
-    known to pass the filters, instead of a new IK call."""
+    known to pass the filters, instead of a new IK call. ``ik`` defaults to a new ``fast``
+    solver for the world's end effector (an engine passes its problem's)."""
     loaded = problem.loaded
     params = loaded.task.planner
     act = next(v.name for v in loaded.task.skeleton.variables if v.kind == "action")
     allowed = stage_contacts(loaded, act)
-    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
+    ik = ik or make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
     limits = world.torque_limits
     world.attach_tool(problem.T_ee_tool)
     layer_of = {T.tobytes(): i for i, T in enumerate(problem.reference)}

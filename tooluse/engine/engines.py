@@ -117,7 +117,7 @@ def _action(run: _Run, action: ActionProblem, rng: np.random.Generator,
     values it adds, or None."""
     p = run.problem
     t = time.perf_counter()
-    result = follow_action(p.world, action, rng, table=table)
+    result = follow_action(p.world, action, rng, table=table, ik=p.ik)
     p.world.place_tool(p.world.T_world_tool_rest)
     dt = time.perf_counter() - t
     run.plan.spend("xi_a", dt)

@@ -124,6 +124,9 @@ class KinematicModel:
                                        for name in order])
         self.coms: Array = np.array([inertials[name].com_xyz if name in inertials else (0, 0, 0)
                                      for name in order], dtype=float)
+        heavy = np.flatnonzero(self.masses > 0)
+        # the links with mass: indices, masses, COMs in link axes (for gravity_torques)
+        self._bodies = (heavy, self.masses[heavy], self.coms[heavy])
 
     # -- frames -----------------------------------------------------------------------------
 
@@ -303,12 +306,11 @@ class KinematicModel:
         a = np.einsum("nkij,kj->nki", joint_T[:, :, :3, :3], self._axes)  # (N, n, 3)
         tau = np.zeros((N, self.n))
         if include_gravity:
-            bodies = [(k, m, self.coms[k]) for k, m in enumerate(self.masses) if m > 0]
-            bodies += [(self.link_index(pl.link), pl.mass_kg, np.asarray(pl.com, float))
-                       for pl in payloads]
-            links = np.array([b[0] for b in bodies], dtype=int)
-            m = np.array([b[1] for b in bodies])
-            com_local = np.array([b[2] for b in bodies])
+            links, m, com_local = self._bodies
+            if payloads:
+                links = np.concatenate([links, [self.link_index(pl.link) for pl in payloads]])
+                m = np.concatenate([m, [pl.mass_kg for pl in payloads]])
+                com_local = np.vstack([com_local, [pl.com for pl in payloads]])
             # world COMs (N, B, 3); joint i carries the bodies downstream of it (mask (B, n)):
             # tau_i = a_i . ((sum_b m_b c_b - M_i p_i) x m g z_up), summed over those bodies
             body_T = poses[:, links]  # (N, B, 4, 4); index first: mixing an index array, a
