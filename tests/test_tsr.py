@@ -49,6 +49,13 @@ GENERAL = Tsr(
         yaw=(-PI, PI),
     ),
 )
+# the same with a yaw range short of a full turn (every bound can be crossed)
+BOUNDED_YAW = Tsr(
+    T0,
+    TWE,
+    bounds(x=(-0.05, 0.1), y=(0.0, 0.02), z=(0.1, 0.1), roll=(-0.3, 0.4), pitch=(0.1, 0.6),
+           yaw=(-1.0, 1.2)),
+)
 # pitch around pi/2 with non-zero roll and yaw ranges: principal rpy of samples often lies
 # outside the bounds (pitch > pi/2 is stored as pi - pitch with roll, yaw + pi)
 NEAR_GIMBAL = Tsr(
@@ -89,18 +96,7 @@ def test_displacement_round_trip() -> None:
 
 def test_samples_lie_inside_bounds() -> None:
     rng = np.random.default_rng(0)
-    tsr = Tsr(
-        T0,
-        TWE,
-        bounds(
-            x=(-0.05, 0.1),
-            y=(0.0, 0.02),
-            z=(0.1, 0.1),
-            roll=(-0.3, 0.4),
-            pitch=(0.1, 0.6),
-            yaw=(-1.0, 1.2),
-        ),
-    )
+    tsr = BOUNDED_YAW
     d = tsr.sample_displacements(rng, 300)
     assert d.shape == (300, 6)
     assert np.all(d >= tsr.lower) and np.all(d <= tsr.upper)
@@ -158,18 +154,7 @@ def _move_outside(tsr: Tsr, d: np.ndarray, row: int, step: float) -> np.ndarray:
 
 @pytest.mark.parametrize("row", range(6))
 def test_contains_false_beyond_a_bound(row: int) -> None:
-    tsr = Tsr(
-        T0,
-        TWE,
-        bounds(
-            x=(-0.05, 0.1),
-            y=(0.0, 0.02),
-            z=(0.1, 0.1),
-            roll=(-0.3, 0.4),
-            pitch=(0.1, 0.6),
-            yaw=(-1.0, 1.2),
-        ),
-    )
+    tsr = BOUNDED_YAW
     rng = np.random.default_rng(3)
     step = 0.01 if row < 3 else 0.05
     for _ in range(20):

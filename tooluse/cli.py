@@ -279,6 +279,19 @@ def _run_bench(name: str, title: str, total: int, seed: int, output: Path | None
     return report
 
 
+def _show(report: dict[str, Any], as_json: bool, output: Path | None,
+          *renderables: Any) -> None:
+    """A bench command's output: the report as one JSON object, or the renderables (tables,
+    lines) for people and where the report was written."""
+    if as_json:
+        print(json.dumps(report))
+        return
+    for r in renderables:
+        out.print(r)
+    if output is not None:
+        out.print(f"wrote {output}")
+
+
 DEFAULT_TASK = Path("specs/hammer_pulling.yaml")
 
 
@@ -312,9 +325,6 @@ def bench_ik(
                             run_ik_bench(world, names, targets, seed, max_solutions=solutions,
                                          progress=lambda n, done: advance(f"IK {n}")),
                             task=str(task))
-    if as_json:
-        print(json.dumps(report))
-        return
     table = Table("solver", "success", "median / solved", "p95 / solved", "total / solved",
                   "distinct", title=f"IK on {targets} reachable targets (seed {seed})")
     for s in report["solvers"]:
@@ -323,13 +333,12 @@ def bench_ik(
                       f"{s['p95_seconds_per_solved'] * 1e3:.3f} ms",
                       f"{s['seconds_per_solved'] * 1e3:.3f} ms",
                       f"{s['mean_distinct_solutions']:.1f}")
-    out.print(table)
+    lines = []
     if "ratio" in report:
         r = report["ratio"]
-        out.print(f"{r['fast']} is {r['seconds_per_solved']:.0f}x faster per solved target than "
-                  f"{r['baseline']} (median: {r['median_seconds_per_solved']:.0f}x)")
-    if output is not None:
-        out.print(f"wrote {output}")
+        lines.append(f"{r['fast']} is {r['seconds_per_solved']:.0f}x faster per solved target "
+                     f"than {r['baseline']} (median: {r['median_seconds_per_solved']:.0f}x)")
+    _show(report, as_json, output, table, *lines)
 
 
 BUILTIN_TASKS = [Path(f"specs/{t}.yaml") for t in
@@ -361,9 +370,6 @@ def bench_birrt(
     report = _run_bench("birrt", "BiRRT", len(tasks) * 3 * len(names) * runs, seed, output,
                         lambda advance: run_birrt_bench(tasks, runs, seed, names, advance),
                         tasks=[str(t) for t in tasks])
-    if as_json:
-        print(json.dumps(report))
-        return
     table = Table("problem", "planner", "ok", "median", "p95", "shortcut", "length (rad)",
                   title=f"BiRRT planning time, {runs} runs per problem")
     for r in report["problems"]:
@@ -376,11 +382,9 @@ def bench_birrt(
                       f"{r['median_shortcut_seconds']:.3f} s",
                       f"{r['median_length_before']:.2f} → "
                       + (f"{after:.2f}" if after == after else "-"))
-    out.print(table)
-    for name, ratio in report["ratio_pybullet_planning_over_tooluse"].items():
-        out.print(f"{name}: pybullet-planning / tooluse median planning time = {ratio:.2f}")
-    if output is not None:
-        out.print(f"wrote {output}")
+    _show(report, as_json, output, table,
+          *(f"{name}: pybullet-planning / tooluse median planning time = {ratio:.2f}"
+            for name, ratio in report["ratio_pybullet_planning_over_tooluse"].items()))
 
 
 @bench_app.command("follow")
@@ -404,9 +408,6 @@ def bench_follow(
     report = _run_bench("follow", "path following", len(tasks) * runs, seed, output,
                         lambda advance: run_follow_bench(tasks, runs, seed, advance),
                         tasks=[str(t) for t in tasks])
-    if as_json:
-        print(json.dumps(report))
-        return
     table = Table("task", "ok", "median time", "median Fréchet", "max Fréchet", "kept/layer",
                   title=f"Path following, {runs} runs per task")
     for r in report["problems"]:
@@ -414,9 +415,7 @@ def bench_follow(
                       f"{r['median_frechet_m'] * 1000:.2f} mm",
                       f"{r['max_frechet_m'] * 1000:.2f} mm",
                       f"{min(r['mean_kept_per_layer']):.1f}-{max(r['mean_kept_per_layer']):.1f}")
-    out.print(table)
-    if output is not None:
-        out.print(f"wrote {output}")
+    _show(report, as_json, output, table)
 
 
 @bench_app.command("solve")
@@ -441,9 +440,6 @@ def bench_solve(
     names = [e.strip() for e in engines.split(",") if e.strip()]
     report = _run_bench("solve", "plans", len(tasks) * len(names) * trials, seed, output,
                         lambda advance: run_solve_bench(tasks, names, trials, seed, advance))
-    if as_json:
-        print(json.dumps(report))
-        return
     table = Table("task", "engine", "solved", "median", "sampling", "xi_a", "paths",
                   title=f"Time to a plan, {trials} trials (mean s; mean count)")
     for r in report["tasks"]:
@@ -451,9 +447,7 @@ def bench_solve(
                  for c in ("sampling", "xi_a", "paths")]
         table.add_row(r["task"], r["engine"], f"{r['solved']}/{r['trials']}",
                       f"{r['median_wall_seconds']:.2f} s", *cells)
-    out.print(table)
-    if output is not None:
-        out.print(f"wrote {output}")
+    _show(report, as_json, output, table)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -82,19 +82,14 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
         world.attach_tool(grasp.T_ee_tool)
         first = [q for q in problem.ik.solve(action.reference[0], rng, max_solutions=8).solutions
                  if not world.in_collision(q, allowed)]
+        lifted = onto = None
+        if first:
+            values = {"G": grasp, "action": action, "q_grasp": info["q_grasp"],
+                      "xi_a": np.asarray(first[:1])}
+            lifted = segment(problem, move, "grasp", info["q_grasp"], True, values, rng)[0]
+            if lifted is not None:
+                onto = segment(problem, move, "action_start", first[0], True, values, rng)[0]
         world.place_tool(world.T_world_tool_rest)
-        if not first:
-            continue
-        values = {"G": grasp, "action": action, "q_grasp": info["q_grasp"],
-                  "xi_a": np.asarray(first[:1])}
-        ends = []
-        for name, q in (("grasp", info["q_grasp"]), ("action_start", first[0])):
-            world.place_tool(world.T_world_tool_rest)
-            world.set_configuration(q)
-            world.attach_tool(grasp.T_ee_tool)
-            ends.append(segment(problem, move, name, q, True, values, rng)[0])
-            world.place_tool(world.T_world_tool_rest)
-        lifted, onto = ends
         if lifted is None or onto is None:
             continue
         name = loaded.task.name

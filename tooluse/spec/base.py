@@ -5,6 +5,7 @@ All lengths are metres, angles radians, forces newtons, torques newton-metres, m
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated
 
 import numpy as np
@@ -19,7 +20,16 @@ __all__ = [
     "Pose",
     "StrictModel",
     "Vec3",
+    "require_distinct",
 ]
+
+
+def require_distinct(names: Sequence[str]) -> None:
+    """Raise ValueError naming the names that occur more than once (for a field validator of a
+    list, so the error is located at that list)."""
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise ValueError(f"expected distinct names, got {', '.join(dupes)} twice")
 
 
 class StrictModel(BaseModel):

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, PositiveFloat, model_validator
+from pydantic import Field, PositiveFloat, field_validator, model_validator
 
-from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel
+from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, require_distinct
 
 __all__ = ["GripperSpec", "RobotSpec"]
 
@@ -86,6 +86,10 @@ class RobotSpec(StrictModel):
                 f"start_configuration: expected {len(self.arm_joints)} values (one per arm "
                 f"joint), got {len(self.start_configuration)}"
             )
-        if len(set(self.arm_joints)) != len(self.arm_joints):
-            raise ValueError("arm_joints: expected distinct joint names, got duplicates")
         return self
+
+    @field_validator("arm_joints")
+    @classmethod
+    def _distinct_joints(cls, arm_joints: list[str]) -> list[str]:
+        require_distinct(arm_joints)
+        return arm_joints

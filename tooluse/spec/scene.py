@@ -5,9 +5,9 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
+from pydantic import Field, NonNegativeFloat, PositiveFloat, field_validator, model_validator
 
-from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, Vec3
+from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, Vec3, require_distinct
 
 __all__ = ["BoxShape", "CylinderShape", "Fixture", "MeshShape", "SceneSpec", "ToolRest"]
 
@@ -76,13 +76,15 @@ class SceneSpec(StrictModel):
     fixtures: list[Fixture] = Field(min_length=1, description="fixed bodies")
     tool_rest: ToolRest
 
+    @field_validator("fixtures")
+    @classmethod
+    def _unique_names(cls, fixtures: list[Fixture]) -> list[Fixture]:
+        require_distinct([f.name for f in fixtures])
+        return fixtures
+
     @model_validator(mode="after")
-    def _unique_names(self) -> SceneSpec:
-        seen: set[str] = set()
-        for f in self.fixtures:
-            if f.name in seen:
-                raise ValueError(f"fixtures: expected distinct names, got '{f.name}' twice")
-            seen.add(f.name)
+    def _rest_on_a_fixture(self) -> SceneSpec:
+        seen = {f.name for f in self.fixtures}
         if self.tool_rest.fixture not in seen:
             raise ValueError(
                 f"tool_rest.fixture: expected one of the fixtures ({', '.join(sorted(seen))}), "

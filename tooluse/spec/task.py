@@ -10,10 +10,17 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field, NonNegativeFloat, PositiveFloat, PositiveInt, model_validator
+from pydantic import (
+    Field,
+    NonNegativeFloat,
+    PositiveFloat,
+    PositiveInt,
+    field_validator,
+    model_validator,
+)
 
 from tooluse.geometry.paths import arc_path, line_path, roll_path, screw_path
-from tooluse.spec.base import TSR, Identifier, Pose, StrictModel, Vec3
+from tooluse.spec.base import TSR, Identifier, Pose, StrictModel, Vec3, require_distinct
 
 __all__ = [
     "CONFIGURATIONS",
@@ -231,12 +238,15 @@ class Skeleton(StrictModel):
     variables: list[Variable] = Field(min_length=1)
     stages: list[Stage] = Field(min_length=1)
 
+    @field_validator("variables")
+    @classmethod
+    def _unique_names(cls, variables: list[Variable]) -> list[Variable]:
+        require_distinct([v.name for v in variables])
+        return variables
+
     @model_validator(mode="after")
     def _consistent(self) -> Skeleton:
         names = [v.name for v in self.variables]
-        dupes = sorted({n for n in names if names.count(n) > 1})
-        if dupes:
-            raise ValueError(f"variables: expected distinct names, got {', '.join(dupes)} twice")
         known = set(names)
         for v in self.variables:
             for d in v.depends_on:
@@ -334,10 +344,8 @@ class TaskSpec(StrictModel):
     skeleton: Skeleton
     planner: PlannerParams = Field(default_factory=PlannerParams)
 
-    @model_validator(mode="after")
-    def _unique_grasp_names(self) -> TaskSpec:
-        names = [g.name for g in self.grasp_set]
-        dupes = sorted({n for n in names if names.count(n) > 1})
-        if dupes:
-            raise ValueError(f"grasp_set: expected distinct names, got {', '.join(dupes)} twice")
-        return self
+    @field_validator("grasp_set")
+    @classmethod
+    def _unique_grasp_names(cls, grasp_set: list[GraspTSR]) -> list[GraspTSR]:
+        require_distinct([g.name for g in grasp_set])
+        return grasp_set
