@@ -131,6 +131,12 @@ def test_unknown_engine_and_level_are_bad_input(tmp_path: Path) -> None:
     result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--engine",
                                  "magic", "--out", str(tmp_path / "p.json")])
     assert result.exit_code == 2 and "unknown engine" in result.output
+    assert make_engine("adaptive:t_retries=4").t_retries == 4  # type: ignore[attr-defined]
+    with pytest.raises(ToolUseError, match=r"option one of \(t_retries\), got 'retries=4'"):
+        make_engine("adaptive:retries=4")
+    result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--engine",
+                                 "rejection:t_retries=1", "--out", str(tmp_path / "p.json")])
+    assert result.exit_code == 2 and "of (none), got 't_retries=1'" in result.output
     result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--level",
                                  "brutal", "--out", str(tmp_path / "p.json")])
     assert result.exit_code == 2 and "valid: none, easy, hard" in result.output

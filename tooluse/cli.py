@@ -203,8 +203,9 @@ def tools_build(
 def plan(
     spec: Annotated[Path, typer.Argument(help="task spec file")],
     seed: Annotated[int, typer.Option(help="seed: the same seed gives the same plan")] = 0,
-    engine: Annotated[str, typer.Option(help="engine name (see --help of tooluse plan: "
-                                        "rejection, adaptive, or an entry point)")] = "adaptive",
+    engine: Annotated[str, typer.Option(help="engine: rejection, adaptive or an entry point's "
+                                        "name, with options as name:option=value (e.g. "
+                                        "adaptive:t_retries=4)")] = "adaptive",
     level: Annotated[str | None, typer.Option(help="wrench level (default: the task's)")] = None,
     time_budget: Annotated[float | None, typer.Option(help="seconds (default: the task's "
                                                       "planner.time_budget_s)")] = None,
@@ -422,7 +423,8 @@ def bench_follow(
 @user_errors
 def bench_solve(
     task: TasksOption = None,
-    engines: Annotated[str, typer.Option(help="comma-separated engine names")] =
+    engines: Annotated[str, typer.Option(help="comma-separated engines, each a name or "
+                                         "name:option=value (e.g. adaptive:t_retries=4)")] =
     "rejection,adaptive",
     trials: Annotated[int, typer.Option(min=1, help="plans per task and engine")] = 25,
     seed: SeedOption = 0,

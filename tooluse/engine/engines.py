@@ -16,6 +16,7 @@ names a class (or factory) taking no arguments whose instances have ``name`` and
 
 from __future__ import annotations
 
+import inspect
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -60,12 +61,37 @@ def engines() -> dict[str, Callable[[], Engine]]:
     return found
 
 
-def make_engine(name: str) -> Engine:
-    """The engine called ``name``; a ToolUseError listing the valid names otherwise."""
+def make_engine(spec: str) -> Engine:
+    """The engine ``spec`` names: ``name`` or ``name:option=value:...`` (options go to the
+    engine's constructor as numbers, or as text when they do not parse as one; e.g.
+    ``adaptive:t_retries=4``). A ToolUseError lists the valid names, or the options the engine
+    takes, otherwise."""
+    name, *parts = spec.split(":")
     known = engines()
     if name not in known:
         raise ToolUseError(f"unknown engine {name!r}; valid: {', '.join(sorted(known))}")
-    return known[name]()
+    factory = known[name]
+    try:
+        takes = list(inspect.signature(factory).parameters)
+    except (TypeError, ValueError):  # a builtin or C factory: no options to check
+        takes = []
+    options: dict[str, Any] = {}
+    for part in parts:
+        key, eq, text = part.partition("=")
+        if not eq or key not in takes:
+            raise ToolUseError(f"engine {spec!r}: expected name:option=value with option one "
+                               f"of ({', '.join(takes) or 'none'}), got {part!r}")
+        options[key] = _number(text)
+    return factory(**options)
+
+
+def _number(text: str) -> int | float | str:
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
 
 
 class _Run:

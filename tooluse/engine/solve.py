@@ -176,6 +176,7 @@ def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
         budget = Budget(time_budget_s or params.time_budget_s, max_samples or params.max_samples)
         t0 = time.perf_counter()
         plan = make_engine(engine).solve(problem, budget, np.random.default_rng(seed))
+        plan.engine = engine  # with its options, if any
         plan.seconds["total"] = time.perf_counter() - t0
         summary = summarise(problem, plan)
         problems = recheck(problem, plan) if check else []
