@@ -299,9 +299,10 @@ class AdaptiveEngine:
        along an earlier path that shares an end (xi_p along xi_m reversed) before BiRRT.
 
     ``t_retries`` > 0 keeps a grasp that failed C1, C2 or the xi_a condition for up to that
-    many new tool poses (the thesis's "for any of n tool poses"). On the built-in tasks (25
-    seeds each, 4 retries against none) it drew more samples on every task and its median was
-    higher on hammer_pulling and knife_cutting and even on the other two, so the default is 0.
+    many new tool poses (the thesis's "for any of n tool poses"). On the built-in tasks
+    (``tooluse bench solve --engines adaptive,adaptive:t_retries=4``, results/
+    bench_solve_retries.json) 4 retries drew more samples on every task and had the higher
+    median on three of the four (screw_driving the exception), so the default is 0.
     """
 
     name = "adaptive"

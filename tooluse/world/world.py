@@ -271,10 +271,8 @@ class World:
     def place_tool(self, T_world_tool: ArrayLike) -> None:
         """Release the tool (if held), open the hand, put the tool at ``T_world_tool`` (4x4).
 
-        At its rest pose in the holder, when that pose touches no fixture (checked once, on
-        loading), the tool's contacts with the fixtures are not computed: neither moves, so
-        they cannot change, and a tool nested in a concave holder costs PyBullet most of a
-        collision query (the screwdriver's pocket: 0.5 ms of 0.53 ms)."""
+        At its contact-free rest pose the tool's contacts with the fixtures are not computed
+        (see :meth:`_prepare`)."""
         self.T_ee_tool = None
         self.set_finger_opening(self.loaded.robot.gripper.max_opening_m)
         T = np.asarray(T_world_tool, dtype=float)
@@ -380,9 +378,10 @@ class World:
         collision detection; the allowed ``(body_a, link_a, body_b, link_b)`` (both orders).
 
         Skipped (collision filter off): the allowed pairs between different bodies, and, with
-        the tool at its contact-free rest pose, the tool's pairs with the fixtures (neither
-        moves; a tool nested in a concave holder is most of the cost of a query: 0.5 of
-        0.53 ms for the screwdriver's pocket). The filters change only when the allowed set or
+        the tool at its rest pose, when that pose touches no fixture (checked on loading:
+        :attr:`rest_contacts`), the tool's pairs with the fixtures (neither moves, so they
+        cannot change, and a tool nested in a concave holder mesh is most of the cost of a
+        query). The filters change only when the allowed set or
         the tool's state does, so a planner's many queries of one stage pay once."""
         if q is not None:
             self.set_configuration(q)
