@@ -141,3 +141,14 @@ def test_unknown_engine_and_level_are_bad_input(tmp_path: Path) -> None:
                                  "brutal", "--out", str(tmp_path / "p.json")])
     assert result.exit_code == 2 and "valid: none, easy, hard" in result.output
     shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+def test_a_world_brings_its_own_specs_and_must_match_the_task() -> None:
+    from tooluse.spec import load_task
+    from tooluse.world import World
+
+    with World(load_task(SPECS / "knife_cutting.yaml")) as world:
+        out = solve_task(SPECS / "knife_cutting.yaml", seed=1, check=False, world=world)
+        assert out.plan.status == "solved"
+        with pytest.raises(ValueError, match="not of"):
+            solve_task(SPECS / "hammer_pulling.yaml", seed=1, world=world)

@@ -166,8 +166,14 @@ def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
                level: str | None = None, time_budget_s: float | None = None,
                max_samples: int | None = None, check: bool = True,
                world: World | None = None) -> SolveOutcome:
-    """Load, compile and solve ``task_file``; the same seed gives the same plan."""
-    loaded = load_task(task_file)
+    """Load, compile and solve ``task_file``; the same seed gives the same plan. A ``world``
+    of that task (a bench reuses one over many trials) brings the loaded specs with it."""
+    if world is not None:
+        loaded = world.loaded
+        if Path(loaded.task_file).resolve() != Path(task_file).resolve():
+            raise ValueError(f"world is of {loaded.task_file}, not of {task_file}")
+    else:
+        loaded = load_task(task_file)
     own = world is None
     world = world or World(loaded)
     try:
