@@ -3,6 +3,7 @@ tasks, and the C2 torques against PyBullet's dynamics with the force applied in 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Iterator
 from types import SimpleNamespace
@@ -10,17 +11,22 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from tooluse.constraints.action import ActionProblem
-from tooluse.constraints.feasibility import c1_kinematic, c2_force, for_any_tool_pose
-from tooluse.constraints.reachability import c3_reachable
-from tooluse.constraints.stability import c0_stable, limit_surface_value
+from tooluse.constraints.feasibility import c1_from_table, c2_from_table
+from tooluse.constraints.motion import grasp_configuration
+from tooluse.constraints.registry import constraint_registry
+from tooluse.constraints.stability import c0_stable, grasp_wrenches, limit_surface_value
+from tooluse.constraints.table import WaypointTable, ik_table
 from tooluse.constraints.verdict import Verdict
-from tooluse.constraints.wrench import motor_torques
-from tooluse.engine.samplers import Grasp, grasp_set, sample_tool_start
+from tooluse.engine.action import action_filters
+from tooluse.engine.problem import Compiled, compile_task
+from tooluse.model.action import ActionProblem, action_problem
+from tooluse.model.assignment import Assignment
+from tooluse.model.problem import Problem
+from tooluse.model.samplers import grasp_set, sample_grasp, sample_tool_start
+from tooluse.model.values import Grasp, ToolPose
 from tooluse.spec import load_task
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world import World
-from tooluse.world.ik import make_ik_solver
 from tooluse.world.ik.base import IKResult
 
 from .conftest import SPECS
@@ -33,11 +39,17 @@ def _loaded(task: str) -> LoadedTask:
 
 
 @pytest.fixture(scope="module")
-def knife() -> Iterator[tuple[LoadedTask, World]]:
+def knife() -> Iterator[tuple[LoadedTask, World, Compiled]]:
     loaded = _loaded("knife_cutting")
     w = World(loaded)
-    yield loaded, w
+    yield loaded, w, compile_task(loaded, w)
     w.close()
+
+
+def _pair(compiled: Compiled, grasp: Grasp, T_world_tool: np.ndarray) -> Assignment:
+    graph = compiled.problem.graph
+    return Assignment(graph).assign(graph.the("grasp").name, grasp).assign(
+        graph.the("tool_pose").name, ToolPose(T_world_tool))
 
 
 def _grasp(loaded: LoadedTask, family: str, rng: np.random.Generator) -> Grasp:
@@ -128,10 +140,12 @@ def test_c0_screw_driving_hard_passes_for_every_family() -> None:
             assert v.ok, (family, v.reason)
 
 
-# -- C2: torques by hand -------------------------------------------------------------------------
+# -- the one torque function, by hand ------------------------------------------------------------
 
 class _FixedIK:
     """An IK 'solver' that always returns the given configurations."""
+
+    name = "fixed"
 
     def __init__(self, qs: np.ndarray) -> None:
         self.qs = np.atleast_2d(qs)
@@ -141,18 +155,18 @@ class _FixedIK:
         return IKResult(self.qs[:max_solutions], "", 1)
 
 
-def test_c2_hand_computed_torque(knife: tuple[LoadedTask, World],
-                                 monkeypatch: pytest.MonkeyPatch) -> None:
-    """Gravity off, a pure force F along world z at a point p: joint 1 (axis world z) feels
-    nothing, joint 2 (axis a2 through o2) must supply -(a2 x (p - o2)) . F, which for q1 = 0
-    (a2 = world +y) is F times the horizontal lever arm p_x - o2_x."""
-    loaded, world = knife
+def test_torques_by_hand_a_force_on_the_hand(knife) -> None:
+    """No arm gravity, no tool held, a pure force F along world z at a point p: joint 1 (axis
+    world z) feels nothing, joint 2 (axis a2 through o2) must supply -(a2 x (p - o2)) . F,
+    which for q1 = 0 (a2 = world +y) is F times the horizontal lever arm p_x - o2_x."""
+    _, world, _ = knife
     q = np.array([0.0, 0.3, 0.0, -1.8, 0.0, 2.0, 0.785])
     T_ee = world.fk(q)
     p = T_ee[:3, 3] + np.array([0.05, 0.02, -0.03])
     F = 40.0
     w = np.array([0.0, 0.0, F, 0.0, 0.0, 0.0])
-    tau = motor_torques(world, q, p, w, include_gravity=False)
+    with world.resting():
+        tau = world.static_torques(q, p, w, arm_gravity=False)
     T2 = world.fk(q, "panda_link2")
     a2, o2 = T2[:3, 2], T2[:3, 3]
     np.testing.assert_allclose(world.fk(q, "panda_link1")[:3, 2], [0, 0, 1], atol=1e-12)
@@ -163,18 +177,59 @@ def test_c2_hand_computed_torque(knife: tuple[LoadedTask, World],
     assert tau[1] == pytest.approx(F * lever, rel=1e-9)
     assert tau[1] == pytest.approx(-np.cross(a2, p - o2) @ w[:3], rel=1e-9)
 
-    # c2 on a one-waypoint problem at this q, against limits set around tau_2
+
+def test_without_arm_gravity_the_held_tools_weight_is_still_an_external_wrench(knife) -> None:
+    """include_arm_gravity: false is the thesis's J^T w_ext, w_ext = task wrench + the tool's
+    weight at its centre of mass (§4.3: 'external wrenches, namely gravity and the
+    task-specific wrenches'): checked against the explicit Jacobian."""
+    loaded, world, _ = knife
+    rng = np.random.default_rng(5)
+    grasp = sample_grasp(loaded, rng)
+    q = np.array([0.1, 0.2, -0.1, -1.9, 0.2, 2.1, 0.5])
+    p = world.fk(q)[:3, 3] + np.array([0.02, -0.01, 0.08])
+    w = np.array([3.0, -2.0, 5.0, 0.1, 0.0, -0.2])
+    with world.holding(grasp.T_ee_tool):
+        tau = world.static_torques(q, p, w, arm_gravity=False)
+        with_arm = world.static_torques(q, p, w)
+        arm = world.kinematics.gravity_torques(q)
+    com = (world.fk(q) @ grasp.T_ee_tool @ np.array([*loaded.tool.mass.com_m, 1.0]))[:3]
+    weight = loaded.tool.mass.mass_kg * np.array([0.0, 0.0, -9.81])
+    J_p = world.jacobian(q)
+    J_p = J_p.copy()
+    o = world.fk(q)[:3, 3]
+    def at(point: np.ndarray) -> np.ndarray:  # the Jacobian of a point carried by the hand
+        J = J_p.copy()
+        J[:3] += np.cross(J_p[3:].T, point - o).T
+        return J
+    expected = -(at(p).T @ w) - at(com)[:3].T @ weight
+    np.testing.assert_allclose(tau, expected, atol=1e-9)
+    np.testing.assert_allclose(with_arm - tau, arm, atol=1e-9)
+
+
+def test_c2_judges_the_best_solution_against_the_limits_and_names_the_joint(knife,
+                                                                            monkeypatch) -> None:
+    """C2 on a one-waypoint table whose IK returns q: limits set just above and just below
+    the torque the one torque function gives at joint 2 make it pass and fail."""
+    loaded, world, compiled = knife
+    problem = compiled.problem
+    q = np.array([0.0, 0.3, 0.0, -1.8, 0.0, 2.0, 0.785])
+    T_ee = world.fk(q)
+    p = T_ee[:3, 3] + np.array([0.05, 0.02, -0.03])
+    w = np.array([0.0, 0.0, 40.0, 0.0, 0.0, 0.0])
+    grasp = Grasp("xfaces_from_py_a", np.linalg.inv(np.linalg.inv(T_ee) @ world.tool_pose()))
     T_act = np.eye(4)
     T_act[:3, 3] = p
-    problem = SimpleNamespace(loaded=loaded, reference=T_ee[None], actions=T_act[None],
-                              wrenches=w[None], T_ee_tool=np.linalg.inv(T_ee) @ T_act)
-    big = np.full(7, 1e6)
-    rng = np.random.default_rng(0)
+    action = SimpleNamespace(reference=T_ee[None], actions=T_act[None], wrenches=w[None],
+                             T_ee_tool=grasp.T_ee_tool)
+    fixed = Problem(loaded, world, problem.graph, _FixedIK(q), problem.level)
+    with world.holding(grasp.T_ee_tool):
+        tau = world.static_torques(q, p, w)
     for factor, ok in ((1.01, True), (0.99, False)):
-        limits = big.copy()
+        limits = np.full(7, 1e6)
         limits[1] = abs(tau[1]) * factor
         monkeypatch.setattr(World, "torque_limits", property(lambda self, lim=limits: lim))
-        v = c2_force(world, problem, _FixedIK(q), rng, include_gravity=False)  # type: ignore
+        table = WaypointTable(fixed, grasp, action, seed=0)  # type: ignore[arg-type]
+        v = c2_from_table(table)
         assert v.ok is ok, v.reason
         if ok:
             assert v.detail["max_torque_ratio"] == pytest.approx(1 / factor)
@@ -222,7 +277,7 @@ def test_c2_torques_hold_the_arm_in_pybullet() -> None:
             T_ee = world.fk(q)
             point = T_ee[:3, 3] + T_ee[:3, :3] @ np.array([0.01, 0.0, 0.05])
             force = rng.normal(size=3) * 20.0
-            tau = motor_torques(world, q, point, np.concatenate([force, np.zeros(3)]))
+            tau = world.static_torques(q, point, np.concatenate([force, np.zeros(3)]))
             still = _sim_velocity(world, q, tau, force, point)
             assert still < 1e-4, still
             for scale in (1.2, 0.8):
@@ -234,47 +289,90 @@ def test_c2_torques_hold_the_arm_in_pybullet() -> None:
         world.set_configuration(world.q)
 
 
-# -- C1 ---------------------------------------------------------------------------------------
+# -- C1, C2 over the tool poses of a grasp ----------------------------------------------------
 
-def test_c1_passes_and_fails(knife: tuple[LoadedTask, World]) -> None:
-    loaded, world = knife
+def test_c1_and_c2_pass_for_some_tool_pose_and_fail_out_of_reach(knife) -> None:
+    loaded, world, compiled = knife
+    problem = compiled.problem
     rng = np.random.default_rng(11)
-    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
     grasp = _grasp(loaded, "xfaces_from_py_a", rng)
-    verdict, problem = for_any_tool_pose(lambda pr: c1_kinematic(world, pr, ik, rng), loaded,
-                                         grasp, rng, 10)
-    assert verdict.ok and problem is not None, verdict.reason
-    assert 1 <= verdict.detail["tool_pose_samples"] <= 10
-    assert verdict.detail["waypoints"] == len(problem.reference)
-    far = problem.T_world_start @ np.linalg.inv(
-        loaded.tool.action_frames[loaded.task.tool_start.action_frame].pose.matrix())
-    far = far.copy()
+    verdicts = []
+    for _ in range(10):  # thesis §6.1: up to 10 tool poses
+        a = _pair(compiled, grasp, sample_tool_start(loaded, rng))
+        table = ik_table(problem, a)
+        verdicts.append((c1_from_table(table), c2_from_table(table)))
+        if verdicts[-1][1].ok:
+            break
+    c1, c2 = verdicts[-1]
+    assert c1.ok and c2.ok, (c1.reason, c2.reason)
+    assert c1.detail["waypoints"] == len(action_problem(problem, a).reference)
+    assert 0.0 < c2.detail["max_torque_ratio"] <= 1.0
+    far = a.tool_pose.T_world_tool.copy()
     far[:3, 3] += np.array([2.0, 0.0, 0.0])
-    v = c1_kinematic(world, ActionProblem(loaded, grasp.T_ee_tool, far), ik, rng)
-    assert not v.ok and v.detail["failing_waypoint"] == 0 and "no IK solution" in v.reason
-    assert v.seconds >= 0.0
-    json.dumps(v.detail)
-
-
-def test_c2_on_the_knife_and_for_any_tool_pose(knife: tuple[LoadedTask, World]) -> None:
-    loaded, world = knife
-    rng = np.random.default_rng(12)
-    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-    grasp = _grasp(loaded, "xfaces_from_py_a", rng)
-    verdict, problem = for_any_tool_pose(lambda pr: c2_force(world, pr, ik, rng), loaded,
-                                         grasp, rng, 10)
-    assert verdict.ok and problem is not None, verdict.reason
-    assert 0.0 < verdict.detail["max_torque_ratio"] <= 1.0
+    b = _pair(compiled, grasp, far)
+    for check in (c1_from_table, c2_from_table):
+        v = check(ik_table(problem, b))
+        assert not v.ok and v.detail["failing_waypoint"] == 0 and "no IK solution" in v.reason
+        json.dumps(v.detail)
     assert world.T_ee_tool is None
-    # failing for every pose: the last failing verdict, no problem
-    far = SimpleNamespace(**vars(problem))
-    far.reference = problem.reference.copy()
-    far.reference[:, 0, 3] += 2.0
-    v = c2_force(world, far, ik, rng)  # type: ignore[arg-type]
-    assert not v.ok and "no IK solution at waypoint 0" in v.reason
-    v2, p2 = for_any_tool_pose(lambda pr: Verdict("C2", False, "never", {}, 0.0), loaded, grasp,
-                               rng, 3)
-    assert not v2.ok and p2 is None and v2.detail["tool_pose_samples"] == 3
+
+
+def test_the_ik_table_is_a_function_of_the_grasp_and_tool_pose(knife) -> None:
+    """Two tables of the same (G, T) agree whichever of C1 and C2 asks first; the solutions
+    it hands to the action pass the action's own filters (torques, collisions, stability)."""
+    loaded, world, compiled = knife
+    problem = compiled.problem
+    act = problem.graph.the("action").name
+    rng = np.random.default_rng(11)
+    outcomes = set()
+    for k in range(24):
+        T = sample_tool_start(loaded, rng)
+        if k % 4 == 3:  # part of the path out of reach: failures at a later waypoint
+            T = T.copy()
+            T[0, 3] += 0.35
+        a = _pair(compiled, sample_grasp(loaded, rng), T)
+        b = Assignment(problem.graph, a.values)  # a fresh memo
+        first = (c1_from_table(ik_table(problem, a)), c2_from_table(ik_table(problem, a)))
+        second = (c2_from_table(ik_table(problem, b)), c1_from_table(ik_table(problem, b)))
+        assert [(v.ok, v.detail) for v in first] == [(v.ok, v.detail) for v in second[::-1]]
+        outcomes.add(tuple(v.ok for v in first))
+        if first[1].ok:
+            filters = action_filters(problem, compiled.constraints, a, act)
+            table = ik_table(problem, a)
+            action = action_problem(problem, a)
+            for i in range(len(table)):
+                for q in table.passing(i, filters.vertex):
+                    ratio = problem.torque_ratios(a.grasp, q, action.actions[i][:3, 3],
+                                                  action.wrenches[i])
+                    assert np.all(ratio <= 1.0)
+                    with world.holding(a.grasp.T_ee_tool):
+                        assert not world.in_collision(q, problem.graph[act].allowed)
+    assert len(outcomes) >= 2  # some pass and some fail
+
+
+def test_the_limit_surface_in_moving_action_axes_matches_a_hand_computation(knife) -> None:
+    """expressed_in: action: the task wrench turns with the action frame (carried by the
+    hand); moved to the contact origin it is m + r x f, r the action point from the pads."""
+    loaded, _, _ = knife
+    spec = loaded.task.model_copy(update={"wrench": loaded.task.wrench.model_copy(
+        update={"expressed_in": "action"})})
+    moving = dataclasses.replace(loaded, task=spec)
+    rng = np.random.default_rng(3)
+    grasp = sample_grasp(loaded, rng)
+    action = ActionProblem(moving, grasp.T_ee_tool, sample_tool_start(loaded, rng), "hard")
+    got = grasp_wrenches(moving, action, action.reference)
+    w = np.asarray(loaded.task.wrench.levels["hard"].wrench)
+    mass = loaded.tool.mass
+    for T_ee, T_act, g in zip(action.reference, action.actions, got, strict=True):
+        R = T_ee[:3, :3]
+        f = T_act[:3, :3] @ w[:3]
+        m = T_act[:3, :3] @ w[3:]
+        com = (T_ee @ grasp.T_ee_tool @ np.array([*mass.com_m, 1.0]))[:3]
+        weight = mass.mass_kg * np.array([0.0, 0.0, -9.81])
+        f_tot = f + weight
+        m_tot = m + np.cross(T_act[:3, 3] - T_ee[:3, 3], f) + np.cross(com - T_ee[:3, 3],
+                                                                       weight)
+        np.testing.assert_allclose(g, np.concatenate([R.T @ f_tot, R.T @ m_tot]), atol=1e-9)
 
 
 # -- C3 ---------------------------------------------------------------------------------------
@@ -283,33 +381,37 @@ def test_c3_reachable_and_not() -> None:
     loaded = _loaded("screw_driving")
     rng = np.random.default_rng(21)
     with World(loaded) as world:
-        ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-        q_before = world.q.copy()
-        verdict, motions = None, None
+        compiled = compile_task(loaded, world)
+        problem = compiled.problem
+        c3 = constraint_registry()["C3"]
+        name = problem.graph.the("grasp").name
+
+        def check(grasp: Grasp) -> tuple[Verdict, Assignment]:
+            a = Assignment(problem.graph).assign(name, grasp)
+            return c3.check(problem, a, name, rng), a
+
         for _ in range(10):
             grasp = _grasp(loaded, grasp_set(loaded).names[int(rng.integers(8))], rng)
-            verdict, motions = c3_reachable(world, loaded, grasp, ik, rng)
+            verdict, a = check(grasp)
             if verdict.ok:
                 break
-        assert verdict is not None and verdict.ok and motions is not None, verdict
+        assert verdict.ok, verdict
         json.dumps(verdict.detail)
-        q0 = np.asarray(loaded.robot.start_configuration)
-        np.testing.assert_allclose(motions["transit_path"][0], q0, atol=1e-9)
-        np.testing.assert_allclose(motions["transit_path"][-1], motions["q_pregrasp"], atol=1e-9)
-        np.testing.assert_allclose(motions["approach_path"][0], motions["q_pregrasp"])
-        np.testing.assert_allclose(motions["approach_path"][-1], motions["q_grasp"])
+        gc = grasp_configuration(problem, a)
         T_grasp = world.T_world_tool_rest @ grasp.T_tool_ee
-        np.testing.assert_allclose(world.fk(motions["q_grasp"]), T_grasp, atol=1e-3)
-        np.testing.assert_allclose(world.q, q_before)
+        np.testing.assert_allclose(world.fk(gc.q), T_grasp, atol=1e-3)
+        np.testing.assert_allclose(gc.retreat[0], gc.q)
+        back = world.fk(gc.retreat[-1])[:3, 3] - T_grasp[:3, 3]
+        np.testing.assert_allclose(back, T_grasp[:3, :3] @ [0, 0, -0.05], atol=1e-3)
         assert world.T_ee_tool is None
 
         # some grasps collide with the holder or table, or cannot retreat: failing, with words
         failures = []
         for _ in range(20):
             g = _grasp(loaded, grasp_set(loaded).names[int(rng.integers(8))], rng)
-            v, m = c3_reachable(world, loaded, g, ik, rng)
+            v, _ = check(g)
             if not v.ok:
-                assert m is None and v.reason and v.constraint == "C3"
+                assert v.reason and v.constraint == "C3"
                 failures.append(v.reason)
         assert any("collide" in r or "retreat" in r for r in failures), failures
         assert world.T_ee_tool is None
@@ -317,49 +419,5 @@ def test_c3_reachable_and_not() -> None:
         # the holder 2 m away: the grasp on the resting tool is out of reach
         world.T_world_tool_rest = world.T_world_tool_rest.copy()
         world.T_world_tool_rest[:3, 3] += np.array([2.0, 0.0, 0.0])
-        v, m = c3_reachable(world, loaded, grasp, ik, rng)
-        assert not v.ok and m is None and "no IK solution" in v.reason
-
-
-# -- the shared IK table ----------------------------------------------------------------------
-
-def test_the_ik_table_gives_the_verdicts_of_c1_and_c2(knife: tuple[LoadedTask, World]) -> None:
-    """C1/C2 read from one WaypointTable agree with the plain functions on random (G, T)
-    (passing and failing ones), in either order, with the same failure reasons' waypoint;
-    the free solutions it hands to xi_a pass xi_a's own filter (torques, collisions)."""
-    from tooluse.constraints.table import WaypointTable, c1_from_table, c2_from_table
-    from tooluse.engine.samplers import sample_grasp
-    from tooluse.engine.stages import stage_contacts
-
-    loaded, world = knife
-    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-    allowed = stage_contacts(loaded, "xi_a")
-    rng = np.random.default_rng(11)
-    outcomes = set()
-    for k in range(40):
-        grasp, T = sample_grasp(loaded, rng), sample_tool_start(loaded, rng)
-        if k % 4 == 3:  # part of the path out of reach: failures at a later waypoint
-            T = T.copy()
-            T[0, 3] += 0.35
-        action = ActionProblem(loaded, grasp.T_ee_tool, T)
-        plain = (c1_kinematic(world, action, ik, np.random.default_rng(k)),
-                 c2_force(world, action, ik, np.random.default_rng(k)))
-        first, second = (c1_from_table, c2_from_table) if k % 2 else (c2_from_table,
-                                                                      c1_from_table)
-        table = WaypointTable(world, action, ik, seed=k, allowed=allowed)
-        got = {v.constraint: v for v in (first(table), second(table))}
-        for v in plain:
-            assert got[v.constraint].ok == v.ok, (k, v.reason, got[v.constraint].reason)
-            if not v.ok:
-                assert got[v.constraint].detail["failing_waypoint"] == \
-                    v.detail["failing_waypoint"]
-        outcomes.add(tuple(v.ok for v in plain))
-        if got["C2"].ok:
-            world.attach_tool(action.T_ee_tool)
-            for i in range(len(table)):
-                for q in table.free_solutions(i):
-                    tau = motor_torques(world, q, action.actions[i][:3, 3], action.wrenches[i])
-                    assert np.all(np.abs(tau) <= world.torque_limits)
-                    assert not world.in_collision(q, allowed)
-            world.place_tool(world.T_world_tool_rest)
-    assert len(outcomes) >= 2  # some pass and some fail
+        v, _ = check(grasp)
+        assert not v.ok and "no IK solution" in v.reason

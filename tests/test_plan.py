@@ -1,5 +1,5 @@
-"""``tooluse plan``: every built-in task solves and re-checks; determinism; infeasible tasks
-fail fast with the right constraint; engines come from entry points."""
+"""``tooluse plan``: every built-in task solves and re-checks; the re-check has the last word;
+engines come from entry points. (Determinism and the skeleton: tests/test_skeleton.py.)"""
 
 from __future__ import annotations
 
@@ -27,7 +27,12 @@ runner = CliRunner()
 def test_every_builtin_task_plans_and_passes_the_independent_recheck(task: str) -> None:
     outcome = solve_task(SPECS / f"{task}.yaml", seed=0, engine="adaptive")
     assert outcome.plan.status == "solved", outcome.plan.reason
-    assert outcome.problems == []  # collisions along every path, torques, stability, deviation
+    assert outcome.problems == []  # every listed constraint on the plan, joins, deviation
+    assert outcome.record["recheck"]["ok"]
+    listed = {(v["variable"], v["constraint"]) for v in outcome.record["verdicts"]}
+    rechecked = {(v["variable"], v["constraint"]) for v in outcome.record["recheck"]["verdicts"]
+                 if v["ok"]}
+    assert listed == rechecked and ("G", "C3") in listed and ("xi_p", "collision_free") in listed
     s = outcome.summary
     assert all(r <= 1.0 for r in s["peak_torque_ratio"])
     assert s["stability_margin"] > 0 and s["frechet_m"] <= 0.01
@@ -39,31 +44,6 @@ def test_every_builtin_task_plans_and_passes_the_independent_recheck(task: str) 
     np.testing.assert_allclose(path["xi_m"][-1], path["xi_a"][0], atol=1e-9)
     np.testing.assert_allclose(path["xi_a"][-1], path["xi_p"][0], atol=1e-9)
     np.testing.assert_allclose(path["xi_p"][-1], path["xi_g"][-1], atol=1e-9)
-
-
-def test_the_same_seed_gives_the_same_plan_with_either_engine() -> None:
-    for engine in ("rejection", "adaptive"):
-        a = solve_task(SPECS / "wrench_turning.yaml", seed=5, engine=engine, check=False)
-        b = solve_task(SPECS / "wrench_turning.yaml", seed=5, engine=engine, check=False)
-        assert a.plan.status == b.plan.status == "solved"
-        assert a.record["values"] == b.record["values"]
-
-
-def test_the_adaptive_plan_does_not_depend_on_its_measured_check_order(
-        monkeypatch: pytest.MonkeyPatch) -> None:
-    """The adaptive engine orders C0-C2, and C3 against xi_a, by measured times, which differ
-    between machines; every step draws from its own stream of the sample's seed, so a random
-    order gives the same plan."""
-    import tooluse.engine.engines as engines
-
-    spec = SPECS / "wrench_turning.yaml"
-    a = solve_task(spec, seed=4, engine="adaptive", check=False)
-    shuffle = np.random.default_rng(123)
-    monkeypatch.setattr(engines, "_ratio", lambda s: float(shuffle.random()))
-    b = solve_task(spec, seed=4, engine="adaptive", check=False)
-    assert a.plan.status == b.plan.status == "solved"
-    assert a.plan.counts["samples"] > 5  # several samples rejected on the way
-    assert a.record["values"] == b.record["values"]
 
 
 def test_plan_cli_writes_plan_json_and_reports_json(tmp_path: Path) -> None:
@@ -79,20 +59,26 @@ def test_plan_cli_writes_plan_json_and_reports_json(tmp_path: Path) -> None:
     assert record["verdicts"] and all(v["ok"] for v in record["verdicts"])
 
 
-def test_a_wrench_far_beyond_the_grip_fails_fast_naming_c0(spec_copy: Path) -> None:
-    task = spec_copy / "knife_cutting.yaml"
-    text = task.read_text().replace("wrench: [-14.0, 0.0, 28.0, 0.0, 0.0, 0.0]",
-                                    "wrench: [-900.0, 0.0, 1800.0, 0.0, 0.0, 0.0]")
-    task.write_text(text)
-    result = runner.invoke(app, ["plan", str(task), "--max-samples", "40", "--out",
-                                 str(spec_copy / "plan.json"), "--json"])
-    assert result.exit_code == 1, result.output
-    summary = json.loads(result.stdout)
-    assert summary["status"] == "failed" and summary["failed_constraint"] == "C0"
-    assert "40 (G, T) samples" in summary["reason"] and "C0 failed most" in summary["reason"]
-    # (a force along the pad normal is not bounded by the limit surface of eq. 4.1, so a grasp
-    # with its pads facing the push can pass C0 even here)
-    assert summary["wall_seconds"] < 20
+def test_a_plan_the_recheck_refuses_is_not_solved(tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """The re-check has the last word: a plan it finds a problem in is a failed plan (exit 1,
+    no ✓), naming the constraint that failed."""
+    import tooluse.engine.solve as solve
+    from tooluse.engine.recheck import Recheck
+
+    def refuse(compiled, plan):  # type: ignore[no-untyped-def]
+        return Recheck(problems=["xi_p: collision_free: tool x holder (0.18 mm)"],
+                       failed_constraint="collision_free")
+
+    monkeypatch.setattr(solve, "recheck", refuse)
+    result = runner.invoke(app, ["plan", str(SPECS / "knife_cutting.yaml"), "--out",
+                                 str(tmp_path / "p.json")])
+    assert result.exit_code == 1
+    assert "✓" not in result.output and "✗ no plan" in result.output
+    assert "the re-check found: xi_p: collision_free" in result.output
+    record = json.loads((tmp_path / "p.json").read_text())
+    assert record["summary"]["status"] == "failed" and record["recheck"]["ok"] is False
+    assert record["summary"]["failed_constraint"] == "collision_free"
 
 
 def test_an_engine_from_the_entry_point_group_is_found_and_used(
@@ -105,9 +91,9 @@ def test_an_engine_from_the_entry_point_group_is_found_and_used(
         class DummyEngine:
             name = "dummy"
 
-            def solve(self, problem, budget, rng):
+            def solve(self, compiled, budget, rng):
                 return Plan(status="failed", engine="dummy", failed_constraint="dummy",
-                            reason=f"dummy engine saw task {problem.loaded.task.name}")
+                            reason=f"dummy engine saw task {compiled.problem.loaded.task.name}")
     """))
     dist = pkg / "dummy_engine_pkg-0.1.dist-info"
     dist.mkdir()
@@ -131,12 +117,14 @@ def test_unknown_engine_and_level_are_bad_input(tmp_path: Path) -> None:
     result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--engine",
                                  "magic", "--out", str(tmp_path / "p.json")])
     assert result.exit_code == 2 and "unknown engine" in result.output
-    assert make_engine("adaptive:t_retries=4").t_retries == 4  # type: ignore[attr-defined]
-    with pytest.raises(ToolUseError, match=r"option one of \(t_retries\), got 'retries=4'"):
-        make_engine("adaptive:retries=4")
+    assert make_engine("adaptive:retries=4").retries == 4  # type: ignore[attr-defined]
+    with pytest.raises(ToolUseError, match=r"option one of \(retries\), got 't_retries=4'"):
+        make_engine("adaptive:t_retries=4")
+    with pytest.raises(ToolUseError, match=r"retries: expected an integer >= 0, got -1"):
+        make_engine("adaptive:retries=-1")
     result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--engine",
-                                 "rejection:t_retries=1", "--out", str(tmp_path / "p.json")])
-    assert result.exit_code == 2 and "of (none), got 't_retries=1'" in result.output
+                                 "rejection:retries=1", "--out", str(tmp_path / "p.json")])
+    assert result.exit_code == 2 and "of (none), got 'retries=1'" in result.output
     result = runner.invoke(app, ["plan", str(SPECS / "hammer_pulling.yaml"), "--level",
                                  "brutal", "--out", str(tmp_path / "p.json")])
     assert result.exit_code == 2 and "valid: none, easy, hard" in result.output
@@ -148,7 +136,7 @@ def test_a_world_brings_its_own_specs_and_must_match_the_task() -> None:
     from tooluse.world import World
 
     with World(load_task(SPECS / "knife_cutting.yaml")) as world:
-        out = solve_task(SPECS / "knife_cutting.yaml", seed=1, check=False, world=world)
+        out = solve_task(SPECS / "knife_cutting.yaml", seed=1, world=world)
         assert out.plan.status == "solved"
         with pytest.raises(ValueError, match="not of"):
             solve_task(SPECS / "hammer_pulling.yaml", seed=1, world=world)

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from tooluse.bench.birrt import build_problems
-from tooluse.constraints.action import ActionProblem
-from tooluse.constraints.wrench import motor_torques
-from tooluse.engine.action import action_problem, follow_action
+from tooluse.bench.follow import feasible_pair
+from tooluse.engine.action import follow_action
+from tooluse.engine.problem import Compiled, compile_task
+from tooluse.model.action import ActionProblem, action_problem
+from tooluse.model.assignment import Assignment
 from tooluse.planners.birrt import birrt
 from tooluse.spec import load_task
 from tooluse.spec.resolve import LoadedTask
@@ -21,20 +23,18 @@ from .conftest import SPECS
 
 
 @pytest.fixture(scope="module")
-def knife() -> Iterator[tuple[LoadedTask, World]]:
+def knife() -> Iterator[tuple[LoadedTask, World, Compiled]]:
     loaded = load_task(SPECS / "knife_cutting.yaml")
     with World(loaded) as world:
-        yield loaded, world
+        yield loaded, world, compile_task(loaded, world)
 
 
 def test_birrt_plans_the_transfer_with_the_tool_held_and_every_edge_is_free(knife) -> None:
-    loaded, world = knife
+    loaded, world, _ = knife
     problems = build_problems(loaded, world, np.random.default_rng(0))
     transfer = next(p for p in problems if p.name.endswith("/transfer"))
-    world.place_tool(world.T_world_tool_rest)
     world.set_configuration(transfer.start)
-    world.attach_tool(transfer.T_ee_tool)
-    try:
+    with world.holding(transfer.T_ee_tool):
         space = configuration_space(world, transfer.allowed, resolution=0.02)
         r = birrt(transfer.start, space, np.random.default_rng(1), goals=[transfer.goal],
                   timeout_s=10.0, shortcut_s=0.3)
@@ -45,39 +45,39 @@ def test_birrt_plans_the_transfer_with_the_tool_held_and_every_edge_is_free(knif
             assert not world.in_collision(q, transfer.allowed)
             np.testing.assert_allclose(world.tool_pose(), world.fk(q) @ transfer.T_ee_tool,
                                        atol=1e-9)
-    finally:
-        world.place_tool(world.T_world_tool_rest)
+    assert world.T_ee_tool is None  # the tool is back in its holder
+
+
+def _follow(compiled: Compiled, a: Assignment, seed: int):  # type: ignore[no-untyped-def]
+    act = compiled.problem.graph.the("action").name
+    return follow_action(compiled.problem, compiled.constraints, a, act,
+                         np.random.default_rng(seed))
 
 
 def test_path_following_keeps_the_tool_on_its_path_within_torque_limits(knife) -> None:
-    loaded, world = knife
-    problem = action_problem(loaded, world, np.random.default_rng(2))
-    try:
-        r = follow_action(world, problem, np.random.default_rng(3))
-        assert r.ok, r.reason
-        assert r.frechet_m <= loaded.task.planner.frechet_tolerance_m
-        assert len(r.path) == len(problem.reference)
-        for i, q in enumerate(r.path):
-            tau = motor_torques(world, q, problem.actions[i][:3, 3], problem.wrenches[i])
-            assert np.all(np.abs(tau) <= world.torque_limits)
-        poses = world.fk(r.path)
-        assert np.abs(poses[:, :3, 3] - problem.reference[:, :3, 3]).max() < 1e-6
-    finally:
-        world.place_tool(world.T_world_tool_rest)
+    loaded, world, compiled = knife
+    a = feasible_pair(compiled, np.random.default_rng(2))
+    action = action_problem(compiled.problem, a)
+    d = _follow(compiled, a, 3)
+    assert d.ok, d.reason
+    path = d.value
+    assert path.frechet_m <= loaded.task.planner.frechet_tolerance_m
+    assert len(path) == len(action.reference) and [s.kind for s in path.segments] == ["action"]
+    ratios = compiled.problem.torque_ratios(a.grasp, path.q, action.actions[:, :3, 3],
+                                            action.wrenches)
+    assert np.all(ratios <= 1.0)
+    poses = world.fk(path.q)
+    assert np.abs(poses[:, :3, 3] - action.reference[:, :3, 3]).max() < 1e-6
 
 
 def test_a_wrench_beyond_the_wrist_limits_empties_a_layer_and_says_which(knife) -> None:
-    loaded, world = knife
-    feasible = action_problem(loaded, world, np.random.default_rng(2))
-    problem = ActionProblem(loaded, feasible.T_ee_tool, feasible.T_world_start @ np.linalg.inv(
-        loaded.tool.action_frames["edge"].pose.matrix()))
-    problem.wrenches = problem.wrenches * 0.0
-    problem.wrenches[4] = [0.0, 0.0, 400.0, 0.0, 0.0, 0.0]  # 400 N on waypoint 4 only
-    try:
-        r = follow_action(world, problem, np.random.default_rng(3))
-    finally:
-        world.place_tool(world.T_world_tool_rest)
-    assert not r.ok and r.empty_layers == (4,)
-    assert "layer 4" in r.reason and "torque" in r.reason
-    assert r.layers[4].kept == 0 and r.layers[4].rejected.get("torque", 0) >= 1
-    assert all(layer.kept > 0 for layer in r.layers if layer.index != 4)
+    loaded, _, compiled = knife
+    problem = compiled.problem
+    a = feasible_pair(compiled, np.random.default_rng(2))
+    heavy = ActionProblem(loaded, a.grasp.T_ee_tool, a.tool_pose.T_world_tool, problem.level)
+    heavy.wrenches = heavy.wrenches * 0.0
+    heavy.wrenches[4] = [0.0, 0.0, 400.0, 0.0, 0.0, 0.0]  # 400 N on waypoint 4 only
+    b = Assignment(problem.graph, a.values)  # a memo of its own, holding the heavy action
+    b.memo[("action", a.grasp.key, a.tool_pose.key, problem.level)] = heavy
+    d = _follow(compiled, b, 3)
+    assert not d.ok and "layer 4" in d.reason and "torque" in d.reason

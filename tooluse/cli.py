@@ -231,7 +231,7 @@ def plan(
         print(json.dumps(summary))
     else:
         _print_plan(summary)
-    if outcome.plan.status != "solved" or outcome.problems:
+    if outcome.plan.status != "solved":
         raise typer.Exit(1)
 
 
@@ -241,22 +241,27 @@ def _print_plan(s: dict[str, Any]) -> None:
                   f"{s['reason']}", highlight=False)
         return
     g, t = s["grasp"], s["tool_start"]
-    out.print(f"[green]✓ solved[/] by {s['engine']} in {s['wall_seconds']:.2f} s; "
-              f"plan in {s['plan_file']}")
-    out.print(f"grasp {g['family']} at {g['offset_along_handle_m'] * 1000:+.1f} mm along the "
-              f"handle; stability margin {s['stability_margin']:.3f} "
-              "(1 - worst limit-surface value)")
-    out.print("tool start T: xyz " + " ".join(f"{x:.3f}" for x in t["xyz"]) + " m, rpy "
-              + " ".join(f"{x:.2f}" for x in t["rpy"]) + " rad")
-    table = Table("path", "waypoints", "length (rad)", "planning (s)")
+    out.print(f"[green]✓ solved[/] by {s['engine']} in {s['wall_seconds']:.2f} s (re-check "
+              f"{s['recheck_seconds']:.2f} s: every listed constraint holds); plan in "
+              f"{s['plan_file']}", highlight=False)
+    margin = s["stability_margin"]
+    out.print(f"{g['variable']}: grasp {g['family']} at "
+              f"{g['offset_along_handle_m'] * 1000:+.1f} mm along the handle"
+              + (f"; stability margin {margin:.3f} (1 - worst limit-surface value)"
+                 if margin is not None else ""), highlight=False)
+    out.print(f"{t['variable']}: tool start xyz " + " ".join(f"{x:.3f}" for x in t["xyz"])
+              + " m, rpy " + " ".join(f"{x:.2f}" for x in t["rpy"])
+              + f" rad (tool pose {t['candidate'] + 1} of the grasp)", highlight=False)
+    table = Table("path", "kind", "waypoints", "length (rad)", "segments")
     for name, p in s["paths"].items():
-        table.add_row(name, str(p["waypoints"]), f"{p['length_rad']:.2f}", f"{p['seconds']:.3f}")
+        table.add_row(name, p["kind"], str(p["waypoints"]), f"{p['length_rad']:.2f}",
+                      ", ".join(p["segments"]))
     out.print(table)
-    out.print(f"xi_a Fréchet error {s['frechet_m'] * 1000:.2f} mm; peak torque / limit per "
-              "joint: " + " ".join(f"{r:.2f}" for r in s["peak_torque_ratio"]))
-    out.print("counts: " + ", ".join(f"{k} {v}" for k, v in s["counts"].items()))
-    if s["recheck_problems"]:
-        err.print("[red]re-check found problems:[/] " + "; ".join(s["recheck_problems"]))
+    out.print(f"{s['action']} Fréchet error {s['frechet_m'] * 1000:.2f} mm (hand frame); peak "
+              "torque / limit per joint: " + " ".join(f"{r:.2f}" for r in s["peak_torque_ratio"]),
+              highlight=False)
+    out.print("counts: " + ", ".join(f"{k} {v}" for k, v in s["counts"].items()),
+              highlight=False)
 
 
 def _run_bench(name: str, title: str, total: int, seed: int, output: Path | None,
@@ -432,7 +437,8 @@ def bench_solve(
     as_json: JsonOption = False,
 ) -> None:
     """Thesis Fig. 6.7: time to a complete plan per task and engine, split into (G, T)
-    rejection sampling, xi_a, and the collision-free paths, with mean counts per category.
+    rejection sampling, the action, and the collision-free paths, with mean counts per
+    category; a plan counts as solved only when it passes the re-check (timed apart).
 
     Example: tooluse bench solve --trials 25 --out results/bench_solve.json
     """
@@ -442,13 +448,14 @@ def bench_solve(
     names = [e.strip() for e in engines.split(",") if e.strip()]
     report = _run_bench("solve", "plans", len(tasks) * len(names) * trials, seed, output,
                         lambda advance: run_solve_bench(tasks, names, trials, seed, advance))
-    table = Table("task", "engine", "solved", "median", "sampling", "xi_a", "paths",
-                  title=f"Time to a plan, {trials} trials (mean s; mean count)")
+    table = Table("task", "engine", "solved", "median", "sampling", "action", "paths",
+                  "re-check", title=f"Time to a plan, {trials} trials (mean s; mean count)")
     for r in report["tasks"]:
         cells = [f"{r['mean_seconds'][c]:.2f} ({r['mean_counts'][c]:.1f})"
-                 for c in ("sampling", "xi_a", "paths")]
+                 for c in ("sampling", "action", "paths")]
         table.add_row(r["task"], r["engine"], f"{r['solved']}/{r['trials']}",
-                      f"{r['median_wall_seconds']:.2f} s", *cells)
+                      f"{r['median_wall_seconds']:.2f} s", *cells,
+                      f"{r['median_recheck_seconds']:.2f} s")
     _show(report, as_json, output, table)
 
 

@@ -22,12 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from tooluse.constraints.action import ActionProblem
-from tooluse.constraints.reachability import c3_reachable
-from tooluse.engine.connect import segment
+from tooluse.constraints.motion import grasp_configuration, segment_space
+from tooluse.engine.connect import leg
 from tooluse.engine.problem import compile_task
-from tooluse.engine.samplers import sample_grasp, sample_tool_start
 from tooluse.errors import ToolUseError
+from tooluse.model.action import action_problem
+from tooluse.model.assignment import Assignment
+from tooluse.model.samplers import sample_grasp, sample_tool_start
+from tooluse.model.values import ToolPose
 from tooluse.planners.birrt import birrt
 from tooluse.planners.space import Space, path_length
 from tooluse.spec.resolve import LoadedTask, load_task
@@ -53,61 +55,60 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
     """The transit, transfer and return problems of one task (raises if none can be built).
 
     BiRRT plans the free-space part of each path; the straight motions at its ends are the
-    engine's own: C3 (:func:`~tooluse.constraints.reachability.c3_reachable`) gives the grasp
-    and the pre-grasp 5 cm back along the hand's z, and :func:`tooluse.engine.connect.segment`
-    the lift out of the holder and the approach onto T along the action frame's z, with the
-    tool held (the first xi_a configuration a collision-free IK solution of the tool path's
-    first waypoint). ``transit`` goes from the start to the pre-grasp, ``transfer`` from the
-    tool lifted out of its holder to the pre-action pose, ``return`` back (contacts of the
-    skeleton's move and place path variables).
+    engine's own: the grasp configuration and its pre-grasp 5 cm back along the hand's z
+    (:func:`~tooluse.constraints.motion.grasp_configuration`, reachable from the start as C3
+    asks), and :func:`tooluse.engine.connect.leg` the lift out of the holder and the approach
+    onto T along the action frame's z, with the tool held (the first action configuration a
+    collision-free IK solution of the tool path's first waypoint). ``transit`` goes from the
+    start to the pre-grasp, ``transfer`` from the tool lifted out of its holder to the
+    pre-action pose, ``return`` back (contacts of the skeleton's transfer paths).
     """
-    problem = compile_task(loaded, world)
-    move = next((n for n in problem.paths() if n.kind == "transfer" and n.start == "grasp"),
+    compiled = compile_task(loaded, world)
+    problem = compiled.problem
+    graph = problem.graph
+    move = next((n for n in graph.paths() if n.kind == "transfer" and n.start == "grasp"),
                 None)
-    back = next((n for n in problem.paths() if n.kind == "transfer" and n.end == "grasp"),
-                move)
+    back = next((n for n in graph.paths() if n.kind == "transfer" and n.end == "grasp"), move)
     if move is None or back is None:
         raise ToolUseError(f"{loaded.task.name}: the skeleton has no transfer path from the "
                            "grasp: nothing to benchmark")
-    act = problem.node("action")
-    allowed = act.allowed if act is not None else ()
+    act = graph.the("action")
     q0 = np.asarray(loaded.robot.start_configuration, dtype=float)
     for _ in range(attempts):
-        grasp = sample_grasp(loaded, rng)
-        reach, info = c3_reachable(world, loaded, grasp, problem.ik, rng)
-        if not reach.ok or info is None:
+        a = Assignment(graph).assign(graph.the("grasp").name, sample_grasp(loaded, rng))
+        if not compiled.constraints["C3"].check(problem, a, graph.the("grasp").name, rng).ok:
             continue
-        action = ActionProblem(loaded, grasp.T_ee_tool, sample_tool_start(loaded, rng),
-                               problem.level)
-        world.attach_tool(grasp.T_ee_tool)
-        first = [q for q in problem.ik.solve(action.reference[0], rng, max_solutions=8).solutions
-                 if not world.in_collision(q, allowed)]
-        lifted = onto = None
-        if first:
-            values = {"G": grasp, "action": action, "q_grasp": info["q_grasp"],
-                      "xi_a": np.asarray(first[:1])}
-            lifted = segment(problem, move, "grasp", info["q_grasp"], True, values, rng)[0]
-            if lifted is not None:
-                onto = segment(problem, move, "action_start", first[0], True, values, rng)[0]
-        world.place_tool(world.T_world_tool_rest)
+        gc = grasp_configuration(problem, a)
+        assert gc.q is not None and gc.retreat is not None
+        a = a.assign(graph.the("tool_pose").name, ToolPose(sample_tool_start(loaded, rng)))
+        action = action_problem(problem, a)
+        space = segment_space(problem, act.allowed)
+        with world.holding(a.grasp.T_ee_tool):
+            first = [q for q in problem.ik.solve(action.reference[0], rng,
+                                                 max_solutions=8).solutions
+                     if not space.collides(q)]
+        if not first:
+            continue
+        lifted = leg(problem, a, move, "grasp", gc.q, True)[0]
+        onto = leg(problem, a, move, "action_start", first[0], True)[0]
         if lifted is None or onto is None:
             continue
         name = loaded.task.name
-        T_ee_tool = grasp.T_ee_tool
+        T_ee_tool = a.grasp.T_ee_tool
         return [
-            MotionProblem(f"{name}/transit", q0, info["q_pregrasp"], None, ()),
-            MotionProblem(f"{name}/transfer", lifted[-1], onto[-1], T_ee_tool, move.allowed),
-            MotionProblem(f"{name}/return", onto[-1], lifted[-1], T_ee_tool, back.allowed),
+            MotionProblem(f"{name}/transit", q0, gc.retreat[-1], None, ()),
+            MotionProblem(f"{name}/transfer", lifted[0][-1], onto[0][-1], T_ee_tool,
+                          move.allowed),
+            MotionProblem(f"{name}/return", onto[0][-1], lifted[0][-1], T_ee_tool,
+                          back.allowed),
         ]
     raise ToolUseError(f"{loaded.task.name}: no grasp and tool pose with collision-free IK "
                        f"and approach motions in {attempts} samples")
 
 
 def _setup(world: World, problem: MotionProblem, resolution: float) -> Space:
-    world.place_tool(world.T_world_tool_rest)
+    """The problem's space, the arm at its start (the caller holds the tool as it says)."""
     world.set_configuration(problem.start)
-    if problem.T_ee_tool is not None:
-        world.attach_tool(problem.T_ee_tool)
     return configuration_space(world, problem.allowed, resolution=resolution)
 
 
@@ -206,7 +207,8 @@ def run_birrt_bench(tasks: Sequence[Path], runs: int, seed: int,
                     results = []
                     for r in range(runs):
                         rng = np.random.default_rng([seed, t_index, p_index, r])
-                        results.append(PLANNERS[planner](world, loaded, problem, rng))
+                        with world.holding(problem.T_ee_tool):
+                            results.append(PLANNERS[planner](world, loaded, problem, rng))
                         if progress:
                             progress(f"{problem.name} {planner}")
                     rows.append(_summary(problem.name, planner, results))

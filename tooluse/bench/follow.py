@@ -1,9 +1,10 @@
 """``tooluse bench follow``: force-aware path following on the built-in tasks.
 
 For each task, a grasp G and tool start pose T are drawn from the task's seed until every
-waypoint of the end-effector path xi_T(T) G has a collision-free IK solution with the tool held;
-then the layered-graph planner runs ``runs`` times (each with its own seed) with the torque
-filter at the task's default wrench level and the act stage's allowed contacts.
+waypoint of the end-effector path xi_T(T) G has an IK solution (among the pair's IK table)
+that passes the filters of the constraints the skeleton lists for the action (torque,
+stability, collisions with the tool held); then the layered-graph planner runs ``runs`` times,
+each with its own seed, at the task's default wrench level.
 """
 
 from __future__ import annotations
@@ -15,12 +16,35 @@ from typing import Any
 
 import numpy as np
 
-from tooluse.constraints.action import ActionProblem
-from tooluse.engine.action import action_problem, follow_action
+from tooluse.constraints.table import ik_table
+from tooluse.engine.action import action_filters, follow_action
+from tooluse.engine.problem import Compiled, compile_task
+from tooluse.errors import ToolUseError
+from tooluse.model.assignment import Assignment
+from tooluse.model.samplers import sample_grasp, sample_tool_start
+from tooluse.model.values import ToolPose
 from tooluse.spec.resolve import load_task
 from tooluse.world.world import World
 
-__all__ = ["ActionProblem", "action_problem", "follow_action", "run_follow_bench"]
+__all__ = ["feasible_pair", "run_follow_bench"]
+
+
+def feasible_pair(compiled: Compiled, rng: np.random.Generator,
+                  attempts: int = 300) -> Assignment:
+    """An assignment of G and T whose every waypoint has an IK solution passing the action's
+    filters (raises ToolUseError after ``attempts`` pairs)."""
+    problem = compiled.problem
+    graph = problem.graph
+    act = graph.the("action").name
+    loaded = problem.loaded
+    for _ in range(attempts):
+        a = Assignment(graph).assign(graph.the("grasp").name, sample_grasp(loaded, rng))
+        a = a.assign(graph.the("tool_pose").name, ToolPose(sample_tool_start(loaded, rng)))
+        filters = action_filters(problem, compiled.constraints, a, act)
+        if ik_table(problem, a).first_blocked(filters.vertex) is None:
+            return a
+    raise ToolUseError(f"{loaded.task.name}: no (G, T) with feasible IK along the tool path in "
+                       f"{attempts} samples")
 
 
 def run_follow_bench(tasks: Sequence[Path], runs: int, seed: int,
@@ -30,27 +54,30 @@ def run_follow_bench(tasks: Sequence[Path], runs: int, seed: int,
     for t_index, task_file in enumerate(tasks):
         loaded = load_task(task_file)
         with World(loaded) as world:
-            problem = action_problem(loaded, world, np.random.default_rng([seed, t_index]))
+            compiled = compile_task(loaded, world)
+            problem = compiled.problem
+            act = problem.graph.the("action").name
+            a = feasible_pair(compiled, np.random.default_rng([seed, t_index]))
             results = []
             for r in range(runs):
                 t0 = time.perf_counter()
-                res = follow_action(world, problem, np.random.default_rng([seed, t_index, r]))
-                results.append((res, time.perf_counter() - t0))
+                d = follow_action(problem, compiled.constraints, a, act,
+                                  np.random.default_rng([seed, t_index, r]))
+                results.append((d, time.perf_counter() - t0))
                 if progress:
                     progress(loaded.task.name)
-            world.place_tool(world.T_world_tool_rest)
-        ok = [(res, dt) for res, dt in results if res.ok]
-        kept = np.array([[lay.kept for lay in res.layers] for res, _ in results], dtype=float)
+        ok = [(d, dt) for d, dt in results if d.value is not None]
+        frechet = [d.value.frechet_m for d, _ in ok if d.value is not None]
+        kept = np.array([d.value.layers_kept for d, _ in ok if d.value is not None], dtype=float)
         rows.append({
             "name": loaded.task.name, "planner": "layered", "runs": runs,
             "success_rate": len(ok) / runs,
             "median_seconds": float(np.median([dt for _, dt in results])),
-            "median_frechet_m": float(np.median([res.frechet_m for res, _ in ok]))
-            if ok else float("nan"),
-            "max_frechet_m": float(max(res.frechet_m for res, _ in ok)) if ok else float("nan"),
+            "median_frechet_m": float(np.median(frechet)) if frechet else float("nan"),
+            "max_frechet_m": float(max(frechet)) if frechet else float("nan"),
             "tolerance_m": loaded.task.planner.frechet_tolerance_m,
-            "wrench_level": problem.level, "waypoints": len(problem.reference),
-            "mean_kept_per_layer": kept.mean(axis=0).round(2).tolist(),
-            "failures": sorted({res.reason for res, _ in results if not res.ok}),
+            "wrench_level": problem.level, "waypoints": len(loaded.task.tool_path.poses()),
+            "mean_kept_per_layer": kept.mean(axis=0).round(2).tolist() if len(kept) else [],
+            "failures": sorted({d.reason for d, _ in results if d.value is None}),
         })
     return {"runs": runs, "seed": seed, "problems": rows}

@@ -1,10 +1,12 @@
 """``tooluse bench solve``: thesis Fig. 6.7 — time to a complete plan, split by stage.
 
-For each task and engine, ``trials`` plans with seeds derived from the master seed; each
-trial's wall time splits into (G, T) rejection sampling (sampling and the C0-C2 checks), xi_a
-(path following), and the collision-free paths (C3 and xi_g, xi_m, xi_p), with the counts of
-each category. One World per task is shared by the trials; the engines take turns trial by
-trial (a paired comparison under the same machine load).
+For each task and engine, ``trials`` plans with seeds derived from the master seed; a trial is
+solved only when the engine's plan passes the re-check (:mod:`tooluse.engine.recheck`), whose
+time is reported apart. Each trial's wall time splits into (G, T) rejection sampling (drawing
+grasps and tool poses and the checks on them), the action (path following and its checks),
+and the collision-free paths (C3 and the transit and transfer paths), with the counts of each.
+One World per task is shared by the trials; the engines take turns trial by trial (a paired
+comparison under the same machine load).
 """
 
 from __future__ import annotations
@@ -19,9 +21,16 @@ from tooluse.engine.solve import solve_task
 from tooluse.spec.resolve import load_task
 from tooluse.world.world import World
 
-__all__ = ["run_solve_bench"]
+__all__ = ["CATEGORIES", "run_solve_bench"]
 
-CATEGORIES = {"sampling": "samples", "xi_a": "xi_a_attempts", "paths": "path_attempts"}
+CATEGORIES = ("sampling", "action", "paths")
+
+
+def _counts(counts: dict[str, int], graph_action: str) -> dict[str, int]:
+    return {"sampling": counts.get("samples", 0),
+            "action": counts.get(f"{graph_action}_draws", 0),
+            "paths": sum(v for k, v in counts.items() if k.endswith("_draws")
+                         and k != f"{graph_action}_draws") + counts.get("C3_checks", 0)}
 
 
 def run_solve_bench(tasks: Sequence[Path], engines: Sequence[str], trials: int, seed: int,
@@ -31,6 +40,7 @@ def run_solve_bench(tasks: Sequence[Path], engines: Sequence[str], trials: int, 
     for t_index, task_file in enumerate(tasks):
         loaded = load_task(task_file)
         records: dict[str, list[dict[str, Any]]] = {e: [] for e in engines}
+        action = next(v.name for v in loaded.task.skeleton.variables if v.kind == "action")
         with World(loaded) as world:
             # interleaved: trial k of every engine runs before trial k + 1 of any, so a slow
             # spell of the machine falls on all engines alike (a paired comparison)
@@ -38,31 +48,32 @@ def run_solve_bench(tasks: Sequence[Path], engines: Sequence[str], trials: int, 
                 trial_seed = int(np.random.SeedSequence([seed, t_index, k]).generate_state(
                     1)[0])
                 for engine in engines:
-                    outcome = solve_task(task_file, seed=trial_seed, engine=engine, check=False,
-                                         world=world)
+                    outcome = solve_task(task_file, seed=trial_seed, engine=engine, world=world)
                     p = outcome.plan
                     records[engine].append({
                         "seed": trial_seed, "status": p.status,
                         "failed_constraint": p.failed_constraint,
+                        "recheck_problems": outcome.problems,
                         "wall_seconds": p.seconds.get("total", 0.0),
+                        "recheck_seconds": outcome.summary["recheck_seconds"],
                         "seconds": {c: p.seconds.get(c, 0.0) for c in CATEGORIES},
-                        "counts": {c: p.counts.get(n, 0) for c, n in CATEGORIES.items()},
+                        "counts": _counts(p.counts, action),
                     })
                     if progress:
                         progress(f"{loaded.task.name} {engine}")
         for engine in engines:
-            trials_out = records[engine]
-            solved = [t for t in trials_out if t["status"] == "solved"]
+            out = records[engine]
             rows.append({
                 "task": loaded.task.name, "engine": engine, "trials": trials,
-                "solved": len(solved),
-                "median_wall_seconds": float(np.median([t["wall_seconds"] for t in
-                                                        trials_out])),
-                "mean_seconds": {c: float(np.mean([t["seconds"][c] for t in trials_out]))
+                "solved": sum(t["status"] == "solved" for t in out),
+                "recheck_failures": sum(bool(t["recheck_problems"]) for t in out),
+                "median_wall_seconds": float(np.median([t["wall_seconds"] for t in out])),
+                "median_recheck_seconds": float(np.median([t["recheck_seconds"] for t in out])),
+                "mean_seconds": {c: float(np.mean([t["seconds"][c] for t in out]))
                                  for c in CATEGORIES},
-                "mean_counts": {c: float(np.mean([t["counts"][c] for t in trials_out]))
+                "mean_counts": {c: float(np.mean([t["counts"][c] for t in out]))
                                 for c in CATEGORIES},
-                "trial_records": trials_out,
+                "trial_records": out,
             })
     ratio = {}
     for row in rows:

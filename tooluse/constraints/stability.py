@@ -1,4 +1,6 @@
-"""C0, grasp stability (thesis §4.1): the pads' ellipsoidal limit surface holds the tool.
+"""C0 and ``stable``, grasp stability (thesis §4.1): the pads' ellipsoidal limit surface holds
+the tool, along the reference tool path (C0, on the grasp and tool pose) or at the
+configurations of the action path (``stable``).
 
 Frames: the contact frame is the end-effector frame (``panda_grasptarget``): origin between
 the pads, y along the pad normal (the closing direction), x and z in the pad plane. The
@@ -14,17 +16,18 @@ must be balanced by the hand, which supplies its negative. The limit surface is 
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tooluse.constraints.action import ActionProblem
+from tooluse.constraints.base import Builtin, VertexFilter
 from tooluse.constraints.verdict import Verdict
+from tooluse.model.action import ActionProblem, action_problem
+from tooluse.model.assignment import Assignment
+from tooluse.model.problem import Problem
 from tooluse.spec.resolve import LoadedTask
 
-__all__ = ["GRAVITY", "c0_stable", "contact_wrenches", "limit_surface_value",
-           "wrench_about"]
+__all__ = ["C0", "GRAVITY", "Stable", "c0_stable", "grasp_wrenches", "limit_surface_value",
+           "limit_surface_verdict"]
 
 Array = NDArray[np.float64]
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world frame
@@ -48,42 +51,52 @@ def limit_surface_value(w_contact: ArrayLike, N: float, mu: float, r: float,
     return float((w[0] ** 2 + w[2] ** 2) / cap_f ** 2 + w[4] ** 2 / cap_m ** 2)
 
 
-def wrench_about(force: Array, moment: Array, point: Array, origin: Array) -> Array:
-    """The wrench ``[f, m]`` acting at ``point`` moved to ``origin`` (same axes):
-    ``f`` unchanged, ``m + (point - origin) x f``."""
-    return np.concatenate([force, moment + np.cross(point - origin, force)])
+def _cross(a: Array, b: Array) -> Array:
+    """Row-wise cross products of (k, 3) arrays (``np.cross`` costs more for small ones)."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
-def contact_wrenches(loaded: LoadedTask, problem: ActionProblem) -> Array:
-    """External wrench on the tool at each waypoint, in contact axes about the contact origin
-    (m, 6): the tool's weight at its COM plus the task wrench at the action point."""
-    mass = loaded.tool.mass
-    com_tool = np.array([*mass.com_m, 1.0])
-    weight = mass.mass_kg * GRAVITY
-    out = []
-    for T_ee, T_act, w in zip(problem.reference, problem.actions, problem.wrenches,
-                              strict=True):
-        o = T_ee[:3, 3]
-        T_world_tool = T_ee @ problem.T_ee_tool
-        com_world = (T_world_tool @ com_tool)[:3]
-        w_world = wrench_about(np.asarray(w[:3]), np.asarray(w[3:]), T_act[:3, 3], o) + \
-            wrench_about(weight, np.zeros(3), com_world, o)
-        R = T_ee[:3, :3]
-        out.append(np.concatenate([R.T @ w_world[:3], R.T @ w_world[3:]]))
-    return np.array(out)
+def grasp_wrenches(loaded: LoadedTask, action: ActionProblem, T_world_ee: Array) -> Array:
+    """The external wrench on the tool in contact axes about the contact origin (k, 6), with
+    the hand at each pose of ``T_world_ee`` ((4, 4) or (k, 4, 4)) holding the tool at the
+    grasp of ``action``: the tool's weight at its centre of mass plus the task wrench of the
+    action's level at the action frame (carried by the hand; its axes those of the action
+    frame at the start pose, or of the moving action frame, as the task's ``expressed_in``
+    says). Moments are moved to the contact origin: ``m + r x f``.
+
+    C0 evaluates it at the reference poses of the hand, ``stable`` where the action path's
+    configurations put the hand."""
+    T_ee = np.asarray(T_world_ee, dtype=float).reshape(-1, 4, 4)
+    R_t = np.swapaxes(T_ee[:, :3, :3], 1, 2)  # world -> contact axes
+    ts, mass = loaded.task.tool_start, loaded.tool.mass
+    C = action.T_ee_tool @ loaded.tool.action_frames[ts.action_frame].pose.matrix()
+    com_ee = (action.T_ee_tool @ np.array([*mass.com_m, 1.0]))[:3]
+    w = np.asarray(loaded.task.wrench.levels[action.level].wrench, dtype=float)
+    if loaded.task.wrench.expressed_in == "start":
+        R0 = action.T_world_start[:3, :3]
+        f_task = R_t @ (R0 @ w[:3])
+        m_task = R_t @ (R0 @ w[3:])
+    else:  # in the action frame, which the hand carries: fixed in contact axes
+        f_task = np.broadcast_to(C[:3, :3] @ w[:3], (len(T_ee), 3))
+        m_task = np.broadcast_to(C[:3, :3] @ w[3:], (len(T_ee), 3))
+    weight = R_t @ (mass.mass_kg * GRAVITY)
+    force = f_task + weight
+    moment = m_task + _cross(C[:3, 3], f_task) + _cross(com_ee, weight)
+    return np.concatenate([force, moment], axis=1)
 
 
-def c0_stable(loaded: LoadedTask, problem: ActionProblem) -> Verdict:
-    """C0: at every waypoint of ``problem`` the limit surface holds the tool (value < 1).
+def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array) -> Verdict:
+    """The verdict of the limit surface on contact wrenches ``w_contact`` (m, 6), one per
+    waypoint: it holds when every value is < 1.
 
     Detail: ``max_value`` (worst ellipsoid value), ``worst_waypoint``, ``margin = 1 -
-    max_value``, and the grip parameters used.
-    """
-    t0 = time.perf_counter()
+    max_value``, and the grip parameters used."""
     g = loaded.robot.gripper
     mu = loaded.friction_coefficient()
     values = [limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, g.friction_model)
-              for w in contact_wrenches(loaded, problem)]
+              for w in w_contact]
     worst = int(np.argmax(values))
     vmax = float(values[worst])
     ok = vmax < 1.0
@@ -94,4 +107,47 @@ def c0_stable(loaded: LoadedTask, problem: ActionProblem) -> Verdict:
     detail = {"max_value": vmax, "worst_waypoint": worst, "margin": 1.0 - vmax,
               "grip_force_n": float(g.grip_force_n), "mu": float(mu),
               "pad_radius_m": float(g.pad_radius_m), "friction_model": g.friction_model}
-    return Verdict("C0", ok, reason, detail, time.perf_counter() - t0)
+    return Verdict(name, ok, reason, detail)
+
+
+def c0_stable(loaded: LoadedTask, action: ActionProblem) -> Verdict:
+    """C0: at every waypoint of the reference of ``action`` the limit surface holds the tool
+    (value < 1); detail as :func:`limit_surface_verdict`."""
+    return limit_surface_verdict("C0", loaded, grasp_wrenches(loaded, action, action.reference))
+
+
+class C0(Builtin):
+    """C0: the grasp holds along the reference tool path (eq. 4.1)."""
+
+    name = "C0"
+
+    def check(self, problem: Problem, assignment: Assignment, variable: str,
+              rng: np.random.Generator) -> Verdict:
+        return c0_stable(problem.loaded, action_problem(problem, assignment))
+
+
+class Stable(Builtin):
+    """``stable``: the grasp holds at every configuration of the action path, the hand where
+    the configuration puts it."""
+
+    name = "stable"
+    planned = True  # the path's planner keeps only what the check accepts
+
+    def check(self, problem: Problem, assignment: Assignment, variable: str,
+              rng: np.random.Generator) -> Verdict:
+        path = assignment[variable]
+        return limit_surface_verdict(self.name, problem.loaded, grasp_wrenches(
+            problem.loaded, action_problem(problem, assignment), problem.world.fk(path.q)))
+
+    def vertex_filter(self, problem: Problem, assignment: Assignment,
+                      variable: str) -> VertexFilter:
+        action = action_problem(problem, assignment)
+        g = problem.loaded.robot.gripper
+        mu = problem.loaded.friction_coefficient()
+
+        def stable(q: np.ndarray, i: int) -> str:
+            w = grasp_wrenches(problem.loaded, action, problem.world.fk(q))[0]
+            value = limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, g.friction_model)
+            return "" if value < 1.0 else "stable"
+
+        return stable

@@ -1,172 +1,124 @@
 """One table of IK solutions per waypoint of a (G, T), shared by C1, C2 and xi_a.
 
-C1 and C2 (:mod:`tooluse.constraints.feasibility`) each solve IK at every waypoint of the
-end-effector path, and the path-following planner solves it again for its layers. A
-:class:`WaypointTable` solves each waypoint once, when first asked, keeping up to
+C1 and C2 (:mod:`tooluse.constraints.feasibility`) need IK at every waypoint of the
+end-effector path, and the path follower of the adaptive engine needs it again for its layers.
+A :class:`WaypointTable` solves each waypoint once, when first asked, keeping up to
 ``max_solutions`` solutions with their torque ratios (worst joint of ``|tau| / tau_lim`` under
-the waypoint's wrench, arm gravity included when the task says so) and, on request, whether
-each is collision-free; :func:`c1_from_table` and :func:`c2_from_table` give the verdicts of C1
-and C2 from it, with the same reasons and details as the plain functions. Waypoint ``i`` draws
-its randomness from its own stream (``[seed, TABLE_STREAM, i]``, apart from any ``[seed, k]``
-stream of the engine), so the table's contents do not depend on which check asked first.
+the waypoint's wrench, from :meth:`Problem.torque_ratios`) and, on request, which of them pass
+a set of the action's vertex filters. Waypoint ``i`` draws its randomness from its own stream
+``[seed, i]``, and :func:`ik_table` seeds the table by the grasp and tool pose it is of, so
+its contents depend on nothing but (G, T): not on which check asked first, nor on the engine.
 
 Poses are 4x4 world frames, joint values rad, torques N·m.
 """
 
 from __future__ import annotations
 
-import time
-from collections.abc import Iterable, Iterator
-from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from tooluse.constraints.action import ActionProblem
-from tooluse.constraints.feasibility import (
-    C2_IK_SOLUTIONS,
-    no_ik_verdict,
-    torque_verdict,
-    worst_joint_ratios,
-)
-from tooluse.constraints.verdict import Verdict
-from tooluse.world.ik import IKSolver
-from tooluse.world.world import World
+from tooluse.constraints.base import VertexFilter
+from tooluse.model.action import ActionProblem, action_problem
+from tooluse.model.assignment import Assignment
+from tooluse.model.problem import Problem
+from tooluse.model.seeds import content_seed
+from tooluse.model.values import Grasp
 
-__all__ = ["TABLE_STREAM", "WaypointSolutions", "WaypointTable", "c1_from_table",
-           "c2_from_table"]
+__all__ = ["C2_IK_SOLUTIONS", "WaypointSolutions", "WaypointTable", "ik_table"]
 
 Array = NDArray[np.float64]
 
-TABLE_STREAM = 7
-"""The middle word of the waypoint streams ``[seed, TABLE_STREAM, i]``."""
+C2_IK_SOLUTIONS = 8
+"""IK solutions kept per waypoint (the best of them is the one C2 judges)."""
 
 
 @dataclass
 class WaypointSolutions:
     """IK at one waypoint: ``solutions`` (k, n), their worst-joint torque ratios ``ratio`` (k,)
-    and worst joints ``joint`` (k,), the IK failure ``reason`` when k = 0, and, once asked for,
-    ``free`` (j, n): the torque-feasible, collision-free solutions, best ratio first."""
+    and worst joints ``joint`` (k,), the IK failure ``reason`` when k = 0, and the solutions
+    passing each asked-for set of vertex filters (by the filters' names), best ratio first."""
 
     solutions: Array
     ratio: Array
     joint: NDArray[np.intp]
     reason: str
-    free: Array | None = None
-
+    passing: dict[tuple[str, ...], Array] = field(default_factory=dict)
 
 
 class WaypointTable:
-    """Lazily filled IK solutions, torque ratios and collision flags per waypoint of ``action``.
+    """Lazily filled IK solutions and torque ratios per waypoint of ``action``, the tool held
+    at ``grasp``; ``seed`` (int) roots the per-waypoint random streams."""
 
-    ``seed`` (int) roots the per-waypoint random streams; ``allowed`` are the contacts the
-    action's stage allows (for :meth:`free_solutions`).
-    """
-
-    def __init__(self, world: World, action: ActionProblem, ik: IKSolver, seed: int,
-                 include_gravity: bool = True, allowed: Iterable[tuple[str, str]] = (),
+    def __init__(self, problem: Problem, grasp: Grasp, action: ActionProblem, seed: int,
                  max_solutions: int = C2_IK_SOLUTIONS) -> None:
-        self.world, self.action, self.ik = world, action, ik
+        self.problem, self.grasp, self.action = problem, grasp, action
         self.seed = seed
-        self.gravity = include_gravity and action.loaded.task.planner.include_arm_gravity
-        self.allowed = tuple(allowed)
         self.max_solutions = max_solutions
         self.rows: dict[int, WaypointSolutions] = {}
 
     def __len__(self) -> int:
         return len(self.action.reference)
 
-    @contextmanager
-    def _holding(self) -> Iterator[None]:
-        """The tool attached at the grasp for the duration (gravity and collisions need it);
-        afterwards back as it was. Free when the world already holds it so (the path follower
-        asking from inside its own attachment, or one call inside another)."""
-        w = self.world
-        held = w.T_ee_tool
-        if held is not None and np.array_equal(held, self.action.T_ee_tool):
-            yield
-            return
-        w.attach_tool(self.action.T_ee_tool)
-        try:
-            yield
-        finally:
-            if held is not None:
-                w.attach_tool(held)
-            else:
-                w.place_tool(w.T_world_tool_rest)
-
     def row(self, i: int) -> WaypointSolutions:
         """Waypoint ``i``'s solutions and torque ratios (solved on first access)."""
         found = self.rows.get(i)
         if found is not None:
             return found
-        with self._holding():
-            rng = np.random.default_rng([self.seed, TABLE_STREAM, i])
-            result = self.ik.solve(self.action.reference[i], rng,
-                                   max_solutions=self.max_solutions)
-            Q = np.asarray(result.solutions, dtype=float).reshape(-1, self.world.lower.size)
-            ratio, joint = worst_joint_ratios(self.world, Q, self.action.actions[i][:3, 3],
-                                              self.action.wrenches[i], self.gravity)
+        p = self.problem
+        result = p.ik.solve(self.action.reference[i], np.random.default_rng([self.seed, i]),
+                            max_solutions=self.max_solutions)
+        Q = np.asarray(result.solutions, dtype=float).reshape(-1, p.world.lower.size)
+        if len(Q):
+            ratios = np.atleast_2d(p.torque_ratios(self.grasp, Q, self.action.actions[i][:3, 3],
+                                                   self.action.wrenches[i]))
+            joint = np.argmax(ratios, axis=1)
+            ratio = ratios[np.arange(len(Q)), joint]
+        else:
+            ratio, joint = np.zeros(0), np.zeros(0, dtype=np.intp)
         found = self.rows[i] = WaypointSolutions(Q, ratio, joint, result.reason)
         return found
 
-    def rows_until_failure(self, ok: str) -> tuple[int, WaypointSolutions] | None:
-        """Solve waypoints in order until one fails ``ok`` (``"ik"``: has a solution,
-        ``"torque"``: has a torque-feasible one); that waypoint and its row, else None."""
-        with self._holding():
+    def first_failure(self, torque: bool) -> int | None:
+        """The first waypoint with no IK solution (with ``torque``: no torque-feasible one),
+        solving waypoints in order until then; None when every waypoint has one."""
+        with self.problem.world.holding(self.grasp.T_ee_tool):
             for i in range(len(self)):
                 row = self.row(i)
-                if not len(row.solutions) or (ok == "torque" and not np.any(row.ratio <= 1.0)):
-                    return i, row
-        return None
-
-    def free_solutions(self, i: int) -> Array:
-        """The torque-feasible, collision-free solutions of waypoint ``i`` (tool held, the
-        stage's contacts allowed), best torque ratio first."""
-        row = self.row(i)
-        if row.free is None:
-            with self._holding():
-                order = np.argsort(row.ratio, kind="stable")
-                row.free = np.asarray(
-                    [row.solutions[k] for k in order if row.ratio[k] <= 1.0
-                     and not self.world.in_collision(row.solutions[k], self.allowed)]
-                ).reshape(-1, self.world.lower.size)
-        return row.free
-
-    def first_blocked(self) -> int | None:
-        """The first waypoint with no torque-feasible, collision-free solution, or None."""
-        with self._holding():
-            for i in range(len(self)):
-                if not len(self.free_solutions(i)):
+                if not len(row.solutions) or (torque and not np.any(row.ratio <= 1.0)):
                     return i
         return None
 
+    def passing(self, i: int, filters: dict[str, VertexFilter]) -> Array:
+        """The solutions of waypoint ``i`` that every filter accepts (``"torque"`` is read from
+        the table's own ratios, computed by the same function), best ratio first."""
+        row = self.row(i)
+        key = tuple(sorted(filters))
+        found = row.passing.get(key)
+        if found is None:
+            keep = []
+            with self.problem.world.holding(self.grasp.T_ee_tool):
+                for k in np.argsort(row.ratio, kind="stable"):
+                    if "torque" in filters and row.ratio[k] > 1.0:
+                        continue
+                    q = row.solutions[k]
+                    if all(f(q, i) == "" for name, f in filters.items() if name != "torque"):
+                        keep.append(q)
+            found = row.passing[key] = np.asarray(keep).reshape(-1, row.solutions.shape[1])
+        return found
 
-def c1_from_table(table: WaypointTable) -> Verdict:
-    """C1 (every waypoint has an IK solution) from the table; reasons and details as
-    :func:`~tooluse.constraints.feasibility.c1_kinematic`."""
-    t0 = time.perf_counter()
-    m = len(table)
-    bad = table.rows_until_failure("ik")
-    if bad is not None:
-        return no_ik_verdict("C1", bad[0], m, bad[1].reason, t0)
-    return Verdict("C1", True, "", {"waypoints": m}, time.perf_counter() - t0)
+    def first_blocked(self, filters: dict[str, VertexFilter]) -> int | None:
+        """The first waypoint none of whose solutions passes ``filters``, or None."""
+        with self.problem.world.holding(self.grasp.T_ee_tool):
+            return next((i for i in range(len(self)) if not len(self.passing(i, filters))),
+                        None)
 
 
-def c2_from_table(table: WaypointTable) -> Verdict:
-    """C2 (every waypoint has a torque-feasible IK solution) from the table; reasons and
-    details as :func:`~tooluse.constraints.feasibility.c2_force`."""
-    t0 = time.perf_counter()
-    m = len(table)
-    bad = table.rows_until_failure("torque")
-    if bad is not None:
-        i, row = bad
-        if not len(row.solutions):
-            return no_ik_verdict("C2", i, m, row.reason, t0)
-        k = int(np.argmin(row.ratio))
-        return torque_verdict(table.world, i, m, len(row.solutions), int(row.joint[k]),
-                              float(row.ratio[k]), t0)
-    worst = max(float(np.min(table.rows[i].ratio)) for i in range(m))
-    return Verdict("C2", True, "", {"waypoints": m, "max_torque_ratio": worst},
-                   time.perf_counter() - t0)
+def ik_table(problem: Problem, assignment: Assignment) -> WaypointTable:
+    """The table of the assignment's grasp and tool pose (memoised; seeded by their content)."""
+    G, T = assignment.grasp, assignment.tool_pose
+    return assignment.memoised(
+        ("ik_table", G.key, T.key, problem.level),
+        lambda: WaypointTable(problem, G, action_problem(problem, assignment),
+                              content_seed("ik_table", G.key, T.key)))

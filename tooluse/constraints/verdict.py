@@ -1,4 +1,4 @@
-"""The outcome of one grasp / tool-pose constraint check (C0-C3 of thesis Table 6.1)."""
+"""The outcome of one constraint check."""
 
 from __future__ import annotations
 
@@ -12,10 +12,11 @@ __all__ = ["Verdict", "with_detail"]
 class Verdict:
     """Whether a constraint holds, why not, and by how much.
 
-    ``constraint`` is ``"C0"`` (stable), ``"C1"`` (kinematic), ``"C2"`` (force) or ``"C3"``
-    (reachable); ``reason`` is ``""`` when ``ok``, else plain words with numbers; ``detail``
-    holds JSON-serialisable numbers (margins, indices, ...); ``seconds`` is the wall time of
-    the check.
+    ``constraint`` is the constraint's name (``"C0"`` .. ``"C3"``, ``"collision_free"``, ...);
+    ``reason`` is ``""`` when ``ok``, else plain words with numbers; ``detail`` holds
+    JSON-serialisable numbers (margins, indices, ...); ``seconds`` is the wall time of the
+    check and ``work`` its cost in the machine-independent units of
+    :class:`~tooluse.world.meter.Meter` (what an engine may learn from).
     """
 
     constraint: str
@@ -23,9 +24,14 @@ class Verdict:
     reason: str
     detail: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
+    work: float = 0.0
+
+    def record(self, variable: str) -> dict[str, Any]:
+        """The verdict as JSON-ready data, for the variable whose list named it."""
+        return {"variable": variable, "constraint": self.constraint, "ok": self.ok,
+                "reason": self.reason, "detail": self.detail, "seconds": self.seconds}
 
 
-def with_detail(verdict: Verdict, seconds: float | None = None, **extra: Any) -> Verdict:
-    """A copy of ``verdict`` with ``extra`` merged into its detail (and a new time)."""
-    return replace(verdict, detail={**verdict.detail, **extra},
-                   seconds=verdict.seconds if seconds is None else seconds)
+def with_detail(verdict: Verdict, **extra: Any) -> Verdict:
+    """A copy of ``verdict`` with ``extra`` merged into its detail."""
+    return replace(verdict, detail={**verdict.detail, **extra})

@@ -1,94 +1,131 @@
-"""Planning xi_a: force-aware path following of the tool path with the torque and collision
-filters, and finding a (G, T) whose every waypoint is feasible."""
+"""Drawing the action variable: force-aware path following of the tool path (thesis §4.4).
+
+The layered-graph planner (:func:`~tooluse.planners.layered.follow_path`) runs on the
+end-effector reference of the assignment's (G, T), with the filters of the constraints the
+skeleton lists for the action: ``torque`` and ``stable`` keep only configurations within the
+torque limits and the limit surface, ``collision_free`` only collision-free configurations and
+edges. A constraint that is not listed shapes nothing. The tool is held at G throughout.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from tooluse.constraints.action import ActionProblem
+from tooluse.constraints.base import Constraint, EdgeFilter, VertexFilter
 from tooluse.constraints.table import WaypointTable
-from tooluse.constraints.wrench import motor_torques
-from tooluse.engine.samplers import sample_grasp, sample_tool_start
-from tooluse.engine.stages import stage_contacts
-from tooluse.errors import ToolUseError
+from tooluse.model.action import action_problem
+from tooluse.model.assignment import Assignment
+from tooluse.model.problem import Problem
+from tooluse.model.values import JointPath, Segment
 from tooluse.planners.layered import FollowResult, follow_path
-from tooluse.spec.resolve import LoadedTask
-from tooluse.world.ik import IKSolver, make_ik_solver
-from tooluse.world.spaces import configuration_space
-from tooluse.world.world import World
 
-__all__ = ["action_problem", "follow_action"]
+__all__ = ["ActionFilters", "Drawn", "action_filters", "follow_action"]
+
+MAX_JOINT_STEP_RAD = 0.5
+"""Largest joint change between consecutive waypoints of the action path (rad, max-norm):
+the tool path's waypoints are a few degrees apart, so more is a jump between IK branches."""
 
 
-def follow_action(world: World, problem: ActionProblem, rng: np.random.Generator,
-                  include_gravity: bool = True, table: WaypointTable | None = None,
-                  ik: IKSolver | None = None) -> FollowResult:
-    """Run the layered-graph planner on ``problem`` with the torque and collision filters.
+@dataclass(frozen=True)
+class Drawn:
+    """A drawn value, or why there is none."""
 
-    With a ``table`` of the same (G, T) (built with the action stage's allowed contacts), each
-    layer's unseeded IK solutions are the table's torque-feasible, collision-free ones, already
-    known to pass the filters, instead of a new IK call. ``ik`` defaults to a new ``fast``
-    solver for the world's end effector (an engine passes its problem's)."""
-    loaded = problem.loaded
-    params = loaded.task.planner
-    act = next(v.name for v in loaded.task.skeleton.variables if v.kind == "action")
-    allowed = stage_contacts(loaded, act)
-    ik = ik or make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-    limits = world.torque_limits
-    world.attach_tool(problem.T_ee_tool)
-    layer_of = {T.tobytes(): i for i, T in enumerate(problem.reference)}
+    value: JointPath | None
+    reason: str
+    blocked: bool = False  # the necessary condition failed before the planner ran
+    reused: bool = False  # a path along a hint instead of BiRRT
+
+    @property
+    def ok(self) -> bool:
+        return self.value is not None
+
+
+@dataclass(frozen=True)
+class ActionFilters:
+    """The vertex filters (by constraint name) and edge filters of the listed constraints."""
+
+    vertex: dict[str, VertexFilter]
+    edge: tuple[EdgeFilter, ...]
+
+
+def action_filters(problem: Problem, constraints: dict[str, Constraint],
+                   assignment: Assignment, variable: str) -> ActionFilters:
+    """The filters the constraints listed for ``variable`` give its planner."""
+    vertex: dict[str, VertexFilter] = {}
+    edge: list[EdgeFilter] = []
+    for name in problem.graph[variable].constraints:
+        c = constraints[name]
+        if hasattr(c, "vertex_filter"):
+            vertex[name] = c.vertex_filter(problem, assignment, variable)
+        if hasattr(c, "edge_filter"):
+            edge.append(c.edge_filter(problem, assignment, variable))
+    return ActionFilters(vertex, tuple(edge))
+
+
+def follow_action(problem: Problem, constraints: dict[str, Constraint], assignment: Assignment,
+                  variable: str, rng: np.random.Generator,
+                  table: WaypointTable | None = None) -> Drawn:
+    """Plan the action ``variable`` for the assignment's grasp and tool pose.
+
+    With the pair's IK ``table``, each layer's unseeded IK solutions are the table's solutions
+    that pass the vertex filters (already known to pass them), and a waypoint where none does
+    fails the draw before the layered graph is built (``blocked``)."""
+    world = problem.world
+    action = action_problem(problem, assignment)
+    filters = action_filters(problem, constraints, assignment, variable)
+    G = assignment.grasp
+    with world.holding(G.T_ee_tool):
+        if table is not None:
+            blocked = table.first_blocked(filters.vertex)
+            if blocked is not None:
+                what = "+".join(filters.vertex) or "IK"
+                return Drawn(None, f"waypoint {blocked} of {len(action)} has no IK solution "
+                             f"passing {what} among {len(table.row(blocked).solutions)}",
+                             blocked=True)
+        result = _follow(problem, action, filters, rng, table)
+    if not result.ok or result.path is None:
+        return Drawn(None, result.reason)
+    node = problem.graph[variable]
+    segment = Segment("action", 0, len(result.path) - 1, True, node.allowed,
+                      "follow the tool path")
+    return Drawn(JointPath(result.path, (segment,), frechet_m=float(result.frechet_m),
+                           layers_kept=tuple(layer.kept for layer in result.layers)), "")
+
+
+def _follow(problem: Problem, action, filters: ActionFilters,  # type: ignore[no-untyped-def]
+            rng: np.random.Generator, table: WaypointTable | None) -> FollowResult:
+    params, world = problem.params, problem.world
+    layer_of = {T.tobytes(): i for i, T in enumerate(action.reference)}
     known: set[tuple[int, bytes]] = set()
 
     def ik_fn(T: np.ndarray, r: np.random.Generator, seed: np.ndarray | None,
               k: int) -> np.ndarray:
         if table is not None and seed is None:
             i = layer_of[np.asarray(T).tobytes()]
-            Q = table.free_solutions(i)[:k]
+            Q = table.passing(i, filters.vertex)[:k]
             known.update((i, q.tobytes()) for q in Q)
             return Q
-        return ik.solve(T, r, seed=seed, max_solutions=k).solutions
+        return problem.ik.solve(T, r, seed=seed, max_solutions=k).solutions
 
     def valid_fn(q: np.ndarray, i: int) -> str:
         if (i, q.tobytes()) in known:
             return ""
-        tau = motor_torques(world, q, problem.actions[i][:3, 3], problem.wrenches[i],
-                            include_gravity and params.include_arm_gravity)
-        if np.any(np.abs(tau) > limits):
-            return "torque"
-        return "collision" if world.in_collision(q, allowed) else ""
-
-    space = configuration_space(world, allowed, resolution=params.collision_resolution_rad)
+        for f in filters.vertex.values():
+            why = f(q, i)
+            if why:
+                return why
+        return ""
 
     def edge_fn(qa: np.ndarray, qb: np.ndarray, i: int) -> str:
-        # the end configurations passed valid_fn already: check the interior
-        return "" if space.edge_free(qa, qb, check_end=False) else "collision"
+        for f in filters.edge:
+            why = f(qa, qb, i)
+            if why:
+                return why
+        return ""
 
-    return follow_path(problem.reference, ik_fn=ik_fn, fk_fn=world.fk, valid_fn=valid_fn,
+    return follow_path(action.reference, ik_fn=ik_fn, fk_fn=world.fk, valid_fn=valid_fn,
                        edge_fn=edge_fn, rng=rng, k=params.ik_solutions_per_layer,
-                       tolerance_m=params.frechet_tolerance_m, max_joint_step=0.5)
-
-
-def action_problem(loaded: LoadedTask, world: World, rng: np.random.Generator,
-                   attempts: int = 300) -> ActionProblem:
-    """A (G, T) whose every waypoint has a collision-free, torque-feasible IK solution."""
-    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-    act = next(v.name for v in loaded.task.skeleton.variables if v.kind == "action")
-    allowed = stage_contacts(loaded, act)
-    for _ in range(attempts):
-        grasp = sample_grasp(loaded, rng)
-        problem = ActionProblem(loaded, grasp.T_ee_tool, sample_tool_start(loaded, rng))
-        world.attach_tool(problem.T_ee_tool)
-        ok = True
-        for T, T_action, w in zip(problem.reference, problem.actions, problem.wrenches,
-                                  strict=True):
-            sols = ik.solve(T, rng, max_solutions=8).solutions
-            if not any(np.all(np.abs(motor_torques(world, q, T_action[:3, 3], w))
-                              <= world.torque_limits) and not world.in_collision(q, allowed)
-                       for q in sols):
-                ok = False
-                break
-        world.place_tool(world.T_world_tool_rest)
-        if ok:
-            return problem
-    raise ToolUseError(f"{loaded.task.name}: no (G, T) with feasible IK along the tool path in "
-                       f"{attempts} samples")
+                       tolerance_m=params.frechet_tolerance_m,
+                       max_joint_step=MAX_JOINT_STEP_RAD)

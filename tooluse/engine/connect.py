@@ -1,86 +1,105 @@
-"""Planning the skeleton's path variables (xi_g, xi_m, xi_p) between named configurations.
+"""Drawing the path variables (transit, transfer) between named configurations.
 
-A path between two named configurations is: a straight task-space segment leaving the first
-(out of the grasp along the hand's -z when the hand is empty, up out of the holder with the
-tool held, back off the part along the action frame's z), a BiRRT path through free space, and
-the straight segment entering the second. Named configurations: ``start`` (the robot spec's),
-``grasp`` (hand at G on the tool in its holder), ``action_start`` and ``action_end`` (the ends of
-xi_a).
+A path from configuration ``a`` to ``b`` is three segments: the straight motion leaving ``a``,
+a free path (BiRRT with shortcutting, or a hint: an earlier path reversed), and the straight
+motion entering ``b`` (the one leaving ``b``, reversed). Named configurations: ``start`` (the
+robot spec's; no straight motion), ``grasp`` (the hand at G on the resting tool: the
+:func:`~tooluse.constraints.motion.grasp_configuration`), ``action_start`` and ``action_end``
+(the ends of the action path). The straight motions:
+
+- hand empty, at ``grasp``: the retreat along the hand's -z by ``grasp_approach_m`` (checked
+  with the grasp stage's contacts allowed);
+- tool held, at ``grasp``: the lift out of the holder by ``tool_rest.lift_m`` along world z
+  (the tool may touch its holder);
+- at ``action_start``/``action_end``: off the part along the action frame's z by
+  ``tool_approach_m`` (the path's stage contacts allowed).
+
+The free segment allows the path's stage contacts. Collisions are checked only when the
+skeleton lists ``collision_free`` for the path; every segment is then planned in the space
+the ``collision_free`` check checks it in (:func:`~tooluse.constraints.motion.segment_space`).
 """
 
 from __future__ import annotations
 
 import itertools
-import time
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from tooluse.engine.problem import Node, Problem
-from tooluse.planners.birrt import birrt, shortcut
+from tooluse.constraints.motion import free_path, grasp_configuration, segment_space
+from tooluse.engine.action import Drawn
+from tooluse.model.assignment import Assignment
+from tooluse.model.graph import VariableNode
+from tooluse.model.problem import Problem
+from tooluse.model.seeds import content_key, content_rng
+from tooluse.model.values import JointPath
+from tooluse.planners.birrt import shortcut
 from tooluse.planners.cartesian import MAX_JOINT_STEP, cartesian_path, straight_line
 from tooluse.planners.space import Space
-from tooluse.world.ik.base import nearest_solution
-from tooluse.world.spaces import configuration_space
+from tooluse.world.ik.local import nearest_solution
 
-__all__ = ["PathResult", "configuration", "plan_path", "segment"]
+__all__ = ["Leg", "configuration", "leg", "plan_path"]
 
 Array = NDArray[np.float64]
+Pairs = tuple[tuple[str, str], ...]
+Leg = tuple[Array, bool, Pairs, str, str]
+"""A straight motion out of a configuration: (q (k, n) from it, held, allowed, what it does
+leaving, what it does entering (walked backwards))."""
 
 
-@dataclass(frozen=True)
-class PathResult:
-    """A planned path variable, or why it failed; ``seconds`` of planning.
-
-    ``free`` is the part between the straight segments (k, n), from the end of the segment
-    leaving the start to the end of the segment entering the goal; ``reused`` tells whether
-    it came from a hint rather than BiRRT."""
-
-    ok: bool
-    reason: str
-    path: Array | None
-    seconds: float
-    free: Array | None = None
-    reused: bool = False
-
-
-def configuration(values: dict[str, Any], name: str) -> Array:
-    """The joint configuration called ``name`` in the current assignment."""
+def configuration(problem: Problem, assignment: Assignment, name: str) -> tuple[Array | None,
+                                                                               str]:
+    """The joint configuration called ``name`` in ``assignment``, or None and why not."""
     if name == "start":
-        return values["q_start"]
+        return np.asarray(problem.loaded.robot.start_configuration, dtype=float), ""
     if name == "grasp":
-        return values["q_grasp"]
-    if name == "action_start":
-        return values["xi_a"][0]
-    if name == "action_end":
-        return values["xi_a"][-1]
+        gc = grasp_configuration(problem, assignment)
+        return (gc.q, "") if gc.ok else (None, f"no grasp configuration: {gc.reason}")
+    if name in ("action_start", "action_end"):
+        path = assignment.action
+        return (path.first if name == "action_start" else path.last), ""
     raise KeyError(name)
 
 
-def segment(problem: Problem, node: Node, name: str, q: Array, held: bool,
-             values: dict[str, Any], rng: np.random.Generator) -> tuple[Array | None, str]:
-    """The straight motion leaving configuration ``name`` at ``q``: (k, n) from q, or None."""
-    world, loaded = problem.world, problem.loaded
-    params = loaded.task.planner
-    T_ee = world.fk(q)
+def leg(problem: Problem, assignment: Assignment, node: VariableNode, name: str, q: Array,
+        held: bool) -> tuple[Leg | None, str]:
+    """The straight motion leaving configuration ``name`` at ``q`` for path ``node``, or None
+    and why not (memoised by what it depends on)."""
     if name == "start":
-        return q[None], ""
+        return (q[None], held, (), "start", "start"), ""
     if name == "grasp" and not held:
-        offset = T_ee[:3, :3] @ np.array([0.0, 0.0, -params.grasp_approach_m])
-        allowed: tuple[tuple[str, str], ...] = ()
-    elif name == "grasp":
+        gc = grasp_configuration(problem, assignment)
+        if not gc.ok or gc.retreat is None:
+            return None, f"no grasp configuration: {gc.reason}"
+        return (gc.retreat, False, gc.allowed, "retreat from the grasp",
+                "approach the grasp"), ""
+    collision = "collision_free" in node.constraints
+    loaded, params, world = problem.loaded, problem.params, problem.world
+    if name == "grasp":
         offset = np.array([0.0, 0.0, loaded.scene.tool_rest.lift_m])
-        allowed = (("tool", loaded.scene.tool_rest.fixture),)
-    else:  # off the part along the action frame's z
-        T_action = values["action"].actions[0 if name == "action_start" else -1]
-        offset = T_action[:3, :3] @ np.array([0.0, 0.0, params.tool_approach_m])
+        allowed: Pairs = (("tool", loaded.scene.tool_rest.fixture),)
+        labels = ("lift out of the holder", "lower into the holder")
+    else:
+        T_ee = world.fk(q)
+        T_act = T_ee @ assignment.grasp.T_ee_tool @ loaded.tool.action_frames[
+            loaded.task.tool_start.action_frame].pose.matrix()
+        offset = T_act[:3, :3] @ np.array([0.0, 0.0, params.tool_approach_m])
         allowed = node.allowed
-    space = configuration_space(world, allowed, resolution=params.collision_resolution_rad)
-    nearest = nearest_solution(problem.ik, rng, MAX_JOINT_STEP)
-    r = cartesian_path(q, straight_line(T_ee, offset), nearest, space)
-    return (r.path, "") if r.ok else (None, f"straight motion out of {name}: {r.reason}")
+        at = name.removeprefix("action_")
+        labels = (f"off the part at the {at} of the action",
+                  f"onto the part at the {at} of the action")
+    key = ("leg", name, content_key(q), assignment.grasp.key, allowed, collision)
+
+    def plan() -> tuple[Leg | None, str]:
+        with world.holding(assignment.grasp.T_ee_tool):
+            space = segment_space(problem, allowed, collision)
+            nearest = nearest_solution(problem.ik, content_rng(*key), MAX_JOINT_STEP)
+            r = cartesian_path(q, straight_line(world.fk(q), offset), nearest, space)
+        if not r.ok or r.path is None:
+            return None, f"{labels[0]}: {r.reason}"
+        return (r.path, True, allowed, *labels), ""
+
+    return assignment.memoised(key, plan)
 
 
 def _via_hint(a: Array, b: Array, hint: Array, space: Space) -> Array | None:
@@ -97,42 +116,46 @@ def _via_hint(a: Array, b: Array, hint: Array, space: Space) -> Array | None:
     return np.asarray(keep)
 
 
-def plan_path(problem: Problem, node: Node, values: dict[str, Any],
-              rng: np.random.Generator, hint: Array | None = None) -> PathResult:
-    """Plan ``node`` (a transit or transfer variable) for the current assignment ``values``.
+def plan_path(problem: Problem, assignment: Assignment, variable: str,
+              hint: Array | None = None) -> Drawn:
+    """Plan the path ``variable`` (a transit or transfer) for ``assignment``.
 
-    ``hint`` (k, n) is a free-space path to try before BiRRT, e.g. an earlier path of the
-    plan reversed: when the straight connection of the two segments collides and the chain
-    (end of the leaving segment, hint, end of the entering segment) is free, the chain is the
+    ``hint`` (k, n) is a free path to try before BiRRT, e.g. an earlier path of the plan
+    reversed: when the straight connection of the two straight motions collides and the chain
+    (end of the leaving motion, hint, end of the entering motion) is free, the chain is the
     free part, shortened like a BiRRT path (Algorithm 3)."""
-    t0 = time.perf_counter()
-    world, loaded = problem.world, problem.loaded
-    params = loaded.task.planner
+    node = problem.graph[variable]
     held = node.kind == "transfer"
-    q_a, q_b = configuration(values, node.start), configuration(values, node.end)
-    world.place_tool(world.T_world_tool_rest)
-    world.set_configuration(q_a)
-    if held:
-        world.attach_tool(values["G"].T_ee_tool)
-    try:
-        out, why = segment(problem, node, node.start, q_a, held, values, rng)
-        into, why_b = segment(problem, node, node.end, q_b, held, values, rng)
-        if out is None or into is None:
-            return PathResult(False, why or why_b, None, time.perf_counter() - t0)
-        space = configuration_space(world, node.allowed, resolution=params.collision_resolution_rad)
-        if hint is not None and not space.edge_free(out[-1], into[-1]):  # BiRRT's first try
-            free = _via_hint(out[-1], into[-1], hint, space)
-            if free is not None:
-                free = shortcut(free, space, rng, params.shortcut_timeout_s)
-                path = np.vstack([out, free[1:], into[::-1][1:]])
-                return PathResult(True, "", path, time.perf_counter() - t0, free=free,
-                                  reused=True)
-        r = birrt(out[-1], space, rng, goals=[into[-1]], step=params.birrt_step_rad,
-                  timeout_s=params.birrt_timeout_s, shortcut_s=params.shortcut_timeout_s,
-                  goal_sample_probability=params.goal_sample_probability)
-        if not r.ok:
-            return PathResult(False, f"BiRRT: {r.reason}", None, time.perf_counter() - t0)
-        path = np.vstack([out, r.path[1:], into[::-1][1:]])
-        return PathResult(True, "", path, time.perf_counter() - t0, free=r.path)
-    finally:
-        world.place_tool(world.T_world_tool_rest)
+    ends = []
+    for name in (node.start, node.end):
+        assert name is not None
+        q, why = configuration(problem, assignment, name)
+        if q is None:
+            return Drawn(None, why)
+        one, why = leg(problem, assignment, node, name, q, held)
+        if one is None:
+            return Drawn(None, why)
+        ends.append(one)
+    (out, _, out_allowed, out_label, _), (into, _, in_allowed, _, in_label) = ends
+    grasp = assignment.grasp if held else None
+    collision = "collision_free" in node.constraints
+    free, reused = None, False
+    if hint is not None:
+        with problem.world.holding(grasp.T_ee_tool if grasp is not None else None):
+            space = segment_space(problem, node.allowed, collision)
+            if not space.edge_free(out[-1], into[-1]):  # BiRRT would take the straight line
+                chain = _via_hint(out[-1], into[-1], hint, space)
+                if chain is not None:
+                    rng = content_rng("hint", chain)
+                    free = shortcut(chain, space, rng, problem.params.shortcut_timeout_s)
+                    reused = True
+    if free is None:
+        r = free_path(problem, assignment, out[-1], into[-1], grasp, node.allowed, collision)
+        if not r.ok or r.path is None:
+            return Drawn(None, f"BiRRT: {r.reason}")
+        free = r.path
+    path = JointPath.join([(out, "straight", held, out_allowed, out_label),
+                           (free, "free", held, node.allowed, "free space"),
+                           (into[::-1], "straight", held, in_allowed, in_label)],
+                          start=node.start, end=node.end)
+    return Drawn(path, "", reused=reused)

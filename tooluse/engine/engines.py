@@ -1,41 +1,46 @@
 """Engines that solve a compiled task, behind one protocol and a registry.
 
-Built-in engines:
+Both built-in engines walk the skeleton's graph with a :class:`~tooluse.engine.search.Search`:
+variables in the graph's order, each drawn by the sampler of its kind, each constraint checked
+once what it reads is assigned. They differ in what they do on a failure and in what they
+reuse:
 
-- ``rejection``: the thesis baseline (§6.5). Sample (G, T); check C0, C1, C2; plan xi_a; then
-  check C3 and plan the collision-free paths; on any failure resample both.
-- ``adaptive``: C0-C2 in the order of measured cost per rejection, read from one IK table per
-  (G, T) that xi_a reuses; a (G, T) whose table has a waypoint without a torque-feasible,
-  collision-free solution is dropped before the layered graph is built; C3 and xi_a ordered
-  likewise. See :class:`AdaptiveEngine`.
+- ``rejection``, the thesis's baseline (§6.5): sample a grasp; draw its tool poses until one
+  passes the checks that read it (C0-C2: "for up to n_tool_poses samples of T", §6.1); plan
+  the action; then the checks that plan motions (C3, deferred to here as the thesis does) and
+  the paths. Any other failure starts again from a new grasp.
+- ``adaptive``: conflict-directed backjumping over the same graph: a failure goes back to the
+  latest variable it depends on that has values left (a failed action or path tries the next
+  tool pose; a failed C3, a new grasp), keeping what does not depend on the change. At each
+  point the checks run in ascending learned work per rejection (mean work / failure rate,
+  the order minimising ``E = cost + p E_rest``), from work counted in machine-independent
+  units (:class:`~tooluse.world.meter.Meter`), never from the clock; C3 goes before or after
+  the action by the same measure. The action is planned with the (G, T) pair's IK table (the
+  layers' unseeded half from it, and a waypoint with no solution passing the action's filters
+  fails the pair before the layered graph is built); a path is first tried along an earlier
+  one that shares an end (xi_p along xi_m reversed) before BiRRT.
 
 Other packages add engines through the ``tooluse.engines`` entry-point group: an entry point
 names a class (or factory) taking no arguments whose instances have ``name`` and
-``solve(problem, budget, rng) -> Plan``.
+``solve(compiled, budget, rng) -> Plan``.
 """
 
 from __future__ import annotations
 
 import inspect
-import time
-from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from importlib.metadata import entry_points
 from typing import Any, Protocol
 
 import numpy as np
 
-from tooluse.constraints.action import ActionProblem
-from tooluse.constraints.feasibility import c1_kinematic, c2_force
-from tooluse.constraints.reachability import c3_reachable
-from tooluse.constraints.stability import c0_stable
-from tooluse.constraints.table import WaypointTable, c1_from_table, c2_from_table
-from tooluse.constraints.verdict import Verdict
-from tooluse.engine.action import follow_action
-from tooluse.engine.connect import plan_path
-from tooluse.engine.problem import Budget, Node, Plan, Problem
-from tooluse.engine.samplers import Grasp, sample_grasp, sample_tool_start
+from tooluse.engine.action import Drawn
+from tooluse.engine.problem import Budget, Compiled, Plan
+from tooluse.engine.search import Check, Search
 from tooluse.errors import ToolUseError
+from tooluse.model.assignment import Assignment
+from tooluse.model.graph import VariableNode
+from tooluse.model.values import JointPath
 
 __all__ = ["ENTRY_POINT_GROUP", "AdaptiveEngine", "Engine", "RejectionEngine", "engines",
            "make_engine"]
@@ -44,11 +49,11 @@ ENTRY_POINT_GROUP = "tooluse.engines"
 
 
 class Engine(Protocol):
-    """Solves a :class:`Problem` within a :class:`Budget`, drawing randomness from ``rng``."""
+    """Solves a compiled task within a :class:`Budget`, drawing randomness from ``rng``."""
 
     name: str
 
-    def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan: ...
+    def solve(self, compiled: Compiled, budget: Budget, rng: np.random.Generator) -> Plan: ...
 
 
 def engines() -> dict[str, Callable[[], Engine]]:
@@ -63,9 +68,8 @@ def engines() -> dict[str, Callable[[], Engine]]:
 
 def make_engine(spec: str) -> Engine:
     """The engine ``spec`` names: ``name`` or ``name:option=value:...`` (options go to the
-    engine's constructor as numbers, or as text when they do not parse as one; e.g.
-    ``adaptive:t_retries=4``). A ToolUseError lists the valid names, or the options the engine
-    takes, otherwise."""
+    engine's constructor as numbers, or as text when they do not parse as one). A
+    ToolUseError lists the valid names, or the options the engine takes, otherwise."""
     name, *parts = spec.split(":")
     known = engines()
     if name not in known:
@@ -94,134 +98,12 @@ def _number(text: str) -> int | float | str:
     return text
 
 
-class _Run:
-    """Shared bookkeeping of one solve: the plan under construction, the budget, failures."""
-
-    def __init__(self, name: str, problem: Problem, budget: Budget) -> None:
-        self.problem = problem
-        self.budget = budget
-        self.plan = Plan(status="failed", engine=name)
-        self.t0 = time.perf_counter()
-        self.failures: Counter[str] = Counter()
-
-    def time_left(self) -> bool:
-        return (time.perf_counter() - self.t0 < self.budget.seconds
-                and self.plan.counts.get("samples", 0) < self.budget.samples)
-
-    def verdict(self, v: Verdict, category: str) -> bool:
-        self.plan.spend(category, v.seconds)
-        self.plan.count(f"{v.constraint}_checks")
-        if not v.ok:
-            self.failures[v.constraint] += 1
-        return v.ok
-
-    def fail(self) -> Plan:
-        plan = self.plan
-        plan.spend("total", time.perf_counter() - self.t0)
-        worst, n = (self.failures.most_common(1)[0] if self.failures else ("budget", 0))
-        plan.failed_constraint = worst
-        tried = plan.counts.get("samples", 0)
-        summary = ", ".join(f"{k}: {v}" for k, v in self.failures.most_common())
-        plan.reason = (f"no plan within {self.budget.seconds:g} s / {self.budget.samples} "
-                       f"samples: {tried} (G, T) samples; failures {summary or 'none'}; "
-                       f"{worst} failed most ({n})")
-        return plan
-
-    def succeed(self, values: dict[str, Any], verdicts: list[Verdict]) -> Plan:
-        plan = self.plan
-        plan.status = "solved"
-        plan.values = values
-        plan.verdicts = [{"constraint": v.constraint, "ok": v.ok, "reason": v.reason,
-                          "detail": v.detail, "seconds": v.seconds} for v in verdicts]
-        plan.spend("total", time.perf_counter() - self.t0)
-        return plan
-
-
-def _action(run: _Run, action: ActionProblem, rng: np.random.Generator,
-            table: WaypointTable | None = None) -> dict[str, Any] | None:
-    """Plan xi_a for the (G, T) of ``action`` (with that pair's IK ``table`` when given); the
-    values it adds, or None."""
-    p = run.problem
-    t = time.perf_counter()
-    result = follow_action(p.world, action, rng, table=table, ik=p.ik)
-    p.world.place_tool(p.world.T_world_tool_rest)
-    dt = time.perf_counter() - t
-    run.plan.spend("xi_a", dt)
-    run.plan.count("xi_a_attempts")
-    if not result.ok:
-        run.failures["xi_a"] += 1
-        return None
-    return {"action": action, "xi_a": result.path, "xi_a_seconds": dt,
-            "xi_a_frechet_m": result.frechet_m,
-            "xi_a_layers": [layer.kept for layer in result.layers]}
-
-
-def _paths(run: _Run, values: dict[str, Any], rng: np.random.Generator,
-           transit_cache: dict[str, Any] | None = None, reuse: bool = False) -> bool:
-    """Plan every transit/transfer node in dependency order into ``values``.
-
-    With ``reuse``, a node is first tried along the free part of an earlier path of the same
-    kind that shares one of its end configurations (xi_p along xi_m reversed, say), BiRRT
-    only when that chain collides."""
-    p = run.problem
-    planned: list[tuple[Node, np.ndarray]] = []
-    for node in p.paths():
-        if (transit_cache is not None and node.kind == "transit" and node.start == "start"
-                and node.end == "grasp" and transit_cache.get("transit_path") is not None):
-            values[node.name] = np.vstack([transit_cache["transit_path"],
-                                           transit_cache["approach_path"][1:]])
-            values[f"{node.name}_seconds"] = transit_cache.get("seconds", 0.0)  # planned by C3
-            continue
-        hint = _hint(node, planned) if reuse else None
-        r = plan_path(p, node, values, rng, hint=hint)
-        run.plan.spend("paths", r.seconds)
-        run.plan.count("path_attempts")
-        if r.reused:
-            run.plan.count("paths_reused")
-        if not r.ok:
-            run.failures[node.name] += 1
-            return False
-        values[node.name] = r.path
-        values[f"{node.name}_seconds"] = r.seconds
-        if r.free is not None:
-            planned.append((node, r.free))
-    return True
-
-
-def _hint(node: Node, planned: list[tuple[Node, np.ndarray]]) -> np.ndarray | None:
-    """The free part of a planned path of ``node``'s kind sharing an end configuration with
-    it, oriented from ``node``'s start side to its end side; None when there is none."""
-    for other, free in planned:
-        if other.kind != node.kind:
-            continue
-        if other.start == node.start or other.end == node.end:
-            return free
-        if other.start == node.end or other.end == node.start:
-            return free[::-1]
+def _run(search: Search, checks: list[Check], a: Assignment) -> Check | None:
+    """Run ``checks`` on ``a`` in turn; the first that fails, or None."""
+    for c in checks:
+        if not search.check(a, c).ok:
+            return c
     return None
-
-
-def _checks_for(problem: Problem) -> list[str]:
-    grasp = problem.node("grasp")
-    tool = problem.node("tool_pose")
-    names = [*(grasp.constraints if grasp else ()), *(tool.constraints if tool else ())]
-    return [c for c in ("C0", "C1", "C2") if c in names]
-
-
-_CHECK_STREAM = {"C0": 0, "C1": 1, "C2": 2}
-
-
-def _check(name: str, problem: Problem, action: ActionProblem, sample_seed: int) -> Verdict:
-    """Run check ``name`` with its own stream of the sample's seed, so the order in which an
-    engine runs the checks changes no result."""
-    rng = np.random.default_rng([sample_seed, _CHECK_STREAM[name]])
-    w = problem.world
-    if name == "C0":
-        return c0_stable(problem.loaded, action)
-    if name == "C1":
-        return c1_kinematic(w, action, problem.ik, rng)
-    return c2_force(w, action, problem.ik, rng,
-                    include_gravity=problem.loaded.task.planner.include_arm_gravity)
 
 
 class RejectionEngine:
@@ -229,166 +111,173 @@ class RejectionEngine:
 
     name = "rejection"
 
-    def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan:
-        run = _Run(self.name, problem, budget)
-        loaded = problem.loaded
-        checks = _checks_for(problem)
-        q_start = np.asarray(loaded.robot.start_configuration, dtype=float)
-        while run.time_left():
-            t = time.perf_counter()
-            grasp, T = sample_grasp(loaded, rng), sample_tool_start(loaded, rng)
-            run.plan.count("samples")
-            action = ActionProblem(loaded, grasp.T_ee_tool, T, problem.level)
-            run.plan.spend("sampling", time.perf_counter() - t)
-            verdicts = _run_checks(run, checks, problem, action, int(rng.integers(2**63)))
-            if verdicts is None:
-                continue
-            values = _action(run, action, rng)
-            if values is None:
-                continue
-            c3, info = c3_reachable(problem.world, loaded, grasp, problem.ik, rng)
-            if not run.verdict(c3, "paths"):
-                continue
-            info = {**info, "seconds": c3.seconds}
-            values.update({"G": grasp, "T": T, "q_start": q_start, "q_grasp": info["q_grasp"]})
-            if _paths(run, values, rng, info):
-                return run.succeed(values, [*verdicts, c3])
-        return run.fail()
+    def solve(self, compiled: Compiled, budget: Budget, rng: np.random.Generator) -> Plan:
+        s = Search(self.name, compiled, budget, rng)
+        at: dict[int, list[Check]] = {i: [] for i in range(len(s.graph))}
+        for c in s.checks:  # skeleton order; motion-planning checks after the action (§6.5)
+            at[max(c.point, s.action_index) if c.plans else c.point].append(c)
+        while s.time_left():
+            a, seed = s.root()
+            done = self._walk(s, a, seed, at)
+            if done is not None:
+                return s.succeed(done)
+        return s.fail()
+
+    @staticmethod
+    def _walk(s: Search, a: Assignment, seed: int,
+              at: dict[int, list[Check]]) -> Assignment | None:
+        for i, node in enumerate(s.graph.order):
+            if node.kind == "grasp":
+                if _run(s, at[i], a) is not None:
+                    return None
+            elif node.kind == "tool_pose":
+                for T in s.tool_poses(seed):
+                    b = a.assign(node.name, T)
+                    if _run(s, at[i], b) is None:
+                        a = b
+                        break
+                else:
+                    return None
+            else:
+                d = s.draw(a, node)
+                if d.value is None:
+                    return None
+                a = a.assign(node.name, d.value)
+                if _run(s, at[i], a) is not None:
+                    return None
+        return a
 
 
-def _run_checks(run: _Run, order: list[str], problem: Problem, action: ActionProblem,
-                sample_seed: int) -> list[Verdict] | None:
-    """Check ``order`` in turn, stopping at the first failure (None)."""
-    out = []
-    for c in order:
-        v = _check(c, problem, action, sample_seed)
-        out.append(v)
-        if not run.verdict(v, "sampling"):
-            return None
-    return out
+class _Stats:
+    """Work and failures per check or draw, learned during a solve (Laplace prior: one
+    failure in two trials at 1 unit)."""
 
+    def __init__(self) -> None:
+        self.table: dict[str, list[float]] = {}
 
-def _ratio(s: list[float]) -> float:
-    """Expected cost per rejection of a check: mean cost / failure probability."""
-    return (s[0] / s[2]) / (s[1] / s[2])
+    def record(self, key: str, work: float, ok: bool) -> None:
+        s = self.table.setdefault(key, [1.0, 1.0, 2.0])
+        s[0] += work
+        s[1] += 0.0 if ok else 1.0
+        s[2] += 1.0
 
-
-def _record(s: list[float], seconds: float, ok: bool) -> None:
-    s[0] += seconds
-    s[1] += 0 if ok else 1
-    s[2] += 1
+    def ratio(self, key: str) -> float:
+        """Expected work per rejection: total work / failures."""
+        s = self.table.get(key, [1.0, 1.0, 2.0])
+        return s[0] / s[1]
 
 
 class AdaptiveEngine:
-    """Fail-fast check order from measured costs; one IK table per (G, T) shared by C1, C2
-    and xi_a; a cheap necessary condition of xi_a before the planner runs.
+    """Conflict-directed backjumping over the graph, checks ordered by learned work per
+    rejection, the IK table shared by C1, C2 and the action, paths along earlier ones.
 
-    Per (G, T) sample:
-
-    1. C0-C2 in ascending measured cost per rejection (mean cost / failure rate, the order
-       that minimises ``E = cost + p E_rest``). C1 and C2 read one
-       :class:`~tooluse.constraints.table.WaypointTable`: each waypoint's IK is solved once,
-       with the torque ratio of every solution.
-    2. Every waypoint must keep a torque-feasible, collision-free solution in the table
-       (tool held, the action stage's contacts allowed); a waypoint without one fails the
-       sample before the layered graph is built (an ``xi_a`` failure, counted in
-       ``xi_a_blocked``).
-    3. C3 and xi_a, the cheaper per rejection first; xi_a's layers take the table's free
-       solutions as their unseeded half, already filtered.
-    4. The collision-free paths, C3's transit path reused for xi_g, and a path tried first
-       along an earlier path that shares an end (xi_p along xi_m reversed) before BiRRT.
-
-    ``t_retries`` > 0 keeps a grasp that failed C1, C2 or the xi_a condition for up to that
-    many new tool poses (the thesis's "for any of n tool poses"). On the built-in tasks
-    (``tooluse bench solve --engines adaptive,adaptive:t_retries=4``, results/
-    bench_solve_retries.json) 4 retries drew more samples on every task and had the higher
-    median on three of the four (screw_driving the exception), so the default is 0.
-    """
+    ``retries``: how many more values a variable may take after a failure further on came
+    back to it (its own checks failing do not count: a tool pose still gets its
+    ``n_tool_poses`` candidates for C0-C2). 0 gives the variable up at once; the default
+    was chosen by ``tooluse bench solve --engines adaptive,adaptive:retries=2`` (see the
+    README)."""
 
     name = "adaptive"
 
-    def __init__(self, t_retries: int = 0) -> None:
-        self.t_retries = t_retries
+    def __init__(self, retries: int = 0) -> None:
+        if not isinstance(retries, int) or retries < 0:
+            raise ToolUseError(f"adaptive: retries: expected an integer >= 0, got {retries!r}")
+        self.retries = retries
 
-    def solve(self, problem: Problem, budget: Budget, rng: np.random.Generator) -> Plan:
-        run = _Run(self.name, problem, budget)
-        loaded = problem.loaded
-        checks = _checks_for(problem)
-        # per check: [total seconds, failures + 1, trials + 2] (a Laplace prior)
-        stats = {c: [1e-3, 1.0, 2.0] for c in [*checks, "C3", "xi_a"]}
-        q_start = np.asarray(loaded.robot.start_configuration, dtype=float)
-        act = problem.node("action")
-        allowed = act.allowed if act is not None else ()
-        gravity = loaded.task.planner.include_arm_gravity
-        while run.time_left():
-            grasp = sample_grasp(loaded, rng)
-            reach: tuple[Verdict, dict[str, Any] | None] | None = None
-            for _ in range(1 + self.t_retries):
-                if not run.time_left():
-                    break
-                t = time.perf_counter()
-                T = sample_tool_start(loaded, rng)
-                run.plan.count("samples")
-                action = ActionProblem(loaded, grasp.T_ee_tool, T, problem.level)
-                sample_seed = int(rng.integers(2**63))
-                table = WaypointTable(problem.world, action, problem.ik, sample_seed,
-                                      include_gravity=gravity, allowed=allowed)
-                run.plan.spend("sampling", time.perf_counter() - t)
-                verdicts, failed = [], None
-                for c in sorted(checks, key=lambda c: _ratio(stats[c])):
-                    v = self._check(c, problem, action, table)
-                    _record(stats[c], v.seconds, v.ok)
-                    verdicts.append(v)
-                    if not run.verdict(v, "sampling"):
-                        failed = c
-                        break
-                if failed == "C0":
-                    break  # the task wrench is fixed to the part: a new grasp, not a new T
-                if failed:
-                    continue
-                t = time.perf_counter()
-                blocked = table.first_blocked()
-                run.plan.spend("xi_a", time.perf_counter() - t)
-                if blocked is not None:
-                    run.failures["xi_a"] += 1
-                    run.plan.count("xi_a_blocked")
-                    continue
-                # C3 (once per grasp) and xi_a: the cheaper per rejection goes first. Each
-                # draws from its own stream of the sample's seed, so the order (which follows
-                # measured times) changes no result.
-                streams = {k: np.random.default_rng([sample_seed, i])
-                           for i, k in enumerate(("C3", "xi_a", "paths"), start=len(_CHECK_STREAM))}
-                if reach is None and _ratio(stats["C3"]) < _ratio(stats["xi_a"]):
-                    reach = self._reach(run, problem, grasp, streams["C3"], stats)
-                    if not reach[0].ok:
-                        break
-                t = time.perf_counter()
-                values = _action(run, action, streams["xi_a"], table)
-                _record(stats["xi_a"], time.perf_counter() - t, values is not None)
-                if values is None:
-                    continue
-                if reach is None:
-                    reach = self._reach(run, problem, grasp, streams["C3"], stats)
-                    if not reach[0].ok:
-                        break
-                info = {**reach[1], "seconds": reach[0].seconds}
-                values.update({"G": grasp, "T": T, "q_start": q_start,
-                               "q_grasp": info["q_grasp"]})
-                if _paths(run, values, streams["paths"], info, reuse=True):
-                    return run.succeed(values, [*verdicts, reach[0]])
-        return run.fail()
+    def solve(self, compiled: Compiled, budget: Budget, rng: np.random.Generator) -> Plan:
+        s = Search(self.name, compiled, budget, rng)
+        stats = _Stats()
+        s.learn = lambda c, v: stats.record(c.constraint, v.work, v.ok)
+        while s.time_left():
+            a, seed = s.root()
+            placed = self._placement(s, stats)
+            r = self._dfs(s, stats, placed, 0, a, seed)
+            if isinstance(r, Assignment):
+                return s.succeed(r)
+        return s.fail()
 
     @staticmethod
-    def _check(name: str, problem: Problem, action: ActionProblem,
-               table: WaypointTable) -> Verdict:
-        if name == "C0":
-            return c0_stable(problem.loaded, action)
-        return c1_from_table(table) if name == "C1" else c2_from_table(table)
+    def _placement(s: Search, stats: _Stats) -> dict[int, list[Check]]:
+        """Checks by the point they run at: their own, but a check that plans motions (C3)
+        whose point precedes the action runs just before the action when it costs less per
+        rejection than the action's draw, else just after it."""
+        at: dict[int, list[Check]] = {i: [] for i in range(len(s.graph))}
+        draw = stats.ratio("draw:action")
+        for c in s.checks:
+            point = c.point
+            if c.plans and point < s.action_index:
+                point = s.action_index - 1 if stats.ratio(c.constraint) < draw else \
+                    s.action_index
+            at[point].append(c)
+        return at
+
+    def _values(self, s: Search, stats: _Stats, node: VariableNode, a: Assignment,
+                seed: int) -> Iterator[Any]:
+        """The values ``node`` may take in ``a``: the root's grasp, the grasp's tool poses,
+        or one drawn action or path (a :class:`Drawn` that may have failed)."""
+        if node.kind == "grasp":
+            yield a[node.name]
+        elif node.kind == "tool_pose":
+            yield from s.tool_poses(seed)
+        elif node.kind == "action":
+            meter = s.problem.world.meter
+            work0 = meter.units()
+            d = s.draw(a, node, table=True)
+            stats.record("draw:action", meter.units() - work0, d.ok)
+            yield d
+        else:
+            yield s.draw(a, node, hint=self._hint(s, node, a))
 
     @staticmethod
-    def _reach(run: _Run, problem: Problem, grasp: Grasp, rng: np.random.Generator,
-               stats: dict[str, list[float]]) -> tuple[Verdict, dict[str, Any] | None]:
-        reach = c3_reachable(problem.world, problem.loaded, grasp, problem.ik, rng)
-        _record(stats["C3"], reach[0].seconds, reach[0].ok)
-        run.verdict(reach[0], "paths")
-        return reach
+    def _hint(s: Search, node: VariableNode, a: Assignment) -> np.ndarray | None:
+        """The free part of an assigned path of ``node``'s kind sharing an end configuration
+        with it, oriented from ``node``'s start side to its end side; None when there is
+        none."""
+        for other in s.graph.paths():
+            if other.kind != node.kind or other.name not in a or other.name == node.name:
+                continue
+            path: JointPath = a[other.name]
+            free = next((path.stretch(g) for g in path.segments if g.kind == "free"), None)
+            if free is None:
+                continue
+            if other.start == node.start or other.end == node.end:
+                return free
+            if other.start == node.end or other.end == node.start:
+                return free[::-1]
+        return None
+
+    def _dfs(self, s: Search, stats: _Stats, at: dict[int, list[Check]], i: int,
+             a: Assignment, seed: int) -> Assignment | frozenset[str]:
+        """Assign the variables from index ``i`` on; a complete assignment, or the conflict
+        set (the variables a failure blames) to jump back to."""
+        order = s.graph.order
+        if i == len(order):
+            return a
+        node = order[i]
+        conflicts: set[str] = set()
+        checks = sorted(at[i], key=lambda c: (stats.ratio(c.constraint), c.rank))
+        downstream = 0  # failures after this variable that came back to it
+        for value in self._values(s, stats, node, a, seed):
+            if isinstance(value, Drawn):
+                if value.value is None:
+                    conflicts |= node.ancestors
+                    continue
+                value = value.value
+            b = a.assign(node.name, value)
+            failed = _run(s, checks, b)
+            if failed is not None:
+                blame = failed.reads | {failed.variable}
+                if node.name not in blame:
+                    return frozenset(blame)
+                conflicts |= blame - {node.name}
+                continue
+            r = self._dfs(s, stats, at, i + 1, b, seed)
+            if isinstance(r, Assignment):
+                return r
+            if node.name not in r:
+                return r
+            conflicts |= r - {node.name}
+            downstream += 1
+            if downstream > self.retries:  # give the variable up (a restart beats a deep retry)
+                break
+        return frozenset(conflicts)

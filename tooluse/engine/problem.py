@@ -1,57 +1,40 @@
-"""Compiling a task into a constraint graph, and the plan an engine returns.
+"""Compiling a task into its constraint graph, and the plan an engine returns.
 
-The graph's nodes are the plan skeleton's variables (thesis Fig. 3.2) in dependency order,
-each with its kind, the constraints that guard it and the contacts its stage allows. Engines
-walk this graph; nothing about a particular stage order is hard-coded, so a skeleton without
-the place stage, or with another order, compiles the same way.
+``compile_task`` turns a loaded task and its World into a :class:`~tooluse.model.problem.Problem`
+(the skeleton's graph, an IK solver that counts into the World's meter, the wrench level) and
+the registry of the constraints its skeleton names. Engines walk the graph; nothing about a
+particular skeleton is hard-coded, so renamed variables, a skeleton without the place stage or
+with a stage more compile the same way.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from tooluse.engine.stages import stage_contacts
+from tooluse.constraints.base import Constraint
+from tooluse.constraints.registry import constraint_registry
+from tooluse.constraints.verdict import Verdict
 from tooluse.errors import ToolUseError
+from tooluse.model.assignment import Assignment
+from tooluse.model.graph import compile_graph
+from tooluse.model.problem import CountingIK, Problem
 from tooluse.spec.resolve import LoadedTask
-from tooluse.world.ik import IKSolver, make_ik_solver
+from tooluse.world.ik import make_ik_solver
 from tooluse.world.world import World
 
-__all__ = ["Budget", "Node", "Plan", "Problem", "compile_task"]
-
-
-@dataclass(frozen=True)
-class Node:
-    """One decision variable of the skeleton."""
-
-    name: str
-    kind: str  # grasp | tool_pose | action | transit | transfer
-    depends_on: tuple[str, ...]
-    constraints: tuple[str, ...]
-    start: str | None  # for paths: the named configuration it starts at
-    end: str | None
-    allowed: tuple[tuple[str, str], ...]  # contacts its stage allows
+__all__ = ["Budget", "Compiled", "Plan", "as_jsonable", "compile_task"]
 
 
 @dataclass
-class Problem:
-    """A task compiled against a World: the graph, the IK solver and the wrench level."""
+class Compiled:
+    """A problem and the constraints its skeleton may name (built-in and registered)."""
 
-    loaded: LoadedTask
-    world: World
-    nodes: list[Node]
-    ik: IKSolver
-    level: str
-
-    def node(self, kind: str) -> Node | None:
-        """The first node of ``kind`` (the grasp, tool-pose and action nodes are unique)."""
-        return next((n for n in self.nodes if n.kind == kind), None)
-
-    def paths(self) -> list[Node]:
-        """The transit and transfer nodes in dependency order."""
-        return [n for n in self.nodes if n.kind in ("transit", "transfer")]
+    problem: Problem
+    constraints: dict[str, Constraint]
 
 
 @dataclass(frozen=True)
@@ -64,14 +47,19 @@ class Budget:
 
 @dataclass
 class Plan:
-    """What an engine returns: every variable's value, the verdicts, and the bookkeeping."""
+    """What an engine returns: the assignment, the verdicts of the final values, bookkeeping.
+
+    ``verdicts`` are ``(variable, verdict)`` for every constraint every variable lists, in the
+    graph's order (solved plans); ``counts`` are deterministic counts of what the engine did,
+    ``seconds`` wall times by category (the only figures that depend on the machine)."""
 
     status: str  # "solved" | "failed"
     engine: str
-    values: dict[str, Any] = field(default_factory=dict)
-    verdicts: list[dict[str, Any]] = field(default_factory=list)
+    assignment: Assignment | None = None
+    verdicts: list[tuple[str, Verdict]] = field(default_factory=list)
     counts: dict[str, int] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
+    failures: Counter[str] = field(default_factory=Counter)
     failed_constraint: str | None = None
     reason: str = ""
 
@@ -82,40 +70,23 @@ class Plan:
         self.seconds[key] = self.seconds.get(key, 0.0) + dt
 
 
-def _toposort(loaded: LoadedTask) -> list[str]:
-    deps = {v.name: list(v.depends_on) for v in loaded.task.skeleton.variables}
-    order: list[str] = []
-    seen: set[str] = set()
-
-    def visit(n: str) -> None:
-        if n in seen:
-            return
-        seen.add(n)
-        for d in deps[n]:
-            visit(d)
-        order.append(n)
-
-    for v in loaded.task.skeleton.variables:  # skeleton order among independent variables
-        visit(v.name)
-    return order
-
-
-def compile_task(loaded: LoadedTask, world: World, level: str | None = None) -> Problem:
+def compile_task(loaded: LoadedTask, world: World, level: str | None = None) -> Compiled:
     """The constraint graph of ``loaded`` in ``world`` at wrench ``level`` (default: the
-    task's default level)."""
+    task's default level), with the constraint registry."""
     level = level or loaded.task.wrench.default
     if level not in loaded.task.wrench.levels:
         raise ToolUseError(f"unknown wrench level {level!r}; valid: "
                            f"{', '.join(loaded.task.wrench.levels)}")
-    by_name = {v.name: v for v in loaded.task.skeleton.variables}
-    nodes = []
-    for name in _toposort(loaded):
-        v = by_name[name]
-        nodes.append(Node(name=name, kind=v.kind, depends_on=tuple(v.depends_on),
-                          constraints=tuple(v.constraints), start=v.from_, end=v.to,
-                          allowed=tuple(stage_contacts(loaded, name))))  # type: ignore[arg-type]
-    ik = make_ik_solver("fast", model=world.kinematics, link=world.ee_link)
-    return Problem(loaded, world, nodes, ik, level)
+    constraints = constraint_registry()
+    graph = compile_graph(loaded.task)
+    for node in graph:
+        for name in node.constraints:
+            if name not in constraints:  # validation refuses it; a plugin may have gone
+                raise ToolUseError(f"variable {node.name!r}: unknown constraint {name!r}; "
+                                   f"valid: {', '.join(constraints)}")
+    ik = CountingIK(make_ik_solver("fast", model=world.kinematics, link=world.ee_link),
+                    world.meter)
+    return Compiled(Problem(loaded, world, graph, ik, level), constraints)
 
 
 def as_jsonable(value: Any) -> Any:
@@ -129,6 +100,3 @@ def as_jsonable(value: Any) -> Any:
     if isinstance(value, list | tuple):
         return [as_jsonable(v) for v in value]
     return value
-
-
-__all__ += ["as_jsonable"]

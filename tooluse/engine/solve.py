@@ -1,15 +1,18 @@
-"""Solving a task end to end: compile, run an engine, summarise, re-check, serialise.
+"""Solving a task end to end: compile, run an engine, re-check, summarise, serialise.
 
-``solve_task`` is what ``tooluse plan`` calls. ``recheck`` verifies a solved plan independently
-of the engine: collisions along every path at a finer resolution, torques at every xi_a waypoint
-under the task wrench, grasp stability along the tool path, and xi_a's deviation from its
-reference.
+``solve_task`` is what ``tooluse plan`` and ``tooluse bench solve`` call. A plan is solved only
+when the engine found one and the re-check (:mod:`tooluse.engine.recheck`) finds nothing
+wrong with it; otherwise it is a failed plan that names the constraint that failed.
+
+plan.json (:func:`plan_record`) holds every variable's value under the skeleton's own name,
+the execution order, every verdict, the seed, the specs' SHA-256 and the provenance. The same
+spec, seed and engine give the same file except for the fields that are times: every key
+that contains ``seconds``, and the provenance's ``utc``.
 """
 
 from __future__ import annotations
 
 import hashlib
-import itertools
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,17 +20,17 @@ from typing import Any
 
 import numpy as np
 
-from tooluse.constraints.stability import c0_stable
-from tooluse.constraints.wrench import motor_torques
 from tooluse.engine.engines import make_engine
-from tooluse.engine.problem import Budget, Plan, Problem, as_jsonable, compile_task
-from tooluse.geometry.frechet import discrete_frechet, pose_curve_distance
+from tooluse.engine.problem import Budget, Compiled, Plan, as_jsonable, compile_task
+from tooluse.engine.recheck import Recheck, recheck
 from tooluse.geometry.se3 import matrix_to_rpy
+from tooluse.model.action import action_problem
+from tooluse.model.values import Grasp, JointPath, ToolPose
 from tooluse.provenance import provenance
 from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.world.world import World
 
-__all__ = ["SolveOutcome", "plan_record", "recheck", "solve_task", "spec_hash"]
+__all__ = ["SolveOutcome", "plan_record", "solve_task", "spec_hash", "summarise"]
 
 
 def spec_hash(loaded: LoadedTask) -> str:
@@ -45,129 +48,93 @@ class SolveOutcome:
     plan: Plan
     summary: dict[str, Any]
     record: dict[str, Any]
-    problems: list[str]  # from the independent re-check (empty when solved and sound)
+    recheck: Recheck
+
+    @property
+    def problems(self) -> list[str]:
+        """What the re-check found (empty when solved and sound)."""
+        return self.recheck.problems
 
 
-def _length(path: np.ndarray) -> float:
-    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if len(path) > 1 else 0.0
-
-
-def _torque_ratios(problem: Problem, plan: Plan) -> np.ndarray:
-    world, action = problem.world, plan.values["action"]
-    world.attach_tool(plan.values["G"].T_ee_tool)
-    try:
-        taus = np.stack([motor_torques(world, q, action.actions[i][:3, 3], action.wrenches[i],
-                                       problem.loaded.task.planner.include_arm_gravity)
-                         for i, q in enumerate(plan.values["xi_a"])])
-    finally:
-        world.place_tool(world.T_world_tool_rest)
-    return np.abs(taus) / world.torque_limits
-
-
-def summarise(problem: Problem, plan: Plan) -> dict[str, Any]:
+def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
     """The figures a person reads first (all JSON-serialisable)."""
     out: dict[str, Any] = {"status": plan.status, "engine": plan.engine,
                            "wall_seconds": plan.seconds.get("total", 0.0),
-                           "seconds": plan.seconds, "counts": plan.counts}
-    if plan.status != "solved":
+                           "seconds": dict(plan.seconds), "counts": dict(plan.counts)}
+    if plan.status != "solved" or plan.assignment is None:
         out.update(failed_constraint=plan.failed_constraint, reason=plan.reason)
         return out
-    v = plan.values
-    T_tool_ee = v["G"].T_tool_ee
-    T = v["T"]
-    stability = next((x for x in plan.verdicts if x["constraint"] == "C0"), None)
+    problem, a = compiled.problem, plan.assignment
+    graph = problem.graph
+    G, T, act = graph.the("grasp"), graph.the("tool_pose"), graph.the("action")
+    grasp: Grasp = a[G.name]
+    pose: ToolPose = a[T.name]
+    path: JointPath = a[act.name]
+    action = action_problem(problem, a)
+    ratios = problem.torque_ratios(grasp, path.q, action.actions[:, :3, 3], action.wrenches)
+    verdicts = {(v, x.constraint): x for v, x in plan.verdicts}
+    stability = next((x for (_, c), x in verdicts.items() if c == "C0"), None) or next(
+        (x for (_, c), x in verdicts.items() if c == "stable"), None)
     out.update(
-        grasp={"family": v["G"].family, "offset_along_handle_m": float(T_tool_ee[2, 3])},
-        tool_start={"xyz": T[:3, 3].tolist(), "rpy": matrix_to_rpy(T[:3, :3]).tolist()},
-        paths={n.name: {"length_rad": _length(v[n.name]), "waypoints": len(v[n.name]),
-                        "seconds": v.get(f"{n.name}_seconds", 0.0)}
-               for n in [*problem.paths(), problem.node("action")] if n is not None},
-        frechet_m=v["xi_a_frechet_m"],
-        peak_torque_ratio=_torque_ratios(problem, plan).max(axis=0).tolist(),
-        stability_margin=stability["detail"].get("margin") if stability else None,
+        grasp={"variable": G.name, "family": grasp.family,
+               "offset_along_handle_m": float(grasp.T_tool_ee[2, 3])},
+        tool_start={"variable": T.name, "candidate": pose.candidate,
+                    "xyz": pose.T_world_tool[:3, 3].tolist(),
+                    "rpy": matrix_to_rpy(pose.T_world_tool[:3, :3]).tolist()},
+        paths={name: {"kind": graph[name].kind, "waypoints": len(a[name]),
+                      "length_rad": a[name].length(),
+                      "segments": [s.label for s in a[name].segments]}
+               for name in graph.execution},
+        action=act.name,
+        frechet_m=path.frechet_m,
+        peak_torque_ratio=np.atleast_2d(ratios).max(axis=0).tolist(),
+        stability_margin=stability.detail.get("margin") if stability else None,
     )
     return out
 
 
-RECHECK_PENETRATION_M = 1e-4
-"""Contacts deeper than this (m) are collisions in :func:`recheck`. Planning checks edges at
-``collision_resolution_rad`` (0.02 rad), the recheck at half of that, so a path may graze an
-obstacle between the planner's checks; a graze under 0.1 mm is below the accuracy of the
-collision geometry itself (the tools' convex parts lie within 1.5 mm of their meshes)."""
+def _value_record(value: Any) -> dict[str, Any]:
+    if isinstance(value, Grasp):
+        return {"family": value.family, "T_tool_ee": value.T_tool_ee}
+    if isinstance(value, ToolPose):
+        return {"T_world_tool": value.T_world_tool, "candidate": value.candidate}
+    if isinstance(value, JointPath):
+        out: dict[str, Any] = {"from": value.start, "to": value.end, "joint_path": value.q,
+                               "segments": [s.record() for s in value.segments]}
+        if value.frechet_m is not None:
+            out.update(frechet_m_at_hand=value.frechet_m, layers_kept=list(value.layers_kept))
+        return out
+    return {"value": repr(value)}
 
 
-def recheck(problem: Problem, plan: Plan, resolution: float = 0.01,
-            penetration_m: float = RECHECK_PENETRATION_M) -> list[str]:
-    """Every problem an independent check finds in a solved plan (empty when sound):
-    contacts deeper than ``penetration_m`` every ``resolution`` rad along every path, joint
-    limits, torques at every xi_a waypoint, stability, xi_a's deviation."""
-    if plan.status != "solved":
-        return []
-    world, loaded, v = problem.world, problem.loaded, plan.values
-    found: list[str] = []
-    holder = ("tool", loaded.scene.tool_rest.fixture)
-    for node in problem.paths():
-        path = v[node.name]
-        world.place_tool(world.T_world_tool_rest)
-        world.set_configuration(path[0])
-        if node.kind == "transfer":
-            world.attach_tool(v["G"].T_ee_tool)
-        allowed = [*node.allowed, holder] if node.kind == "transfer" else list(node.allowed)
-        for a, b in itertools.pairwise(path):
-            steps = max(1, int(np.ceil(np.max(np.abs(b - a)) / resolution)))
-            for s in range(steps + 1):
-                q = a + (b - a) * s / steps
-                if not world.kinematics.within_limits(q, tol=1e-9):
-                    found.append(f"{node.name}: a configuration leaves the joint limits")
-                contacts = world.contacts(q, allowed, tolerance=penetration_m)
-                if contacts:
-                    found.append(f"{node.name}: collision {contacts[0]}")
-                    break
-            else:
-                continue
-            break
-        world.place_tool(world.T_world_tool_rest)
-    ratios = _torque_ratios(problem, plan)
-    if np.any(ratios > 1.0 + 1e-9):
-        i, j = np.unravel_index(np.argmax(ratios), ratios.shape)
-        found.append(f"xi_a: joint {j + 1} at {ratios[i, j]:.2f} of its limit at waypoint {i}")
-    c0 = c0_stable(loaded, v["action"])
-    if not c0.ok:
-        found.append(f"C0: {c0.reason}")
-    poses = world.fk(v["xi_a"])
-    err = discrete_frechet(poses, v["action"].reference,
-                           lambda a, b: pose_curve_distance(a, b))
-    if err > loaded.task.planner.frechet_tolerance_m + 1e-9:
-        found.append(f"xi_a: waypoints deviate {err:.4f} m from the reference")
-    return found
-
-
-def plan_record(loaded: LoadedTask, problem: Problem, plan: Plan, summary: dict[str, Any],
-                seed: int) -> dict[str, Any]:
-    """plan.json: every variable's value, the verdicts, seed, spec hash and code version."""
-    v = plan.values
+def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
+                checked: Recheck, seed: int) -> dict[str, Any]:
+    """plan.json: every variable's value under its skeleton name, the execution order, the
+    verdicts, the re-check, the seed, the spec hash and the provenance."""
+    problem = compiled.problem
+    loaded, graph = problem.loaded, problem.graph
     values: dict[str, Any] = {}
-    if plan.status == "solved":
-        values = {"G": {"family": v["G"].family, "T_tool_ee": v["G"].T_tool_ee},
-                  "T": {"T_world_tool": v["T"]}}
-        for node in problem.nodes:
-            if node.kind in ("transit", "transfer", "action"):
-                values[node.name] = {"kind": node.kind, "from": node.start, "to": node.end,
-                                     "joint_path": v[node.name]}
+    if plan.assignment is not None and plan.status == "solved":
+        for node in graph:
+            values[node.name] = {"kind": node.kind, **_value_record(plan.assignment[node.name])}
     return as_jsonable({
         "task": loaded.task.name, "task_file": str(loaded.task_file),
         "spec_sha256": spec_hash(loaded), "wrench_level": problem.level,
-        "arm_joints": list(loaded.robot.arm_joints), "summary": summary, "values": values,
-        "verdicts": plan.verdicts, "provenance": provenance(seed),
+        "arm_joints": list(loaded.robot.arm_joints),
+        "execution_order": list(graph.execution), "summary": summary, "values": values,
+        "verdicts": [v.record(name) for name, v in plan.verdicts],
+        "recheck": {"ok": checked.ok, "problems": checked.problems,
+                    "verdicts": [v.record(name) for name, v in checked.verdicts]},
+        "provenance": provenance(seed),
     })
 
 
 def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
                level: str | None = None, time_budget_s: float | None = None,
-               max_samples: int | None = None, check: bool = True,
-               world: World | None = None) -> SolveOutcome:
-    """Load, compile and solve ``task_file``; the same seed gives the same plan. A ``world``
-    of that task (a bench reuses one over many trials) brings the loaded specs with it."""
+               max_samples: int | None = None, world: World | None = None) -> SolveOutcome:
+    """Load, compile, solve and re-check ``task_file``; the same seed gives the same plan. A
+    ``world`` of that task (a bench reuses one over many trials) brings the loaded specs with
+    it."""
     if world is not None:
         loaded = world.loaded
         if Path(loaded.task_file).resolve() != Path(task_file).resolve():
@@ -177,18 +144,26 @@ def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
     own = world is None
     world = world or World(loaded)
     try:
-        problem = compile_task(loaded, world, level)
+        compiled = compile_task(loaded, world, level)
         params = loaded.task.planner
         budget = Budget(time_budget_s or params.time_budget_s, max_samples or params.max_samples)
+        solver = make_engine(engine)
         t0 = time.perf_counter()
-        plan = make_engine(engine).solve(problem, budget, np.random.default_rng(seed))
+        plan = solver.solve(compiled, budget, np.random.default_rng(seed))
         plan.engine = engine  # with its options, if any
         plan.seconds["total"] = time.perf_counter() - t0
-        summary = summarise(problem, plan)
-        problems = recheck(problem, plan) if check else []
-        summary["recheck_problems"] = problems
-        return SolveOutcome(plan, summary, plan_record(loaded, problem, plan, summary, seed),
-                            problems)
+        t1 = time.perf_counter()
+        checked = recheck(compiled, plan)
+        recheck_seconds = time.perf_counter() - t1
+        if not checked.ok:
+            plan.status = "failed"
+            plan.failed_constraint = checked.failed_constraint or "recheck"
+            plan.reason = "the re-check found: " + "; ".join(checked.problems)
+        summary = summarise(compiled, plan)
+        summary["recheck_problems"] = checked.problems
+        summary["recheck_seconds"] = recheck_seconds
+        return SolveOutcome(plan, summary, plan_record(compiled, plan, summary, checked, seed),
+                            checked)
     finally:
         if own:
             world.close()

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tooluse.planners.space import Space, coarse_to_fine, path_length
+from tooluse.planners.space import Space, path_length
 
 __all__ = ["PlanResult", "birrt", "shortcut"]
 
@@ -78,9 +78,8 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
 
     With the Euclidean metric the nodes lie on the straight segment ``step`` apart, which
     stays inside the joint limits when both ends do, so they are computed at once (and
-    clamped); each new edge
-    is checked like :meth:`Space.edge_free` (new node first, then coarse to fine). A custom
-    ``distance_fn`` takes the step-by-step form of the algorithm."""
+    clamped); each new edge is checked by :meth:`Space.edge_free` (new node first, then
+    coarse to fine). A custom ``distance_fn`` takes the step-by-step form of the algorithm."""
     if space.distance_fn is not None:
         return _extend_stepwise(space, tree, near, target, step)
     q0 = tree.nodes[near].copy()
@@ -93,9 +92,7 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
                         * delta)  # a no-op unless an end lies outside the limits
     k, prev = near, q0
     for q_new in nodes:
-        d = q_new - prev
-        m = max(1, int(np.ceil(float(np.max(np.abs(d))) / space.resolution)))
-        if any(space.collides(prev + d * (i / m)) for i in coarse_to_fine(m)):
+        if not space.edge_free(prev, q_new):
             return k
         k = tree.add(q_new, k)
         prev = q_new

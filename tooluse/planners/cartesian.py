@@ -49,9 +49,12 @@ def cartesian_path(q_start: Array, poses: Array, ik_fn: Callable[[Array, Array],
     """Follow ``poses`` (k, 4, 4) from ``q_start``.
 
     ``ik_fn(T, seed)`` returns the IK solution of T nearest ``seed`` (or None). A step whose
-    largest joint change exceeds ``max_joint_step`` (rad) counts as a branch jump.
+    largest joint change exceeds ``max_joint_step`` (rad) counts as a branch jump. The start
+    configuration and every edge are collision-checked.
     """
     path = [np.asarray(q_start, dtype=float)]
+    if space.collides(path[0]):
+        return CartesianResult(False, "the start configuration collides", None)
     for i, T in enumerate(poses):
         q = ik_fn(T, path[-1])
         if q is None:

@@ -102,14 +102,36 @@ class Space:
         self.checks += 1
         return bool(self.collision_fn(q))
 
-    def edge_free(self, a: Array, b: Array, check_end: bool = True) -> bool:
-        """Whether the straight joint-space segment a -> b is free, checked every
-        ``resolution`` (``a`` is taken as already checked; ``b`` too unless ``check_end``)."""
+    def _edge(self, a: Array, b: Array) -> tuple[int, Callable[[int], Array]]:
+        """The number of steps of the edge a -> b and its point ``i`` (1..steps, ``steps`` is
+        ``b`` itself). Interior points are computed from the lexicographically smaller end, so
+        the edge walked either way visits bit-identical configurations (a re-check walking a
+        path finds what the planner found)."""
         d = float(np.max(np.abs(b - a))) if a.size else 0.0
         steps = max(1, int(np.ceil(d / self.resolution)))
+        flip = tuple(b) < tuple(a)
+        lo, hi = (b, a) if flip else (a, b)
+
+        def point(i: int) -> Array:
+            if i >= steps:
+                return b
+            return lo + (hi - lo) * ((steps - i if flip else i) / steps)
+
+        return steps, point
+
+    def edge_free(self, a: Array, b: Array, check_end: bool = True) -> bool:
+        """Whether the straight joint-space segment a -> b is free, checked every
+        ``resolution`` (``a`` is taken as already checked; ``b`` too unless ``check_end``),
+        coarse to fine (:func:`coarse_to_fine`), stopping at the first collision."""
+        steps, point = self._edge(a, b)
         last = steps if check_end else steps - 1
-        return all(not self.collides(a + (b - a) * (i / steps))
-                   for i in coarse_to_fine(last))
+        return all(not self.collides(point(i)) for i in coarse_to_fine(last))
+
+    def edge_points(self, a: Array, b: Array) -> list[Array]:
+        """The configurations :meth:`edge_free` checks on a -> b (``b`` last), in path
+        order."""
+        steps, point = self._edge(a, b)
+        return [point(i) for i in range(1, steps + 1)]
 
     def interpolate(self, path: Array) -> Array:
         """``path`` (m, n) with points inserted so no step exceeds ``resolution`` (max-norm)."""

@@ -20,6 +20,7 @@ from tooluse.spec.scene import MeshShape, SceneSpec
 from tooluse.spec.task import TaskSpec
 from tooluse.spec.tool import ToolSpec
 from tooluse.spec.urdf import UrdfInfo, read_urdf, resolve_urdf_path
+from tooluse.spec.vocabulary import constraint_vocabulary
 
 __all__ = ["LoadedTask", "check_file", "load_task", "resolve_ref"]
 
@@ -270,10 +271,38 @@ def _task_references(parsed: Parsed, robot: RobotSpec, tool: ToolSpec, scene: Sc
                     out.append(src.problem(("skeleton", "stages", si, "allowed_contacts", ci, k),
                                            f"unknown body {body!r}; valid: {', '.join(bodies)}, "
                                            "or robot.<link>"))
+    out += _skeleton_constraints(parsed)
     # the handle must fit between the pads one way or the other
     width = min(tool.handle.size_m[0], tool.handle.size_m[1])
     if width > robot.gripper.max_opening_m:
         out.append(src.problem(("tool",), f"handle of tool {tool.name!r} is {width} m across at "
                                f"its narrowest; expected at most the gripper opening "
                                f"{robot.gripper.max_opening_m} m"))
+    return out
+
+
+def _skeleton_constraints(parsed: Parsed) -> list[Problem]:
+    """Every constraint a skeleton lists is a known name (built-in or from an entry point)
+    and may guard the kind of variable that lists it."""
+    task = parsed.spec
+    assert isinstance(task, TaskSpec)
+    src = parsed.source
+    try:
+        vocabulary = constraint_vocabulary()
+    except Exception as exc:  # a broken plugin: say which, do not crash validation
+        return [src.problem(("skeleton",), f"cannot load the registered constraints: "
+                            f"{type(exc).__name__}: {exc}")]
+    out: list[Problem] = []
+    for i, v in enumerate(task.skeleton.variables):
+        for j, name in enumerate(v.constraints):
+            loc = ("skeleton", "variables", i, "constraints", j)
+            info = vocabulary.get(name)
+            if info is None:
+                out.append(src.problem(loc, f"unknown constraint {name!r}; valid: "
+                                       f"{', '.join(vocabulary)}"))
+            elif v.kind not in info.guards:
+                fits = [c.name for c in vocabulary.values() if v.kind in c.guards]
+                out.append(src.problem(loc, f"constraint {name!r} cannot guard a {v.kind} "
+                                       f"variable (it guards {', '.join(info.guards)}); valid "
+                                       f"for {v.kind}: {', '.join(fits) or 'none'}"))
     return out

@@ -10,8 +10,9 @@ from pydantic import Field, TypeAdapter
 from tooluse.spec.load import SPEC_KINDS
 from tooluse.spec.robot import RobotSpec
 from tooluse.spec.scene import SceneSpec
-from tooluse.spec.task import TaskSpec
+from tooluse.spec.task import CONFIGURATIONS, PATH_ENDS, TaskSpec
 from tooluse.spec.tool import ToolSpec
+from tooluse.spec.vocabulary import BUILTIN_CONSTRAINTS
 
 __all__ = ["json_schema", "markdown_reference"]
 
@@ -108,5 +109,70 @@ def markdown_reference() -> str:
                 f"| {default} | {_constraints(prop)} | {desc} |"
             )
         lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines + _skeleton_reference())
+
+
+_KINDS = {
+    "grasp": "sampled from `grasp_set` (a family uniformly, then a pose in its TSR chain); one "
+             "per root sample of the engine",
+    "tool_pose": "sampled from `tool_start`; up to `planner.n_tool_poses` per grasp",
+    "action": "force-aware path following of `tool_path` from T with the grasp G (thesis "
+              "§4.4): one configuration per waypoint",
+    "transit": "a path with the hand empty (the tool in its holder): straight motions at its "
+               "ends, BiRRT between",
+    "transfer": "a path with the tool held: straight motions at its ends, BiRRT between",
+}
+
+
+def _cell(text: str) -> str:
+    """``text`` safe in a Markdown table cell."""
+    return " ".join(text.split()).replace("|", "\\|")
+
+
+def _skeleton_reference() -> list[str]:
+    """How a plan skeleton is executed: kinds, order, configurations, constraints."""
+    lines = [
+        "## How a plan skeleton runs",
+        "",
+        "The engines execute exactly the skeleton. Variables are assigned in dependency order "
+        "(among variables whose dependencies are assigned: grasp, tool pose, action, then the "
+        "paths, each in skeleton order); any names may be used, their `kind` says what they "
+        "are. The grasp depends on nothing; the tool pose on nothing or the grasp; the action "
+        "on the grasp and the tool pose; a path on the variables its ends are configurations "
+        "of (a transfer always on the grasp).",
+        "",
+        "| kind | drawn as |",
+        "|---|---|",
+        *(f"| `{k}` | {v} |" for k, v in _KINDS.items()),
+        "",
+        "A constraint in a variable's `constraints` list is checked as soon as every variable "
+        "it reads is assigned, and only the listed ones run; the re-check after planning "
+        "checks the same list on the plan's values. The tool pose is drawn up to "
+        "`planner.n_tool_poses` times per grasp: a constraint that reads it (C0-C2) holds "
+        "for a grasp when it holds for one of those tool poses, and that one is the plan's T "
+        "(thesis §6.1). Constraints on the action shape its planning (the path follower keeps "
+        "only configurations and edges they accept); `collision_free` on a path makes its "
+        "planner check collisions at all.",
+        "",
+        "### Constraints",
+        "",
+        "| name | may guard | reads | plans motions | meaning |",
+        "|---|---|---|---|---|",
+        *(f"| `{c.name}` | {', '.join(c.guards)} | {', '.join(c.reads)} | "
+          f"{'yes' if c.plans else 'no'} | {_cell(c.description)} |"
+          for c in BUILTIN_CONSTRAINTS.values()),
+        "",
+        "Other packages add constraints through the `tooluse.constraints` entry-point group "
+        "(see `tooluse/constraints/base.py` for the shape); `tooluse validate` knows their "
+        "names once they are installed.",
+        "",
+        "### Named configurations",
+        "",
+        "| name | paths | what |",
+        "|---|---|---|",
+        *(f"| `{name}` | {', '.join(k for k, ends in PATH_ENDS.items() if name in ends)} | "
+          f"{text} |" for name, text in CONFIGURATIONS.items()),
+        "",
+    ]
+    return lines
 

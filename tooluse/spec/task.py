@@ -21,10 +21,12 @@ from pydantic import (
 
 from tooluse.geometry.paths import arc_path, line_path, roll_path, screw_path
 from tooluse.spec.base import TSR, Identifier, Pose, StrictModel, Vec3, require_distinct
+from tooluse.spec.vocabulary import BUILTIN_CONSTRAINTS
 
 __all__ = [
     "CONFIGURATIONS",
     "CONSTRAINTS_BY_KIND",
+    "PATH_ENDS",
     "ArcPath",
     "GraspTSR",
     "LinePath",
@@ -165,24 +167,30 @@ class WrenchSpec(StrictModel):
 
 
 VariableKind = Literal["grasp", "tool_pose", "transit", "transfer", "action"]
-ConstraintName = Literal["C0", "C1", "C2", "C3", "collision_free", "torque", "stable"]
 Configuration = Literal["start", "grasp", "action_start", "action_end"]
 
 #: Named robot configurations a path variable may start or end at.
 CONFIGURATIONS: dict[str, str] = {
-    "start": "the robot's start configuration",
-    "grasp": "the hand at grasp G on the tool resting in its holder",
-    "action_start": "the first configuration of the action path xi_a (tool at T)",
-    "action_end": "the last configuration of the action path xi_a",
+    "start": "the robot's start configuration (robot spec)",
+    "grasp": "the hand at the grasp G on the tool resting in its holder: a collision-free IK "
+             "solution (hand open, the grasp stage's contacts allowed) whose straight retreat "
+             "of grasp_approach_m along the hand's -z is collision-free",
+    "action_start": "the first configuration of the action path (the tool at T)",
+    "action_end": "the last configuration of the action path",
 }
 
-#: Which constraints may guard which kind of variable.
+#: The named configurations a path of each kind may run between (the hand is empty on a
+#: transit, so the tool rests in its holder; it holds the tool on a transfer).
+PATH_ENDS: dict[str, tuple[str, ...]] = {
+    "transit": ("start", "grasp"),
+    "transfer": ("grasp", "action_start", "action_end"),
+}
+
+#: Which built-in constraints may guard which kind of variable (entry-point constraints
+#: declare their own; see :mod:`tooluse.spec.vocabulary`).
 CONSTRAINTS_BY_KIND: dict[str, tuple[str, ...]] = {
-    "grasp": ("C0", "C1", "C2", "C3"),
-    "tool_pose": ("C1", "C2"),
-    "action": ("collision_free", "torque", "stable"),
-    "transit": ("collision_free",),
-    "transfer": ("collision_free",),
+    kind: tuple(c.name for c in BUILTIN_CONSTRAINTS.values() if kind in c.guards)
+    for kind in ("grasp", "tool_pose", "action", "transit", "transfer")
 }
 
 
@@ -197,26 +205,39 @@ class Variable(StrictModel):
     )
     depends_on: list[Identifier] = Field(default_factory=list, description="variables this one "
                                          "is conditioned on")
-    constraints: list[ConstraintName] = Field(default_factory=list, description="constraints "
-                                              "guarding this variable")
+    constraints: list[Identifier] = Field(
+        default_factory=list, description="constraints guarding this variable: built-in C0, "
+        "C1, C2, C3 (grasp; C0-C2 also tool_pose), collision_free (action, transit, "
+        "transfer), torque, stable (action), or one registered in the tooluse.constraints "
+        "entry-point group; see 'Constraints' below. Only these run, and the re-check checks "
+        "the same", json_schema_extra={"examples": [list(BUILTIN_CONSTRAINTS)]})
     from_: Configuration | None = Field(None, alias="from", description="start configuration of a "
                                         "transit or transfer path")
     to: Configuration | None = Field(None, description="end configuration of a transit or "
                                      "transfer path")
 
+    @field_validator("constraints", "depends_on")
+    @classmethod
+    def _distinct(cls, names: list[str]) -> list[str]:
+        require_distinct(names)
+        return names
+
     @model_validator(mode="after")
     def _fits_kind(self) -> Variable:
-        is_path = self.kind in ("transit", "transfer")
-        if is_path and (self.from_ is None or self.to is None):
-            raise ValueError(f"a {self.kind} variable needs both 'from' and 'to' "
-                             f"(one of {', '.join(CONFIGURATIONS)})")
-        if not is_path and (self.from_ is not None or self.to is not None):
+        ends = PATH_ENDS.get(self.kind)
+        if ends is not None:
+            if self.from_ is None or self.to is None:
+                raise ValueError(f"a {self.kind} variable needs both 'from' and 'to' (one of "
+                                 f"{', '.join(ends)})")
+            for what, end in (("from", self.from_), ("to", self.to)):
+                if end not in ends:
+                    raise ValueError(f"{what}: a {self.kind} path runs between "
+                                     f"{', '.join(ends)}, got '{end}'")
+            if self.from_ == self.to:
+                raise ValueError(f"from and to: expected two different configurations, got "
+                                 f"'{self.to}' twice")
+        elif self.from_ is not None or self.to is not None:
             raise ValueError(f"a {self.kind} variable takes no 'from' or 'to'")
-        allowed = CONSTRAINTS_BY_KIND[self.kind]
-        for c in self.constraints:
-            if c not in allowed:
-                raise ValueError(f"constraints: '{c}' cannot guard a {self.kind} variable; "
-                                 f"valid: {', '.join(allowed)}")
         return self
 
 
@@ -254,11 +275,12 @@ class Skeleton(StrictModel):
                     raise ValueError(f"variable '{v.name}': depends_on names '{d}'; "
                                      f"valid: {', '.join(names)}")
         self._check_acyclic()
-        for kind, (lo, hi) in {"grasp": (1, 1), "action": (1, 1), "tool_pose": (0, 1)}.items():
+        for kind in ("grasp", "tool_pose", "action"):
             n = sum(v.kind == kind for v in self.variables)
-            if not lo <= n <= hi:
-                want = f"exactly {lo}" if lo == hi else f"at most {hi}"
-                raise ValueError(f"variables: expected {want} variable(s) of kind {kind}, got {n}")
+            if n != 1:
+                raise ValueError(f"variables: expected exactly one variable of kind {kind}, "
+                                 f"got {n}")
+        self._check_dependencies()
         staged: dict[str, str] = {}
         for s in self.stages:
             for name in s.variables:
@@ -292,6 +314,49 @@ class Skeleton(StrictModel):
         for n in deps:
             visit(n, [])
 
+    def ancestors(self, name: str) -> set[str]:
+        """Every variable ``name`` depends on, directly or not (the graph is acyclic)."""
+        deps = {v.name: v.depends_on for v in self.variables}
+        out: set[str] = set()
+        todo = list(deps[name])
+        while todo:
+            d = todo.pop()
+            if d not in out:
+                out.add(d)
+                todo += deps[d]
+        return out
+
+    def _check_dependencies(self) -> None:
+        """What each kind needs to be assigned before it: the grasp is the root; the tool pose
+        follows nothing but the grasp; the action needs the grasp and the tool pose; a path
+        needs the variables its ends are configurations of (the grasp for ``grasp`` and for
+        every transfer, which holds the tool; the action for ``action_start``/``action_end``)."""
+        name_of = {v.kind: v.name for v in self.variables}
+        for v in self.variables:
+            up = self.ancestors(v.name)
+            if v.kind == "grasp" and v.depends_on:
+                raise ValueError(f"variable '{v.name}': the grasp is the root of the graph and "
+                                 f"depends on nothing; got depends_on {v.depends_on}")
+            if v.kind == "tool_pose" and set(v.depends_on) - {name_of["grasp"]}:
+                raise ValueError(f"variable '{v.name}': a tool pose depends on nothing or on "
+                                 f"the grasp '{name_of['grasp']}'; got depends_on "
+                                 f"{v.depends_on}")
+            need: dict[str, str] = {}
+            if v.kind == "action":
+                need = {"grasp": "it holds the tool at the grasp",
+                        "tool_pose": "its tool path starts at the tool pose"}
+            elif v.kind == "transfer":
+                need = {"grasp": "it holds the tool at the grasp"}
+            if v.from_ == "grasp" or v.to == "grasp":
+                need["grasp"] = "it runs to or from the grasp configuration"
+            if {v.from_, v.to} & {"action_start", "action_end"}:
+                need["action"] = "it runs to or from an end of the action path"
+            for kind, why in need.items():
+                if name_of[kind] not in up:
+                    raise ValueError(f"variable '{v.name}': expected it to depend on "
+                                     f"'{name_of[kind]}' (kind {kind}), since {why}; add it "
+                                     f"to depends_on")
+
     def variable(self, name: str) -> Variable:
         """The variable called ``name``."""
         return next(v for v in self.variables if v.name == name)
@@ -300,10 +365,12 @@ class Skeleton(StrictModel):
 class PlannerParams(StrictModel):
     """Planner parameters; the defaults are the thesis's values where it states them."""
 
-    n_tool_poses: PositiveInt = Field(10, description="samples of T tried by C1/C2 (§6.1)")
+    n_tool_poses: PositiveInt = Field(10, description="tool poses T drawn per grasp: the "
+                                      "constraints that read T hold for a grasp when they "
+                                      "hold for one of them (thesis §6.1: 'for up to 10 "
+                                      "samples of T'); T is that one")
     ik_solutions_per_layer: PositiveInt = Field(10, description="IK solutions per layer of the "
                                                 "path-following graph (§6.2)")
-    ik_attempts: PositiveInt = Field(50, description="IK restarts allowed per target pose")
     birrt_timeout_s: PositiveFloat = Field(10.0, description="BiRRT planning budget, s")
     shortcut_timeout_s: NonNegativeFloat = Field(1.0, description="shortcutting budget, s")
     birrt_step_rad: PositiveFloat = Field(0.05, description="BiRRT Extend step, rad")

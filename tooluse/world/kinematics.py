@@ -288,11 +288,14 @@ class KinematicModel:
     def static_torques(self, q: ArrayLike, payloads: Sequence[Payload] = (),
                        link: str | None = None, point_world: ArrayLike | None = None,
                        wrench_world: ArrayLike | None = None, g: float = GRAVITY,
-                       include_gravity: bool = True) -> Array:
+                       include_gravity: bool = True, arm_gravity: bool = True) -> Array:
         """Motor torques holding ``q`` still (N·m): ``g(q) - J_p(q)^T w``, shape (n,) or (N, n).
 
-        ``g(q)`` holds the links and ``payloads`` against gravity (omitted unless
-        ``include_gravity``); ``w = [f, m]`` (``wrench_world``, (6,) or (N, 6), N and N·m, world
+        ``g(q)`` holds the links (unless ``arm_gravity`` is false) and ``payloads`` against
+        gravity (all gravity is omitted unless ``include_gravity``); a payload's weight is the
+        external wrench ``[m g, 0]`` at its centre of mass, so ``arm_gravity=False`` gives the
+        thesis's ``-J^T w_ext`` with the tool's weight in ``w_ext``. ``w = [f, m]``
+        (``wrench_world``, (6,) or (N, 6), N and N·m, world
         axes) is an external wrench on ``link`` acting at ``point_world`` ((3,) or (N, 3), m,
         world frame). For a revolute joint upstream of ``link`` with world axis ``a_i`` through
         ``p_i``, ``(J_p^T w)_i = a_i . ((p - p_i) x f + m)``; for a prismatic one ``a_i . f``;
@@ -305,8 +308,10 @@ class KinematicModel:
         p = joint_T[:, :, :3, 3]
         a = np.einsum("nkij,kj->nki", joint_T[:, :, :3, :3], self._axes)  # (N, n, 3)
         tau = np.zeros((N, self.n))
-        if include_gravity:
+        if include_gravity and (arm_gravity or payloads):
             links, m, com_local = self._bodies
+            if not arm_gravity:
+                links, m, com_local = links[:0], m[:0], com_local[:0]
             if payloads:
                 links = np.concatenate([links, [self.link_index(pl.link) for pl in payloads]])
                 m = np.concatenate([m, [pl.mass_kg for pl in payloads]])

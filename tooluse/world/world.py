@@ -17,7 +17,7 @@ always, the finger links against a held tool always, and the pairs a stage allow
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +34,7 @@ from tooluse.geometry.se3 import (
 from tooluse.spec.resolve import LoadedTask
 from tooluse.spec.scene import BoxShape, CylinderShape, MeshShape
 from tooluse.world.kinematics import KinematicModel, Payload
+from tooluse.world.meter import Meter
 from tooluse.world.quiet import quiet_stdout
 from tooluse.world.shapes import convex_decomposition
 
@@ -157,11 +158,14 @@ class World:
         self.body_name = {self.robot_id: ROBOT, self.tool_id: TOOL,
                           **{i: n for n, i in self.fixture_ids.items()}}
         self.T_ee_tool: Array | None = None
+        self.meter = Meter()
+        """Operations this world has done (collision queries, FK and torque evaluations)."""
         self._allowed_cache: dict[tuple[tuple[tuple[str, str], ...], bool, bool],
                                   tuple[frozenset[Pair], frozenset[Pair]]] = {}
         self.T_world_tool_rest = loaded.scene.frame_pose(loaded.scene.tool_rest.fixture) @ \
             loaded.scene.tool_rest.pose.matrix()
         self._resting = False  # the tool at its (contact-free) rest pose
+        self._T_world_tool = self.T_world_tool_rest  # where the tool was put, when not held
         self._rest_is_free = False
         self._disabled: frozenset[Pair] = frozenset()  # pairs PyBullet now skips
         self.set_configuration(robot.start_configuration)
@@ -275,8 +279,9 @@ class World:
         (see :meth:`_prepare`)."""
         self.T_ee_tool = None
         self.set_finger_opening(self.loaded.robot.gripper.max_opening_m)
-        T = np.asarray(T_world_tool, dtype=float)
+        T = np.asarray(T_world_tool, dtype=float).copy()
         self._put_tool(T)
+        self._T_world_tool = T
         self._resting = self._rest_is_free and np.array_equal(T, self.T_world_tool_rest)
 
     def attach_tool(self, T_ee_tool: ArrayLike, close: bool = True) -> None:
@@ -290,6 +295,37 @@ class World:
         C = self._ee_com_inv @ T_ee_tool  # the tool in the hand's COM frame
         self._com_to_tool = (C[:3, 3].tolist(), matrix_to_quat_xyzw(C[:3, :3]).tolist())
         self._put_tool(self.fk(self.q) @ self.T_ee_tool)
+
+    @contextlib.contextmanager
+    def holding(self, T_ee_tool: ArrayLike | None) -> Iterator[None]:
+        """The tool held at grasp ``T_ee_tool`` (the hand closed on the handle), or, with None,
+        resting in its holder (the hand open), for the duration of a ``with`` block; then back
+        as it was: held at the same grasp, or put where it was. Free when the tool is already
+        in that state, so blocks nest. The one way for code outside the world to change what
+        the hand holds."""
+        prev_grasp, prev_pose = self.T_ee_tool, self._T_world_tool
+        if T_ee_tool is None:
+            same = prev_grasp is None and np.array_equal(prev_pose, self.T_world_tool_rest)
+        else:
+            same = prev_grasp is not None and np.array_equal(prev_grasp, T_ee_tool)
+        if same:
+            yield
+            return
+        if T_ee_tool is None:
+            self.place_tool(self.T_world_tool_rest)
+        else:
+            self.attach_tool(T_ee_tool)
+        try:
+            yield
+        finally:
+            if prev_grasp is not None:
+                self.attach_tool(prev_grasp)
+            else:
+                self.place_tool(prev_pose)
+
+    def resting(self) -> contextlib.AbstractContextManager[None]:
+        """``holding(None)``: the tool in its holder, the hand open, for a ``with`` block."""
+        return self.holding(None)
 
     def tool_pose(self) -> Array:
         """World pose of the tool frame, read back from PyBullet (4x4)."""
@@ -318,6 +354,8 @@ class World:
 
     def fk(self, q: ArrayLike, link: str | None = None) -> Array:
         """World pose of ``link`` (default: the end effector): (4,4) or (N,4,4)."""
+        q = np.asarray(q, dtype=float)
+        self.meter.fk_configurations += 1 if q.ndim == 1 else len(q)
         return self.kinematics.fk(q, link or self.ee_link)
 
     def jacobian(self, q: ArrayLike, link: str | None = None, frame: str = "world") -> Array:
@@ -331,6 +369,21 @@ class World:
         ``with_tool`` defaults to whether the tool is held.
         """
         return self.kinematics.gravity_torques(q, self.payloads(with_tool))
+
+    def static_torques(self, q: ArrayLike, point_world: ArrayLike, wrench_world: ArrayLike,
+                       arm_gravity: bool = True) -> Array:
+        """Motor torques (N·m) holding ``q`` ((n,) or (N, n)) still against ``wrench_world``
+        ((6,) or (N, 6), ``[f, m]`` in world axes, N and N·m) that the part exerts on the tool
+        at ``point_world`` ((3,) or (N, 3), world frame, m), gravity on the held tool, and,
+        with ``arm_gravity``, gravity on the arm: ``tau = g(q) - J_p(q)^T w`` (thesis eq. 4.2
+        with the arm's weight; ``arm_gravity=False`` leaves the tool's weight and the task
+        wrench, the thesis's ``J^T w_ext``). The one torque function of tooluse: the torque
+        constraints, the IK table and the re-check all call it. Shape (n,) or (N, n)."""
+        q = np.asarray(q, dtype=float)
+        self.meter.torque_configurations += 1 if q.ndim == 1 else len(q)
+        return self.kinematics.static_torques(
+            q, self.payloads(), link=self.ee_link, point_world=point_world,
+            wrench_world=wrench_world, arm_gravity=arm_gravity)
 
     def payloads(self, with_tool: bool | None = None) -> tuple[Payload, ...]:
         """The held tool as a point-mass payload on the end effector (empty when not held);
@@ -385,6 +438,7 @@ class World:
         the tool's state does, so a planner's many queries of one stage pay once."""
         if q is not None:
             self.set_configuration(q)
+        self.meter.collision_queries += 1
         ok, skip = self._allowed_ids(allowed)
         if skip != self._disabled:
             c = self.client

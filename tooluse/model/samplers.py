@@ -1,24 +1,20 @@
 """Samplers of the decision variables G (grasp) and T (tool start pose) of a task.
 
-Frames: ``T_tool_ee`` is the pose of the end-effector (contact) frame in the tool frame, so the
-hand that holds the tool at ``T_world_tool`` is at ``T_world_tool @ T_tool_ee``; its inverse
-``T_ee_tool`` is what :meth:`World.attach_tool` takes. ``T_world_tool`` at the start of the
-action is the tool start pose T of thesis §3.2.
+Frames as in :mod:`tooluse.model.values`. ``sample_tool_start`` returns ``T_world_tool``, the
+tool frame at the start of the action (the tool start pose T of thesis §3.2).
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tooluse.geometry.se3 import invert
 from tooluse.geometry.tsr import TsrChain, TsrUnion
+from tooluse.model.values import Grasp
 from tooluse.spec.resolve import LoadedTask
 
 __all__ = [
-    "Grasp",
     "grasp_set",
     "sample_grasp",
     "sample_tool_start",
@@ -27,18 +23,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Grasp:
-    """A grasp G: the family it came from and the hand's pose relative to the tool."""
-
-    family: str
-    T_tool_ee: Array  # (4, 4)
-
-    @property
-    def T_ee_tool(self) -> Array:
-        return invert(self.T_tool_ee)
 
 
 _CACHE: dict[tuple[str, int], tuple[object, object]] = {}

@@ -1,0 +1,38 @@
+"""The constraints by name: the built-ins and those of the ``tooluse.constraints`` entry points.
+
+An entry point of the group names a class (or factory) taking no arguments whose instances
+have the attributes of :class:`~tooluse.constraints.base.Constraint`; see
+:mod:`tooluse.spec.vocabulary` for what the skeleton validator reads of them.
+"""
+
+from __future__ import annotations
+
+from tooluse.constraints.base import Constraint
+from tooluse.constraints.collision import CollisionFree
+from tooluse.constraints.feasibility import C1, C2
+from tooluse.constraints.reachability import C3
+from tooluse.constraints.stability import C0, Stable
+from tooluse.constraints.torque import Torque
+from tooluse.errors import ToolUseError
+from tooluse.spec.vocabulary import BUILTIN_CONSTRAINTS, entry_point_constraints
+
+__all__ = ["BUILTINS", "constraint_registry"]
+
+BUILTINS: tuple[type, ...] = (C0, C1, C2, C3, CollisionFree, Torque, Stable)
+
+
+def constraint_registry() -> dict[str, Constraint]:
+    """A fresh instance of every constraint, by name (built-ins first)."""
+    found: dict[str, Constraint] = {c.name: c() for c in BUILTINS}  # type: ignore[attr-defined]
+    assert list(found) == list(BUILTIN_CONSTRAINTS)
+    try:
+        plugins = entry_point_constraints()
+    except Exception as exc:  # a broken plugin is the user's to fix, with a message
+        raise ToolUseError(f"cannot load the registered constraints: {type(exc).__name__}: "
+                           f"{exc}") from exc
+    for name, obj in plugins.items():
+        if not isinstance(obj, Constraint):
+            raise ToolUseError(f"constraint {name!r} of the tooluse.constraints entry points "
+                               "lacks name, guards, reads, plans, description or check")
+        found[name] = obj
+    return found

@@ -1,0 +1,104 @@
+"""The re-check of a solved plan: what the skeleton lists, evaluated again on the plan's values.
+
+Every constraint every variable lists is evaluated afresh on the final values (a new memo, so
+IK tables, grasp configurations and planned motions are computed again, from the same
+content-derived seeds), and must hold and agree with the engine's verdict; a constraint the
+skeleton does not list is not checked. Besides, the plan must be well formed: every variable
+assigned; every configuration within the joint limits; each path starting and ending at the
+named configurations it runs between (the robot's start, the grasp configuration, the ends of
+the action path), to 1e-9 rad; the action one configuration per waypoint, its end effector
+within ``frechet_tolerance_m`` (discrete Fréchet, at the hand frame) of its reference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tooluse.constraints.base import evaluate
+from tooluse.constraints.verdict import Verdict
+from tooluse.engine.connect import configuration
+from tooluse.engine.problem import Compiled, Plan
+from tooluse.geometry.frechet import discrete_frechet, pose_curve_distance
+from tooluse.model.action import action_problem
+from tooluse.model.assignment import Assignment
+from tooluse.model.values import JointPath
+
+__all__ = ["JOIN_TOL_RAD", "Recheck", "recheck"]
+
+JOIN_TOL_RAD = 1e-9
+"""Paths join at their named configurations to this (rad, max-norm)."""
+
+
+@dataclass
+class Recheck:
+    """What the re-check found: the verdicts (variable, verdict) and the problems (empty when
+    the plan is sound); ``failed_constraint`` names the first failing constraint, if any."""
+
+    verdicts: list[tuple[str, Verdict]] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+    failed_constraint: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def recheck(compiled: Compiled, plan: Plan) -> Recheck:
+    """Re-check a solved ``plan`` (a failed one has nothing to check)."""
+    out = Recheck()
+    if plan.status != "solved" or plan.assignment is None:
+        return out
+    problem = compiled.problem
+    graph = problem.graph
+    fresh = Assignment(graph, plan.assignment.values)  # a new memo: nothing reused
+    missing = [n.name for n in graph if n.name not in fresh]
+    if missing:
+        out.problems.append(f"unassigned variables: {', '.join(missing)}")
+        return out
+    world = problem.world
+    for name in graph.execution:
+        path: JointPath = fresh[name]
+        inside = world.kinematics.within_limits(path.q, tol=1e-9)
+        if not np.all(inside):
+            out.problems.append(f"{name}: configuration {int(np.argmin(inside))} leaves the "
+                                "joint limits")
+    for node in graph.paths():
+        path = fresh[node.name]
+        for end, q in ((node.start, path.first), (node.end, path.last)):
+            assert end is not None
+            want, why = configuration(problem, fresh, end)
+            if want is None:
+                out.problems.append(f"{node.name}: {why}")
+            elif (off := float(np.max(np.abs(q - want)))) > JOIN_TOL_RAD:
+                side = "start" if end == node.start else "end"
+                out.problems.append(f"{node.name}: does not {side} at the {end} configuration "
+                                    f"({off:.2e} rad off)")
+    act = graph.the("action")
+    action = action_problem(problem, fresh)
+    path = fresh[act.name]
+    if len(path) != len(action):
+        out.problems.append(f"{act.name}: {len(path)} configurations for {len(action)} "
+                            "waypoints of the tool path")
+    else:
+        err = discrete_frechet(world.fk(path.q), action.reference,
+                               lambda a, b: pose_curve_distance(a, b))
+        tol = problem.params.frechet_tolerance_m
+        if err > tol + 1e-12:
+            out.problems.append(f"{act.name}: its waypoints deviate {err:.4f} m from the "
+                                f"reference (tolerance {tol:g} m)")
+    engine = {(v, x.constraint): x for v, x in plan.verdicts}
+    for node in graph:
+        for name in node.constraints:
+            v, _ = evaluate(problem, compiled.constraints, fresh, node.name, name)
+            out.verdicts.append((node.name, v))
+            before = engine.get((node.name, name))
+            if not v.ok:
+                out.problems.append(f"{node.name}: {name}: {v.reason}")
+                out.failed_constraint = out.failed_constraint or name
+            elif before is None or not before.ok:
+                out.problems.append(f"{node.name}: {name} holds on re-check but the engine "
+                                    f"{'did not check it' if before is None else 'said no'}")
+                out.failed_constraint = out.failed_constraint or name
+    return out

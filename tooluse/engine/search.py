@@ -1,0 +1,186 @@
+"""What both engines share: walking the graph, drawing variables, checking constraints.
+
+A :class:`Search` is one solve. It draws each variable by the sampler of its kind:
+
+- the grasp G from the grasp set, one per *root sample* (its seed from the engine's rng);
+- the tool pose T: up to ``n_tool_poses`` candidates per grasp, from the root's seed (thesis
+  §6.1: a constraint that reads T holds for the grasp when it holds for one of them);
+- the action: force-aware path following (:mod:`tooluse.engine.action`);
+- transit and transfer paths: straight motions and BiRRT (:mod:`tooluse.engine.connect`);
+
+and checks every constraint the skeleton lists as soon as every variable it reads is assigned
+(:class:`Check`; its *point* is the latest of those in the graph's order). Everything drawn
+after the root's seed is seeded by content (:mod:`tooluse.model.seeds`), so no result depends
+on the order in which an engine runs its steps. Counts are of what was computed: a verdict or
+a plan found in the memo costs nothing and is not counted again.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from tooluse.constraints.base import enforced, evaluate, read_names
+from tooluse.constraints.table import ik_table
+from tooluse.constraints.verdict import Verdict
+from tooluse.engine.action import Drawn, follow_action
+from tooluse.engine.connect import plan_path
+from tooluse.engine.problem import Budget, Compiled, Plan
+from tooluse.model.assignment import Assignment
+from tooluse.model.graph import VariableNode
+from tooluse.model.samplers import sample_grasp, sample_tool_start
+from tooluse.model.seeds import content_rng
+from tooluse.model.values import ToolPose
+
+__all__ = ["CATEGORY", "Check", "Search"]
+
+CATEGORY = {"grasp": "sampling", "tool_pose": "sampling", "action": "action",
+            "transit": "paths", "transfer": "paths"}
+"""Where time goes, by the kind of the variable drawn or checked (thesis Fig. 6.7: (G, T)
+rejection sampling, xi_a, the collision-free paths); checks that plan motions (C3) count as
+paths."""
+
+_GRASP_STREAM, _TOOL_POSE_STREAM = 0, 1
+
+
+@dataclass(frozen=True)
+class Check:
+    """Constraint ``constraint`` as the entry of variable ``variable`` lists it: the variables
+    it reads and its point (index in the graph's order where they are all assigned)."""
+
+    variable: str
+    constraint: str
+    reads: frozenset[str]
+    plans: bool
+    point: int
+    rank: int  # position among all checks, in skeleton order (a tie-breaker that is no name)
+
+
+class Search:
+    """One solve of ``compiled`` within ``budget``: the bookkeeping and the steps engines use."""
+
+    def __init__(self, engine: str, compiled: Compiled, budget: Budget,
+                 rng: np.random.Generator) -> None:
+        self.problem, self.constraints = compiled.problem, compiled.constraints
+        self.graph = self.problem.graph
+        self.budget = budget
+        self.rng = rng
+        self.plan = Plan(status="failed", engine=engine)
+        self.memo: dict[object, object] = {}
+        self.t0 = time.perf_counter()
+        self.checks: list[Check] = []
+        for node in self.graph:
+            for name in node.constraints:
+                c = self.constraints[name]
+                reads = frozenset(read_names(c, self.problem, node.name))
+                point = max(self.graph.position(n) for n in reads | {node.name})
+                self.checks.append(Check(node.name, name, reads, bool(c.plans), point,
+                                         len(self.checks)))
+        self.action_index = self.graph.position(self.graph.the("action").name)
+        self.learn: Callable[[Check, Verdict], None] | None = None
+        """Called with every verdict computed (not those found in the memo)."""
+
+    # -- budget ---------------------------------------------------------------------------
+
+    def time_left(self) -> bool:
+        """Whether the budget allows another (G, T) sample."""
+        return (time.perf_counter() - self.t0 < self.budget.seconds
+                and self.plan.counts.get("samples", 0) < self.budget.samples)
+
+    # -- drawing --------------------------------------------------------------------------
+
+    def root(self) -> tuple[Assignment, int]:
+        """A new root sample: its seed and an assignment holding its grasp."""
+        t = time.perf_counter()
+        seed = int(self.rng.integers(2**63))
+        grasp = sample_grasp(self.problem.loaded, np.random.default_rng([seed, _GRASP_STREAM]))
+        self.plan.count("grasps")
+        self.plan.spend("sampling", time.perf_counter() - t)
+        a = Assignment(self.graph, memo=self.memo)
+        return a.assign(self.graph.the("grasp").name, grasp), seed
+
+    def tool_poses(self, seed: int) -> Iterator[ToolPose]:
+        """Up to ``n_tool_poses`` tool poses for the root ``seed``, while the budget lasts;
+        each counts as one (G, T) sample."""
+        loaded = self.problem.loaded
+        for i in range(self.problem.params.n_tool_poses):
+            if not self.time_left():
+                return
+            t = time.perf_counter()
+            T = sample_tool_start(loaded, np.random.default_rng([seed, _TOOL_POSE_STREAM, i]))
+            self.plan.count("samples")
+            self.plan.spend("sampling", time.perf_counter() - t)
+            yield ToolPose(T, i)
+
+    def draw(self, a: Assignment, node: VariableNode, *, table: bool = False,
+             hint: np.ndarray | None = None) -> Drawn:
+        """Draw the action or path ``node`` for ``a`` (the action with the pair's IK
+        ``table`` when asked; a path along ``hint`` when it can). A failure is counted under
+        the variable's name."""
+        p = self.problem
+        t = time.perf_counter()
+        if node.kind == "action":
+            rng = content_rng("action", a.grasp.key, a.tool_pose.key)
+            d = follow_action(p, self.constraints, a, node.name, rng,
+                              ik_table(p, a) if table else None)
+        else:
+            d = plan_path(p, a, node.name, hint=hint)
+        self.plan.spend(CATEGORY[node.kind], time.perf_counter() - t)
+        self.plan.count(f"{node.name}_draws")
+        if d.blocked:
+            self.plan.count(f"{node.name}_blocked")
+        if d.reused:
+            self.plan.count("paths_reused")
+        if not d.ok:
+            self.plan.failures[node.name] += 1
+        else:
+            b = a.assign(node.name, d.value)
+            for name in node.constraints:
+                if getattr(self.constraints[name], "planned", False):
+                    enforced(p, self.constraints, b, node.name, name, {})
+        return d
+
+    # -- checking -------------------------------------------------------------------------
+
+    def check(self, a: Assignment, check: Check) -> Verdict:
+        """The verdict of ``check`` on ``a`` (counted and timed when computed now)."""
+        v, fresh = evaluate(self.problem, self.constraints, a, check.variable,
+                            check.constraint)
+        if fresh:
+            kind = "paths" if check.plans else CATEGORY[self.graph.order[check.point].kind]
+            self.plan.spend(kind, v.seconds)
+            self.plan.count(f"{check.constraint}_checks")
+            if not v.ok:
+                self.plan.failures[check.constraint] += 1
+            if self.learn is not None:
+                self.learn(check, v)
+        return v
+
+    # -- ending ---------------------------------------------------------------------------
+
+    def succeed(self, a: Assignment) -> Plan:
+        """The solved plan of the complete assignment ``a``."""
+        plan = self.plan
+        plan.status = "solved"
+        plan.assignment = a
+        plan.verdicts = [(c.variable, self.check(a, c)) for c in self.checks]
+        plan.spend("total", time.perf_counter() - self.t0)
+        return plan
+
+    def fail(self) -> Plan:
+        """The failed plan: the constraint (or variable) that failed most, and the counts."""
+        plan = self.plan
+        plan.spend("total", time.perf_counter() - self.t0)
+        tried = plan.counts.get("samples", 0)
+        budget = "sample" if tried >= self.budget.samples else "time"
+        worst, n = plan.failures.most_common(1)[0] if plan.failures else ("budget", 0)
+        plan.failed_constraint = worst
+        summary = ", ".join(f"{k}: {v}" for k, v in plan.failures.most_common())
+        plan.reason = (f"no plan within {self.budget.seconds:g} s / {self.budget.samples} "
+                       f"samples ({budget} budget reached): {tried} (G, T) samples of "
+                       f"{plan.counts.get('grasps', 0)} grasps; failures {summary or 'none'}; "
+                       f"{worst} failed most ({n})")
+        return plan

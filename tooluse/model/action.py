@@ -1,0 +1,67 @@
+"""The action of a (G, T) pair: the end-effector reference of xi_a and its wrenches.
+
+For a grasp G (``T_ee_tool``) and a tool start pose T (``T_world_tool``), the tool path xi_T
+(poses of the action frame relative to its start) becomes the world poses of the action frame
+``actions`` (m, 4, 4), of the hand ``reference = actions @ T_action_tool @ T_tool_ee``
+(m, 4, 4), and the task wrench at each waypoint ``wrenches`` (m, 6): what the part exerts on
+the tool, ``[f, m]`` in world axes about the action frame origin (N, N·m).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tooluse.geometry.se3 import invert
+from tooluse.spec.resolve import LoadedTask
+
+if TYPE_CHECKING:
+    from tooluse.model.assignment import Assignment
+    from tooluse.model.problem import Problem
+
+__all__ = ["ActionProblem", "action_problem", "task_wrench_world"]
+
+Array = NDArray[np.float64]
+
+
+def task_wrench_world(loaded: LoadedTask, level: str, T_world_start: Array,
+                      T_world_action: Array) -> Array:
+    """The task wrench of ``level`` in world axes, about the action frame origin (6,).
+
+    ``T_world_start`` is the action frame at the start of the path (the axes of
+    ``expressed_in: start``), ``T_world_action`` its pose at this waypoint (``action``).
+    """
+    spec = loaded.task.wrench
+    w = np.asarray(spec.levels[level].wrench, dtype=float)
+    R = (T_world_start if spec.expressed_in == "start" else T_world_action)[:3, :3]
+    return np.concatenate([R @ w[:3], R @ w[3:]])
+
+
+class ActionProblem:
+    """The end-effector reference of xi_a for a grasp and tool start pose, with its wrenches."""
+
+    def __init__(self, loaded: LoadedTask, T_ee_tool: Array, T_world_tool: Array,
+                 level: str | None = None) -> None:
+        self.loaded = loaded
+        self.T_ee_tool = np.asarray(T_ee_tool, dtype=float)
+        self.level = level or loaded.task.wrench.default
+        ts = loaded.task.tool_start
+        T_tool_action = loaded.tool.action_frames[ts.action_frame].pose.matrix()
+        self.T_world_start = np.asarray(T_world_tool, dtype=float) @ T_tool_action
+        self.actions = self.T_world_start @ loaded.task.tool_path.poses()  # (m, 4, 4)
+        self.reference = self.actions @ invert(T_tool_action) @ invert(self.T_ee_tool)
+        self.wrenches = np.stack([task_wrench_world(loaded, self.level, self.T_world_start, T)
+                                  for T in self.actions])
+
+    def __len__(self) -> int:
+        return len(self.reference)
+
+
+def action_problem(problem: Problem, assignment: Assignment) -> ActionProblem:
+    """The :class:`ActionProblem` of the assignment's grasp and tool pose at the problem's
+    wrench level (memoised)."""
+    G, T = assignment.grasp, assignment.tool_pose
+    return assignment.memoised(("action", G.key, T.key, problem.level), lambda: ActionProblem(
+        problem.loaded, G.T_ee_tool, T.T_world_tool, problem.level))
