@@ -10,13 +10,12 @@ import pytest
 from tooluse.geometry.se3 import invert, make_pose, rpy_to_matrix
 from tooluse.geometry.tsr import (
     Tsr,
-    TsrChain,
-    TsrUnion,
     displacement,
     displacement_pose,
     pose_distance,
     wrap_into,
 )
+from tooluse.geometry.tsr_chain import TsrChain, TsrUnion
 from tooluse.spec.base import TSR, Pose
 
 PI = math.pi

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tooluse.geometry.se3 import invert
-from tooluse.geometry.tsr import TsrChain, TsrUnion
+from tooluse.geometry.tsr_chain import TsrChain, TsrUnion
 from tooluse.model.values import Grasp
 from tooluse.spec.resolve import LoadedTask
 

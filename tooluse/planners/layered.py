@@ -58,6 +58,10 @@ Algorithm
 
 Failures are values: a :class:`FollowResult` with ``ok=False`` and a reason. Exceptions are
 raised only for malformed arguments (``ValueError``) or from the callbacks themselves.
+
+Why one module of ~550 lines: it is one algorithm whose parts (layers, transitions, the two
+exact dynamic programmes, lazy edge checks, diagnostics) share private data structures and are
+only meaningful together; about 70 of its lines are this description.
 """
 
 from __future__ import annotations

@@ -3,12 +3,14 @@
 An engine that orders its checks by how much they cost must not read the clock: wall times
 differ between machines and between runs on a loaded one, and the order decides which check
 fails first, what a failed plan reports and how many checks it counts. A :class:`Meter` counts
-the operations that dominate a planning query instead (collision queries, IK solves, forward
-kinematics and torque evaluations per configuration) and weighs them by fixed relative costs.
+the operations that dominate a planning query instead (collision queries, IK solves, and the
+calls and configurations of forward kinematics and torque evaluations, which are batched) and
+weighs them by fixed relative costs.
 
-The weights are the median cost of one operation on the project's 2-core machine, in
-milliseconds, from ``tooluse bench work`` (results/bench_work.json); they only order checks
-(a plan is valid whatever they are), and the same counts give the same units anywhere.
+The weights are median costs on the project's 2-core machine, in milliseconds, from
+``tooluse bench work`` (results/bench_work.json: a call of one configuration, and each further
+configuration of a batch); they only order checks (a plan is valid whatever they are), and
+the same counts give the same units anywhere.
 """
 
 from __future__ import annotations
@@ -18,10 +20,12 @@ from dataclasses import dataclass, fields
 __all__ = ["WORK_MS", "Meter"]
 
 WORK_MS: dict[str, float] = {
-    "collision_queries": 0.035,
-    "ik_solves": 0.25,
-    "fk_configurations": 0.004,
-    "torque_configurations": 0.01,
+    "collision_queries": 0.018,
+    "ik_solves": 0.2,
+    "fk_calls": 0.06,
+    "fk_configurations": 0.001,
+    "torque_calls": 0.15,
+    "torque_configurations": 0.005,
 }
 """Relative cost of one operation (ms on the project machine; see the module docstring)."""
 
@@ -32,8 +36,10 @@ class Meter:
 
     collision_queries: int = 0
     ik_solves: int = 0
-    fk_configurations: int = 0
-    torque_configurations: int = 0
+    fk_calls: int = 0
+    fk_configurations: int = 0  # beyond the first of each call
+    torque_calls: int = 0
+    torque_configurations: int = 0  # beyond the first of each call
 
     def units(self) -> float:
         """The counts weighted by :data:`WORK_MS` (estimated ms on the reference machine)."""

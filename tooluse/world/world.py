@@ -12,16 +12,20 @@ Collision bodies are named ``robot.<link>``, ``tool`` and the fixture names. A c
 a collision when its signed distance is below ``-tolerance`` (default 0: touching is allowed,
 penetrating is not), unless the pair is allowed: the robot spec's allowed self-collisions
 always, the finger links against a held tool always, and the pairs a stage allows.
+
+Why one module of ~430 lines: the World is one object, the owner of the client; its
+configuration, tool holding and collision queries share its private state (body and link
+ids, the collision filters in force, the held grasp). Loading the bodies
+(:mod:`~tooluse.world.loading`), body names and contacts (:mod:`~tooluse.world.contacts`) and
+the pose composition at the PyBullet boundary (:mod:`~tooluse.world.poses`) live apart.
 """
 
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator
 
 import numpy as np
-import trimesh
 from numpy.typing import ArrayLike, NDArray
 
 from tooluse.geometry.se3 import (
@@ -32,61 +36,17 @@ from tooluse.geometry.se3 import (
     rpy_to_matrix,
 )
 from tooluse.spec.resolve import LoadedTask
-from tooluse.spec.scene import BoxShape, CylinderShape, MeshShape
+from tooluse.world.contacts import ROBOT, TOOL, Contact, pair_allowed
 from tooluse.world.kinematics import KinematicModel, Payload
+from tooluse.world.loading import load_fixture, load_tool
 from tooluse.world.meter import Meter
+from tooluse.world.poses import compose_xyzw
 from tooluse.world.quiet import quiet_stdout
-from tooluse.world.shapes import convex_decomposition
 
 __all__ = ["Contact", "World", "pair_allowed", "tool_grasp"]
 
 Array = NDArray[np.float64]
 Pair = tuple[int, int, int, int]  # (body_a, link_a, body_b, link_b) of a contact
-ROBOT = "robot"
-TOOL = "tool"
-
-
-@dataclass(frozen=True)
-class Contact:
-    """A pair of bodies closer than allowed: names, signed distance (m, < 0 is penetration)
-    and the point on body A (world frame, m)."""
-
-    a: str
-    b: str
-    distance: float
-    point: tuple[float, float, float]
-
-    def __str__(self) -> str:
-        return f"{self.a} x {self.b} ({self.distance * 1000:.2f} mm)"
-
-
-def _matches(name: str, pattern: str) -> bool:
-    """``robot`` matches every robot link; anything else matches itself."""
-    return name == pattern or (pattern == ROBOT and name.startswith(ROBOT + "."))
-
-
-def pair_allowed(a: str, b: str, allowed: Iterable[tuple[str, str]]) -> bool:
-    """Whether the contact a-b is in ``allowed`` (pairs of names or ``robot``, either order)."""
-    return any((_matches(a, x) and _matches(b, y)) or (_matches(a, y) and _matches(b, x))
-               for x, y in allowed)
-
-
-def _compose(p: Sequence[float], q: Sequence[float], p2: Sequence[float],
-             q2: Sequence[float]) -> tuple[list[float], list[float]]:
-    """The pose (p, q) * (p2, q2): positions in m, quaternions xyzw (unit), in plain floats."""
-    x, y, z, w = q
-    x2, y2, z2, w2 = q2
-    # p + R(q) p2, with R(q) v = v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z)
-    vx, vy, vz = p2
-    tx, ty, tz = 2 * (y * vz - z * vy), 2 * (z * vx - x * vz), 2 * (x * vy - y * vx)
-    rx = vx + w * tx + (y * tz - z * ty)
-    ry = vy + w * ty + (z * tx - x * tz)
-    rz = vz + w * tz + (x * ty - y * tx)
-    return ([p[0] + rx, p[1] + ry, p[2] + rz],
-            [w * x2 + x * w2 + y * z2 - z * y2,
-             w * y2 - x * z2 + y * w2 + z * x2,
-             w * z2 + x * y2 - y * x2 + z * w2,
-             w * w2 - x * x2 - y * y2 - z * z2])
 
 
 class World:
@@ -152,8 +112,8 @@ class World:
                               for j in self._fingers]
         self.fixture_ids: dict[str, int] = {}
         for f in loaded.scene.fixtures:
-            self.fixture_ids[f.name] = self._load_fixture(f)
-        self.tool_id = self._load_tool()
+            self.fixture_ids[f.name] = load_fixture(c, f, loaded.fixture_mesh_files.get(f.name))
+        self.tool_id = load_tool(c, loaded)
         self._set_fingers()
         self.body_name = {self.robot_id: ROBOT, self.tool_id: TOOL,
                           **{i: n for n, i in self.fixture_ids.items()}}
@@ -189,39 +149,6 @@ class World:
             out.append(float(np.clip(v, lo, hi)))
         return out
 
-    def _load_fixture(self, fixture) -> int:
-        c, p = self.client, self._p
-        shape = fixture.shape
-        if isinstance(shape, MeshShape):
-            mesh = trimesh.load_mesh(self.loaded.fixture_mesh_files[fixture.name])
-            col = c.createCollisionShape(
-                p.GEOM_MESH, vertices=(mesh.vertices * shape.scale).tolist(),
-                indices=mesh.faces.reshape(-1).astype(int).tolist(),
-                flags=p.GEOM_FORCE_CONCAVE_TRIMESH)
-        elif isinstance(shape, BoxShape):
-            col = c.createCollisionShape(p.GEOM_BOX, halfExtents=[s / 2 for s in shape.size_m])
-        elif isinstance(shape, CylinderShape):
-            col = c.createCollisionShape(p.GEOM_CYLINDER, radius=shape.radius_m,
-                                         height=shape.length_m)
-        else:  # pragma: no cover - the spec's union is closed
-            raise TypeError(f"unknown shape {shape!r}")
-        T = fixture.pose.matrix()
-        body = c.createMultiBody(0.0, col, basePosition=T[:3, 3].tolist(),
-                                 baseOrientation=matrix_to_quat_xyzw(T[:3, :3]).tolist())
-        c.changeDynamics(body, -1, collisionMargin=0.0)
-        return body
-
-    def _load_tool(self) -> int:
-        c, p = self.client, self._p
-        tool = self.loaded.tool
-        parts = convex_decomposition(self.loaded.tool_mesh_file)
-        col = c.createCollisionShape(p.GEOM_MESH, fileName=str(parts),
-                                     meshScale=[tool.mesh_scale] * 3)
-        # the tool frame is the body frame: put the inertial frame at the COM explicitly
-        body = c.createMultiBody(tool.mass.mass_kg, col)
-        c.changeDynamics(body, -1, collisionMargin=0.0)
-        return body
-
     # -- configuration ----------------------------------------------------------------------
 
     def set_configuration(self, q: ArrayLike) -> None:
@@ -237,7 +164,7 @@ class World:
             # fk(q) @ T_ee_tool to ~1e-15 m, no numpy on the way
             state = self._link_state(self.robot_id, self._ee_index,
                                      computeForwardKinematics=True)
-            pos, orn = _compose(state[0], state[1], *self._com_to_tool)
+            pos, orn = compose_xyzw(state[0], state[1], *self._com_to_tool)
             self._reset_base(self.tool_id, pos, orn)
 
     def _set_fingers(self) -> None:
@@ -355,7 +282,8 @@ class World:
     def fk(self, q: ArrayLike, link: str | None = None) -> Array:
         """World pose of ``link`` (default: the end effector): (4,4) or (N,4,4)."""
         q = np.asarray(q, dtype=float)
-        self.meter.fk_configurations += 1 if q.ndim == 1 else len(q)
+        self.meter.fk_calls += 1
+        self.meter.fk_configurations += 0 if q.ndim == 1 else len(q) - 1
         return self.kinematics.fk(q, link or self.ee_link)
 
     def jacobian(self, q: ArrayLike, link: str | None = None, frame: str = "world") -> Array:
@@ -380,7 +308,8 @@ class World:
         wrench, the thesis's ``J^T w_ext``). The one torque function of tooluse: the torque
         constraints, the IK table and the re-check all call it. Shape (n,) or (N, n)."""
         q = np.asarray(q, dtype=float)
-        self.meter.torque_configurations += 1 if q.ndim == 1 else len(q)
+        self.meter.torque_calls += 1
+        self.meter.torque_configurations += 0 if q.ndim == 1 else len(q) - 1
         return self.kinematics.static_torques(
             q, self.payloads(), link=self.ee_link, point_world=point_world,
             wrench_world=wrench_world, arm_gravity=arm_gravity)

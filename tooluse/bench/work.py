@@ -1,0 +1,76 @@
+"""``tooluse bench work``: the cost of the operations the work meter counts.
+
+The adaptive engine orders its checks by work counted in machine-independent units
+(:class:`~tooluse.world.meter.Meter`: collision queries, IK solves, forward kinematics and
+torque evaluations per configuration, each weighed by :data:`~tooluse.world.meter.WORK_MS`).
+This bench times each operation on configurations drawn inside the joint limits of a task's
+robot, in that task's world: a call of one configuration, and for the batched ones (FK,
+torques) the cost of each further configuration of a 64-configuration call; it reports the
+medians next to the weights, so the weights can be checked against (and were set from) a
+measurement.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tooluse.engine.problem import compile_task
+from tooluse.spec.resolve import load_task
+from tooluse.world.meter import WORK_MS
+from tooluse.world.world import World
+
+__all__ = ["run_work_bench"]
+
+
+def _median_ms(calls: list[Callable[[], object]]) -> float:
+    times = []
+    for call in calls:
+        t0 = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times) * 1e3)
+
+
+def run_work_bench(task_file: Path, configurations: int, seed: int,
+                   progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Median cost (ms) of one call of each counted operation over ``configurations``
+    configurations drawn from ``seed``."""
+    loaded = load_task(task_file)
+    with World(loaded) as world:
+        problem = compile_task(loaded, world).problem
+        rng = np.random.default_rng(seed)
+        Q = rng.uniform(world.lower, world.upper, size=(configurations, world.lower.size))
+        targets = world.fk(Q)
+        points = targets[:, :3, 3]
+        wrench = np.array([5.0, -3.0, 10.0, 0.2, 0.1, -0.3])
+        batch = 64
+        chunks = [slice(k, k + batch) for k in range(0, len(Q) - batch + 1, batch)]
+        single = {
+            "collision_queries": [lambda q=q: world.in_collision(q) for q in Q],
+            "ik_solves": [lambda T=T: problem.ik.solve(T, rng, max_solutions=8)
+                          for T in targets],
+            "fk_calls": [lambda q=q: world.fk(q) for q in Q],
+            "torque_calls": [lambda q=q, p=p: world.static_torques(q, p, wrench)
+                             for q, p in zip(Q, points, strict=True)],
+        }
+        batched = {  # a call of `batch` configurations: each one past the first
+            "fk_configurations": ("fk_calls", [lambda c=c: world.fk(Q[c]) for c in chunks]),
+            "torque_configurations": ("torque_calls", [
+                lambda c=c: world.static_torques(Q[c], points[c], wrench) for c in chunks]),
+        }
+        measured = {name: _median_ms(calls) for name, calls in single.items()}
+        for name, (call, calls) in batched.items():
+            measured[name] = max(_median_ms(calls) - measured[call], 0.0) / (batch - 1)
+        rows = []
+        for name, ms in measured.items():
+            rows.append({"operation": name, "median_ms": ms, "weight_ms": WORK_MS[name],
+                         "weight_over_measured": WORK_MS[name] / ms if ms > 0 else None})
+            if progress:
+                progress(name)
+    return {"task": loaded.task.name, "configurations": configurations, "seed": seed,
+            "operations": rows}

@@ -1,0 +1,38 @@
+"""The ``tooluse`` command line: thin typer commands that parse, call one core function,
+render with rich and map errors to exit codes (0 ok, 1 no result, 2 bad input).
+
+One module per group of commands: :mod:`~tooluse.cli.spec` (validate, schema, tools build),
+:mod:`~tooluse.cli.plan` (plan), :mod:`~tooluse.cli.bench` (bench ...); what they share is in
+:mod:`~tooluse.cli.common`.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from tooluse import __version__
+from tooluse.cli import bench, plan, spec  # noqa: F401  (register the commands)
+from tooluse.cli.common import app
+
+__all__ = ["app"]
+
+
+def _version(value: bool) -> None:
+    if value:
+        print(f"tooluse {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="print the version")
+    ] = False,
+) -> None:
+    """Benchmark and planner for robot tool use under force and motion constraints."""
+
+
+if __name__ == "__main__":  # pragma: no cover
+    app()

@@ -1,0 +1,82 @@
+"""``tooluse plan``: solve a task, write plan.json, show the plan."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.table import Table
+
+from tooluse.cli.common import JsonOption, app, err, out, user_errors, write_text
+
+
+@app.command()
+@user_errors
+def plan(
+    spec: Annotated[Path, typer.Argument(help="task spec file")],
+    seed: Annotated[int, typer.Option(help="seed: the same seed gives the same plan")] = 0,
+    engine: Annotated[str, typer.Option(help="engine: rejection, adaptive or an entry point's "
+                                        "name, with options as name:option=value (e.g. "
+                                        "adaptive:retries=2)")] = "adaptive",
+    level: Annotated[str | None, typer.Option(help="wrench level (default: the task's)")] = None,
+    time_budget: Annotated[float | None, typer.Option(help="seconds (default: the task's "
+                                                      "planner.time_budget_s)")] = None,
+    max_samples: Annotated[int | None, typer.Option(help="(G, T) samples (default: the "
+                                                    "task's planner.max_samples)")] = None,
+    output: Annotated[Path, typer.Option("--out", help="where to write the plan")] = Path(
+        "plan.json"),
+    as_json: JsonOption = False,
+) -> None:
+    """Plan a task: every variable of its plan skeleton (the grasp, the tool pose, the action
+    and the paths), each guarded by the constraints the skeleton lists for it; then the
+    re-check evaluates those constraints again on the plan. Writes plan.json. Exit code 0
+    when solved (and re-checked), 1 when no plan was found within the budget or the re-check
+    refused it, 2 for bad input.
+
+    Example: tooluse plan specs/hammer_pulling.yaml --seed 3 --engine adaptive --out plan.json
+    """
+    from tooluse.engine.solve import solve_task
+
+    outcome = solve_task(spec, seed=seed, engine=engine, level=level,
+                         time_budget_s=time_budget, max_samples=max_samples)
+    write_text(output, json.dumps(outcome.record) + "\n")
+    summary = {**outcome.summary, "plan_file": str(output)}
+    if as_json:
+        print(json.dumps(summary))
+    else:
+        _print_plan(summary)
+    if outcome.plan.status != "solved":
+        raise typer.Exit(1)
+
+
+def _print_plan(s: dict[str, Any]) -> None:
+    if s["status"] != "solved":
+        err.print(f"[red]✗ no plan[/] ({s['engine']}, {s['wall_seconds']:.2f} s): "
+                  f"{s['reason']}", highlight=False)
+        return
+    g, t = s["grasp"], s["tool_start"]
+    out.print(f"[green]✓ solved[/] by {s['engine']} in {s['wall_seconds']:.2f} s (re-check "
+              f"{s['recheck_seconds']:.2f} s: every listed constraint holds); plan in "
+              f"{s['plan_file']}", highlight=False)
+    margin = s["stability_margin"]
+    out.print(f"{g['variable']}: grasp {g['family']} at "
+              f"{g['offset_along_handle_m'] * 1000:+.1f} mm along the handle"
+              + (f"; stability margin {margin:.3f} (1 - worst limit-surface value)"
+                 if margin is not None else ""), highlight=False)
+    out.print(f"{t['variable']}: tool start xyz " + " ".join(f"{x:.3f}" for x in t["xyz"])
+              + " m, rpy " + " ".join(f"{x:.2f}" for x in t["rpy"])
+              + f" rad (tool pose {t['candidate'] + 1} of the grasp)", highlight=False)
+    table = Table("path", "kind", "waypoints", "length (rad)", "segments")
+    for name, p in s["paths"].items():
+        table.add_row(name, p["kind"], str(p["waypoints"]), f"{p['length_rad']:.2f}",
+                      ", ".join(p["segments"]))
+    out.print(table)
+    out.print(f"{s['action']} Fréchet error {s['frechet_m'] * 1000:.2f} mm (hand frame); peak "
+              "torque / limit per joint: " + " ".join(f"{r:.2f}" for r in s["peak_torque_ratio"]),
+              highlight=False)
+    out.print("counts: " + ", ".join(f"{k} {v}" for k, v in s["counts"].items()),
+              highlight=False)
+
+

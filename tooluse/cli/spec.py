@@ -1,0 +1,125 @@
+"""``tooluse validate``, ``tooluse schema`` and ``tooluse tools build``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from tooluse.cli.common import JsonOption, app, err, out, tools_app, user_errors, write_text
+from tooluse.errors import ToolUseError
+
+
+@app.command()
+@user_errors
+def validate(
+    paths: Annotated[list[Path], typer.Argument(help="spec files or directories (recursive)")],
+    as_json: JsonOption = False,
+) -> None:
+    """Check spec files: one line per problem (file:line:column: field: message).
+
+    Exit code 0 when every file is valid, 2 otherwise.
+
+    Example: tooluse validate specs/ ; tooluse validate specs/hammer_pulling.yaml --json
+    """
+    from tooluse.spec.validate import validate_paths
+
+    report = validate_paths(paths)
+    if not report.files:
+        raise ToolUseError(f"no .yaml files found in {', '.join(map(str, paths))}")
+    if as_json:
+        print(json.dumps({
+            "ok": report.ok,
+            "files": [str(f) for f in report.files],
+            "problems": [
+                {"file": str(p.file), "line": p.line, "column": p.column, "field": p.field,
+                 "message": p.message} for p in report.problems
+            ],
+        }))
+    else:
+        for p in report.problems:
+            err.print(str(p), markup=False, highlight=False, soft_wrap=True)
+        bad = len({p.file for p in report.problems})
+        if report.ok:
+            n = len(report.files)
+            out.print(f"[green]✓[/] {n} spec file{'s' if n > 1 else ''} valid")
+        else:
+            err.print(f"[red]✗[/] {len(report.problems)} problems in {bad} of "
+                      f"{len(report.files)} files")
+    if not report.ok:
+        raise typer.Exit(2)
+
+
+@app.command()
+@user_errors
+def schema(
+    markdown: Annotated[bool, typer.Option("--markdown", help="the Markdown reference instead "
+                                           "of the JSON Schema")] = False,
+    output: Annotated[Path | None, typer.Option("--out", help="write to this file")] = None,
+) -> None:
+    """Print the JSON Schema of spec files (for editors) or the Markdown language reference.
+
+    Example: tooluse schema --out tooluse.schema.json ; tooluse schema --markdown --out
+    docs/spec-reference.md
+    """
+    from tooluse.spec.schema import json_schema, markdown_reference
+
+    text = markdown_reference() if markdown else json.dumps(json_schema(), indent=2)
+    if output is None:
+        sys.stdout.write(text + "\n")
+    else:
+        write_text(output, text + "\n")
+        err.print(f"wrote {output}")
+
+
+@tools_app.command("build")
+@user_errors
+def tools_build(
+    output: Annotated[Path, typer.Option("--out", help="directory for the STL files")] = Path(
+        "tools_stl"),
+    check: Annotated[bool, typer.Option("--check", help="write nothing; exit 1 if the files "
+                                        "in --out differ from a fresh build")] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Generate the printable STL files (mm) of tools, holders and part rigs.
+
+    Example: tooluse tools build --out tools_stl ; tooluse tools build --check
+    """
+    from tooluse.tools.build import build_all, build_meshes, compare_with
+    from tooluse.tools.checks import check_printable
+
+    meshes = build_meshes()
+    problems = {name: check_printable(m) for name, m in meshes.items()}
+    bad = {k: v for k, v in problems.items() if v}
+    if bad:
+        raise ToolUseError("generated meshes are not printable: " + "; ".join(
+            f"{k}: {', '.join(v)}" for k, v in bad.items()))
+    if check:
+        stale = compare_with(output, meshes)
+        if as_json:
+            print(json.dumps({"out": str(output), "up_to_date": not stale, "differ": stale}))
+        elif stale:
+            err.print(f"[red]✗[/] differ from a fresh build: {', '.join(stale)}")
+        else:
+            out.print(f"[green]✓[/] {len(meshes)} STL files in {output} match a fresh build")
+        raise typer.Exit(1 if stale else 0)
+    try:
+        written = build_all(output)
+    except OSError as exc:
+        raise ToolUseError(f"cannot write to {output}: {exc}") from exc
+    if as_json:
+        print(json.dumps({"out": str(output), "files": [str(p) for p in written], "parts": {
+            name: {"volume_mm3": float(m.volume), "extents_mm": m.extents.tolist(),
+                   "faces": len(m.faces)} for name, m in meshes.items()}}))
+        return
+    table = Table("part", "volume (cm³)", "extents (mm)", "faces", title=f"wrote {output}/")
+    for name, m in meshes.items():
+        table.add_row(name, f"{m.volume / 1000:.1f}",
+                      " × ".join(f"{e:.0f}" for e in m.extents), str(len(m.faces)))
+    out.print(table)
+
+
