@@ -289,3 +289,41 @@ def test_tool_collision_parts_are_faithful_to_the_mesh(tool: str) -> None:
         offsets = np.einsum("ij,ij->i", h.face_normals, h.triangles[:, 0])
         covered |= np.all(inside @ h.face_normals.T - offsets <= 1e-6, axis=1)
     assert covered.mean() > 0.99
+
+
+def test_holding_nests_and_puts_everything_back(world: World) -> None:
+    """World.holding is the one way to change what the hand holds: inside, the tool follows
+    the hand at the grasp (fingers closed on the handle); nested blocks of the same state
+    change nothing; on leaving, the tool is as it was (held at the outer grasp, or at the
+    pose it had)."""
+    q = np.asarray(world.loaded.robot.start_configuration, dtype=float)
+    world.set_configuration(q)
+    a = make_pose([0.0, 0.0, 0.01], rpy_to_matrix([0.0, np.pi / 2, 0.0]))
+    b = make_pose([0.0, 0.0, -0.02], rpy_to_matrix([np.pi / 2, 0.0, 0.0]))
+    open_fingers = list(world.finger_positions)
+    with world.holding(a):
+        np.testing.assert_allclose(world.tool_pose(), world.fk(q) @ a, atol=1e-9)
+        assert world.finger_positions != open_fingers
+        with world.holding(a):
+            assert world.T_ee_tool is not None and np.array_equal(world.T_ee_tool, a)
+        with world.holding(b):
+            np.testing.assert_allclose(world.tool_pose(), world.fk(q) @ b, atol=1e-9)
+            with world.resting():
+                assert world.T_ee_tool is None
+                np.testing.assert_allclose(world.tool_pose(), world.T_world_tool_rest,
+                                           atol=1e-7)
+                assert world.finger_positions == open_fingers
+            np.testing.assert_allclose(world.tool_pose(), world.fk(q) @ b, atol=1e-9)
+        assert np.array_equal(world.T_ee_tool, a)
+        np.testing.assert_allclose(world.tool_pose(), world.fk(q) @ a, atol=1e-9)
+    assert world.T_ee_tool is None and world.finger_positions == open_fingers
+    np.testing.assert_allclose(world.tool_pose(), world.T_world_tool_rest, atol=1e-7)
+
+
+def test_outside_the_world_the_tool_is_held_only_through_holding() -> None:
+    """No module of tooluse outside the world layer attaches or places the tool itself."""
+    root = SPECS.parent / "tooluse"
+    offenders = [str(p.relative_to(root)) for p in root.rglob("*.py")
+                 if p.parent.name != "world" and p.parent.parent.name != "world"
+                 and ("attach_tool(" in p.read_text() or "place_tool(" in p.read_text())]
+    assert offenders == []

@@ -21,7 +21,7 @@ from tooluse.model.problem import Problem
 from tooluse.model.values import JointPath, Segment
 from tooluse.planners.layered import FollowResult, follow_path
 
-__all__ = ["ActionFilters", "Drawn", "action_filters", "follow_action"]
+__all__ = ["ActionFilters", "Drawn", "action_filters", "blocked_waypoint", "follow_action"]
 
 MAX_JOINT_STEP_RAD = 0.5
 """Largest joint change between consecutive waypoints of the action path (rad, max-norm):
@@ -64,26 +64,31 @@ def action_filters(problem: Problem, constraints: dict[str, Constraint],
     return ActionFilters(vertex, tuple(edge))
 
 
+def blocked_waypoint(problem: Problem, constraints: dict[str, Constraint],
+                     assignment: Assignment, variable: str, table: WaypointTable) -> str:
+    """A necessary condition of the action: why no path can exist because a waypoint has no
+    IK solution in the pair's ``table`` that passes the vertex filters ("" when every
+    waypoint has one)."""
+    filters = action_filters(problem, constraints, assignment, variable)
+    blocked = table.first_blocked(filters.vertex)
+    if blocked is None:
+        return ""
+    what = "+".join(filters.vertex) or "IK"
+    return (f"waypoint {blocked} of {len(table)} has no IK solution passing {what} among "
+            f"{len(table.row(blocked).solutions)}")
+
+
 def follow_action(problem: Problem, constraints: dict[str, Constraint], assignment: Assignment,
                   variable: str, rng: np.random.Generator,
                   table: WaypointTable | None = None) -> Drawn:
     """Plan the action ``variable`` for the assignment's grasp and tool pose.
 
     With the pair's IK ``table``, each layer's unseeded IK solutions are the table's solutions
-    that pass the vertex filters (already known to pass them), and a waypoint where none does
-    fails the draw before the layered graph is built (``blocked``)."""
+    that pass the vertex filters (already known to pass them) instead of new IK calls."""
     world = problem.world
     action = action_problem(problem, assignment)
     filters = action_filters(problem, constraints, assignment, variable)
-    G = assignment.grasp
-    with world.holding(G.T_ee_tool):
-        if table is not None:
-            blocked = table.first_blocked(filters.vertex)
-            if blocked is not None:
-                what = "+".join(filters.vertex) or "IK"
-                return Drawn(None, f"waypoint {blocked} of {len(action)} has no IK solution "
-                             f"passing {what} among {len(table.row(blocked).solutions)}",
-                             blocked=True)
+    with world.holding(assignment.grasp.T_ee_tool):
         result = _follow(problem, action, filters, rng, table)
     if not result.ok or result.path is None:
         return Drawn(None, result.reason)

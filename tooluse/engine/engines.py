@@ -190,36 +190,52 @@ class AdaptiveEngine:
         s.learn = lambda c, v: stats.record(c.constraint, v.work, v.ok)
         while s.time_left():
             a, seed = s.root()
-            placed = self._placement(s, stats)
-            r = self._dfs(s, stats, placed, 0, a, seed)
+            at, early = self._placement(s, stats)
+            r = self._dfs(s, stats, at, early, 0, a, seed)
             if isinstance(r, Assignment):
                 return s.succeed(r)
         return s.fail()
 
     @staticmethod
-    def _placement(s: Search, stats: _Stats) -> dict[int, list[Check]]:
-        """Checks by the point they run at: their own, but a check that plans motions (C3)
-        whose point precedes the action runs just before the action when it costs less per
-        rejection than the action's draw, else just after it."""
+    def _placement(s: Search, stats: _Stats) -> tuple[dict[int, list[Check]], list[Check]]:
+        """Checks by the point they run at, and those that run within the action's step.
+
+        A check runs at its own point, but one that plans motions (C3) and whose point
+        precedes the action runs within the action's step (after the cheap test on the IK
+        table, before the layered graph) when it costs less per rejection than drawing the
+        action, else right after the action."""
         at: dict[int, list[Check]] = {i: [] for i in range(len(s.graph))}
+        early: list[Check] = []
         draw = stats.ratio("draw:action")
         for c in s.checks:
-            point = c.point
-            if c.plans and point < s.action_index:
-                point = s.action_index - 1 if stats.ratio(c.constraint) < draw else \
-                    s.action_index
-            at[point].append(c)
-        return at
+            if c.plans and c.point < s.action_index:
+                if stats.ratio(c.constraint) <= draw:
+                    early.append(c)
+                else:
+                    at[s.action_index].append(c)
+            else:
+                at[c.point].append(c)
+        return at, early
 
     def _values(self, s: Search, stats: _Stats, node: VariableNode, a: Assignment,
-                seed: int) -> Iterator[Any]:
+                seed: int, early: list[Check]) -> Iterator[Any]:
         """The values ``node`` may take in ``a``: the root's grasp, the grasp's tool poses,
-        or one drawn action or path (a :class:`Drawn` that may have failed)."""
+        or one drawn action or path (a :class:`Drawn` that may have failed); for the action,
+        the blame of an ``early`` check that failed instead."""
         if node.kind == "grasp":
             yield a[node.name]
         elif node.kind == "tool_pose":
             yield from s.tool_poses(seed)
         elif node.kind == "action":
+            blocked = s.blocked(a, node)
+            if blocked is not None:
+                yield blocked
+                return
+            failed = _run(s, sorted(early, key=lambda c: (stats.ratio(c.constraint), c.rank)),
+                          a)
+            if failed is not None:
+                yield frozenset(failed.reads | {failed.variable})
+                return
             meter = s.problem.world.meter
             work0 = meter.units()
             d = s.draw(a, node, table=True)
@@ -246,8 +262,8 @@ class AdaptiveEngine:
                 return free[::-1]
         return None
 
-    def _dfs(self, s: Search, stats: _Stats, at: dict[int, list[Check]], i: int,
-             a: Assignment, seed: int) -> Assignment | frozenset[str]:
+    def _dfs(self, s: Search, stats: _Stats, at: dict[int, list[Check]], early: list[Check],
+             i: int, a: Assignment, seed: int) -> Assignment | frozenset[str]:
         """Assign the variables from index ``i`` on; a complete assignment, or the conflict
         set (the variables a failure blames) to jump back to."""
         order = s.graph.order
@@ -257,7 +273,12 @@ class AdaptiveEngine:
         conflicts: set[str] = set()
         checks = sorted(at[i], key=lambda c: (stats.ratio(c.constraint), c.rank))
         downstream = 0  # failures after this variable that came back to it
-        for value in self._values(s, stats, node, a, seed):
+        for value in self._values(s, stats, node, a, seed, early):
+            if isinstance(value, frozenset):  # an early check failed: what it blames
+                if node.name not in value:
+                    return value
+                conflicts |= value - {node.name}
+                continue
             if isinstance(value, Drawn):
                 if value.value is None:
                     conflicts |= node.ancestors
@@ -271,7 +292,7 @@ class AdaptiveEngine:
                     return frozenset(blame)
                 conflicts |= blame - {node.name}
                 continue
-            r = self._dfs(s, stats, at, i + 1, b, seed)
+            r = self._dfs(s, stats, at, early, i + 1, b, seed)
             if isinstance(r, Assignment):
                 return r
             if node.name not in r:

@@ -26,7 +26,7 @@ import numpy as np
 from tooluse.constraints.base import enforced, evaluate, read_names
 from tooluse.constraints.table import ik_table
 from tooluse.constraints.verdict import Verdict
-from tooluse.engine.action import Drawn, follow_action
+from tooluse.engine.action import Drawn, blocked_waypoint, follow_action
 from tooluse.engine.connect import plan_path
 from tooluse.engine.problem import Budget, Compiled, Plan
 from tooluse.model.assignment import Assignment
@@ -115,6 +115,21 @@ class Search:
             self.plan.spend("sampling", time.perf_counter() - t)
             yield ToolPose(T, i)
 
+    def blocked(self, a: Assignment, node: VariableNode) -> Drawn | None:
+        """The failed draw of the action ``node`` when a waypoint has no IK solution in the
+        pair's table that passes its filters (counted under the variable's name, with
+        ``<name>_blocked``), else None."""
+        t = time.perf_counter()
+        why = blocked_waypoint(self.problem, self.constraints, a, node.name,
+                               ik_table(self.problem, a))
+        self.plan.spend(CATEGORY[node.kind], time.perf_counter() - t)
+        if not why:
+            return None
+        self.plan.count(f"{node.name}_draws")
+        self.plan.count(f"{node.name}_blocked")
+        self.plan.failures[node.name] += 1
+        return Drawn(None, why, blocked=True)
+
     def draw(self, a: Assignment, node: VariableNode, *, table: bool = False,
              hint: np.ndarray | None = None) -> Drawn:
         """Draw the action or path ``node`` for ``a`` (the action with the pair's IK
@@ -130,8 +145,6 @@ class Search:
             d = plan_path(p, a, node.name, hint=hint)
         self.plan.spend(CATEGORY[node.kind], time.perf_counter() - t)
         self.plan.count(f"{node.name}_draws")
-        if d.blocked:
-            self.plan.count(f"{node.name}_blocked")
         if d.reused:
             self.plan.count("paths_reused")
         if not d.ok:
