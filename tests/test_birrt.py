@@ -59,6 +59,30 @@ def test_a_blocked_world_times_out_as_a_value_within_the_budget() -> None:
     assert r.plan_seconds < 0.3 + 0.2  # checks the clock every iteration
 
 
+def test_an_iteration_budget_ends_the_same_way_on_any_machine() -> None:
+    """With max_iterations, a blocked world fails after exactly that many iterations, with
+    the same trees, however slow the collision check is."""
+    import time as clock
+
+    results = []
+    for delay in (0.0, 2e-5):
+        base = space(gap=False)
+
+        def slow(q: np.ndarray, f=base.collision_fn, d=delay) -> bool:
+            if d:
+                clock.sleep(d)
+            return f(q)
+
+        s = Space(base.lower, base.upper, slow, resolution=base.resolution)
+        results.append(birrt([0.1, 0.5], s, np.random.default_rng(0), goals=[[0.9, 0.5]],
+                             timeout_s=30.0, shortcut_s=0.2, max_iterations=40))
+    for r in results:
+        assert not r.ok and r.iterations == 40
+        assert "40 iterations (the iteration budget)" in r.reason
+    assert results[0].nodes == results[1].nodes
+    assert results[0].collision_checks == results[1].collision_checks
+
+
 def test_the_straight_line_is_tried_first() -> None:
     r = birrt([0.1, 0.1], space(gap=False), np.random.default_rng(0), goals=[[0.3, 0.9]])
     assert r.ok and r.iterations == 0 and len(r.path) == 2

@@ -118,8 +118,10 @@ def _ours(world: World, loaded: LoadedTask, problem: MotionProblem,
     space = _setup(world, problem, p.collision_resolution_rad)
     r = birrt(problem.start, space, rng, goals=[problem.goal], step=p.birrt_step_rad,
               timeout_s=p.birrt_timeout_s, shortcut_s=p.shortcut_timeout_s,
-              goal_sample_probability=p.goal_sample_probability)
+              goal_sample_probability=p.goal_sample_probability,
+              max_iterations=p.birrt_max_iterations)
     return {"ok": r.ok, "seconds": r.plan_seconds, "shortcut_seconds": r.shortcut_seconds,
+            "iterations": r.iterations,
             "length_before": r.length_before, "length_after": r.length_after,
             "collision_checks": r.collision_checks, "shortcut_checks": r.shortcut_checks,
             "reason": r.reason}
@@ -150,6 +152,7 @@ def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionProblem,
     seconds = time.perf_counter() - t0
     length = path_length(np.asarray(path), space.distance) if path else float("nan")
     return {"ok": path is not None, "seconds": seconds, "shortcut_seconds": 0.0,
+            "iterations": None,
             "length_before": length, "length_after": float("nan"),
             "collision_checks": space.checks - checks0,
             "reason": "" if path else "no path within the budget"}
@@ -185,6 +188,8 @@ def _summary(name: str, planner: str, runs: list[dict[str, Any]]) -> dict[str, A
         "median_length_before": med("length_before"),
         "median_length_after": med("length_after"),
         "median_collision_checks": med("collision_checks"),
+        "max_iterations": max((r["iterations"] for r in ok if r["iterations"] is not None),
+                              default=None),
         "failures": sorted({r["reason"] for r in runs if not r["ok"]}),
     }
 

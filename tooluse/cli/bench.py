@@ -95,7 +95,8 @@ def bench_birrt(
                         lambda advance: run_birrt_bench(tasks, runs, seed, names, advance),
                         tasks=[str(t) for t in tasks])
     table = Table("problem", "planner", "ok", "median", "p95", "shortcut", "length (rad)",
-                  title=f"BiRRT planning time, {runs} runs per problem")
+                  "iters", title=f"BiRRT planning time, {runs} runs per problem (iters: most "
+                  "iterations of a solved run)")
     for r in report["problems"]:
         after = r["median_length_after"]
         table.add_row(r["name"].replace("_", " ", 1).split()[0][:6] + "/" +
@@ -105,7 +106,8 @@ def bench_birrt(
                       f"{r['median_seconds']:.3f} s", f"{r['p95_seconds']:.3f} s",
                       f"{r['median_shortcut_seconds']:.3f} s",
                       f"{r['median_length_before']:.2f} → "
-                      + (f"{after:.2f}" if after == after else "-"))
+                      + (f"{after:.2f}" if after == after else "-"),
+                      "-" if r.get("max_iterations") is None else str(r["max_iterations"]))
     show(report, as_json, output, table,
           *(f"{name}: pybullet-planning / tooluse median planning time = {ratio:.2f}"
             for name, ratio in report["ratio_pybullet_planning_over_tooluse"].items()))

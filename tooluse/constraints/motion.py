@@ -114,8 +114,9 @@ def _grasp_configuration(problem: Problem, G: Grasp) -> GraspConfiguration:
 def free_path(problem: Problem, assignment: Assignment, q_from: Array, q_to: Array,
               grasp: Grasp | None, allowed: Pairs, collision: bool = True) -> PlanResult:
     """BiRRT with shortcutting from ``q_from`` to ``q_to`` (thesis appendix), the tool held at
-    ``grasp`` (None: resting, hand open), ``allowed`` contacts, with the task's budgets and
-    step; memoised by all of these and seeded by them."""
+    ``grasp`` (None: resting, hand open), ``allowed`` contacts, with the task's budgets
+    (``birrt_max_iterations``, ``birrt_timeout_s``, ``shortcut_timeout_s``) and step;
+    memoised by all of these and seeded by them."""
     key = ("free", content_key(np.asarray(q_from), np.asarray(q_to)),
            grasp.key if grasp is not None else None, allowed, collision)
 
@@ -126,6 +127,7 @@ def free_path(problem: Problem, assignment: Assignment, q_from: Array, q_to: Arr
             return birrt(q_from, space, content_rng(*key), goals=[q_to],
                          step=params.birrt_step_rad, timeout_s=params.birrt_timeout_s,
                          shortcut_s=params.shortcut_timeout_s,
-                         goal_sample_probability=params.goal_sample_probability)
+                         goal_sample_probability=params.goal_sample_probability,
+                         max_iterations=params.birrt_max_iterations)
 
     return assignment.memoised(key, plan)

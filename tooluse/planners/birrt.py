@@ -161,12 +161,15 @@ def birrt(
     timeout_s: float = 10.0,
     shortcut_s: float = 1.0,
     goal_sample_probability: float = 0.1,
+    max_iterations: int | None = None,
 ) -> PlanResult:
     """Plan a collision-free path from ``start`` to any goal configuration (Algorithm 1).
 
     ``goals`` are goal configurations; ``goal_sampler(rng)`` returns another one (or None) and
     is how goal poses enter: it samples their IK solutions. ``step`` is Extend's joint-space
-    step (rad); ``timeout_s`` bounds the planning, ``shortcut_s`` the shortcutting.
+    step (rad); ``timeout_s`` bounds the planning, ``shortcut_s`` the shortcutting, and
+    ``max_iterations`` (if given) the iterations of Algorithm 1's loop: a budget in iterations
+    ends the same way on any machine, where a time budget ends sooner on a slower one.
     """
     t0 = time.perf_counter()
     checks0 = space.checks
@@ -201,7 +204,8 @@ def birrt(
 
     trees = [start_tree, goal_tree]  # trees[0] is the one extended toward the sample
     iterations = 0
-    while time.perf_counter() - t0 < timeout_s:
+    while time.perf_counter() - t0 < timeout_s and (max_iterations is None
+                                                    or iterations < max_iterations):
         iterations += 1
         if goal_sampler is not None and (len(goal_tree) == 0
                                          or rng.random() < goal_sample_probability):
@@ -222,6 +226,8 @@ def birrt(
                 raw = np.array(branch_b[::-1] + branch_a[1:])
             return done(True, "", raw, iterations, len(start_tree) + len(goal_tree))
         trees = [b, a]  # swap
-    reason = (f"timeout after {timeout_s:g} s: {iterations} iterations, trees of "
-              f"{len(start_tree)} (start) and {len(goal_tree)} (goal) nodes")
+    budget = (f"{iterations} iterations (the iteration budget)" if iterations == max_iterations
+              else f"timeout after {timeout_s:g} s: {iterations} iterations")
+    reason = (f"no path after {budget}, trees of {len(start_tree)} (start) and "
+              f"{len(goal_tree)} (goal) nodes")
     return done(False, reason, None, iterations, len(start_tree) + len(goal_tree))

@@ -178,7 +178,12 @@ class PlannerParams(StrictModel):
                                       "samples of T'); T is that one")
     ik_solutions_per_layer: PositiveInt = Field(10, description="IK solutions per layer of the "
                                                 "path-following graph (§6.2)")
-    birrt_timeout_s: PositiveFloat = Field(10.0, description="BiRRT planning budget, s")
+    birrt_timeout_s: PositiveFloat = Field(10.0, description="BiRRT planning budget, s "
+                                           "(thesis §6.5)")
+    birrt_max_iterations: PositiveInt = Field(
+        1000, description="BiRRT iterations (Algorithm 1's loop) before it gives up, whichever "
+        "of this and birrt_timeout_s comes first: a budget that ends the same way on any "
+        "machine (tooluse bench birrt reports the iterations its problems take)")
     shortcut_timeout_s: NonNegativeFloat = Field(1.0, description="shortcutting budget, s")
     birrt_step_rad: PositiveFloat = Field(0.05, description="BiRRT Extend step, rad")
     goal_sample_probability: float = Field(0.1, ge=0.0, le=1.0,
