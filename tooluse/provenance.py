@@ -17,12 +17,15 @@ __all__ = ["git_commit", "provenance"]
 
 
 def git_commit(root: Path | None = None) -> dict[str, Any]:
-    """The git commit of the code that runs (and whether the tree had uncommitted changes)."""
+    """The git commit of the code that runs, and whether a tracked file outside ``results/``
+    had uncommitted changes (``dirty``; the results a run of several benchmarks writes one
+    after another are not the code that made them)."""
     root = root or Path(__file__).resolve().parents[1]
     try:
         sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
                              text=True, check=True, timeout=10).stdout.strip()
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no",
+                                     "--", ".", ":(exclude)results"],
                                     cwd=root, capture_output=True, text=True, check=True,
                                     timeout=10).stdout.strip())
     except (OSError, subprocess.SubprocessError):
