@@ -10,18 +10,9 @@ Everything is in **millimetres**. Solids are built from convex primitives (boxes
 regular-polygon cylinders, extruded polygons, convex hulls of point sets) combined with
 manifold3d booleans, so every result is a closed, consistently wound 2-manifold.
 
-Frames
-------
-Tool frame (``hammer``, ``screwdriver``, ``wrench``, ``knife``):
-    origin at the centre of the common handle, +z along the handle axis toward the working end.
-    The handle is the box ``x ∈ [-15, 15], y ∈ [-10, 10], z ∈ [-60, 60]``; nothing else of the
-    tool is inside ``|x| ≤ 23, |y| ≤ 18, z ∈ [-60, 60]`` (8 mm finger clearance around the four
-    long faces). All working-end geometry is at ``z ≥ 60``.
-Holder / rig frame (``holder_*``, ``nail_block``, ``screw_block``, ``bolt_base``,
-``cutting_block``):
-    origin at the centre of the flat bottom face, which lies on ``z = 0``; +z up.
-Nut and sheet frames:
-    origin at the part's centre; the nut axis is +z (flats perpendicular to x).
+Frames: the tool frame (origin at the centre of the common handle, +z toward the working end)
+is described in :mod:`tooluse.tools.handtools`, the holder, rig, nut and sheet frames in
+:mod:`tooluse.tools.fixtures`.
 
 Only numpy, manifold3d and trimesh are used; nothing is random, so builds are deterministic.
 """
