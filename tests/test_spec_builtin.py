@@ -95,7 +95,7 @@ def test_tool_rest_poses_match_the_holder_pockets() -> None:
         rest = loaded.scene.tool_rest
         holder = next(f for f in loaded.scene.fixtures if f.name == rest.fixture)
         assert holder.shape.mesh.endswith(f"holder_{loaded.tool.name}.stl")
-        T_mm = np.array(features()[f"holder_{loaded.tool.name}"]["T_holder_tool"])
+        T_mm = np.array(features()[f"holder_{loaded.tool.name}"]["T_holder_tool_rest"])
         T = rest.pose.matrix()
         np.testing.assert_allclose(T[:3, :3], T_mm[:3, :3], atol=1e-9)
         np.testing.assert_allclose(T[:3, 3] * 1000.0, T_mm[:3, 3], atol=1e-6)

@@ -229,6 +229,7 @@ FEATURE_KINDS: dict[tuple[str, str], str] = {
     ("cutting_block", "sheet_size"): SIZE,
     ("sheet", "size"): SIZE,
     **{(f"holder_{t}", "T_holder_tool"): POSE for t in build.TOOL_NAMES},
+    **{(f"holder_{t}", "T_holder_tool_rest"): POSE for t in build.TOOL_NAMES},
     **{(f"holder_{t}", "tool"): NAME for t in build.TOOL_NAMES},
 }
 

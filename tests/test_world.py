@@ -121,10 +121,30 @@ def test_limits_are_arrays_from_the_urdf(world: World) -> None:
 
 @pytest.mark.parametrize("task", ["hammer_pulling", "screw_driving", "wrench_turning",
                                   "knife_cutting"])
-def test_start_is_free_and_the_tool_rests_in_its_holder_without_contact(task: str) -> None:
-    with World(load_task(SPECS / f"{task}.yaml")) as w:
+def test_start_is_free_and_the_tool_rests_on_its_holder(task: str) -> None:
+    """The scene as built: the tool's mesh rests on its holder's pocket floor (no gap below
+    it, nothing inside the holder), its convex parts touch the holder within 0.05 mm, and it
+    touches no other fixture."""
+    import trimesh
+
+    from tooluse.tools.checks import contains, vertical_gap
+
+    loaded = load_task(SPECS / f"{task}.yaml")
+    rest = loaded.scene.tool_rest
+    holder = trimesh.load_mesh(loaded.fixture_mesh_files[rest.fixture])
+    T_mm = rest.pose.matrix()
+    T_mm[:3, 3] *= 1000.0
+    tool = trimesh.load_mesh(loaded.tool_mesh_file).apply_transform(T_mm)
+    assert abs(vertical_gap(tool, holder)) < 1e-3  # mm
+    assert not np.any(contains(holder, tool.vertices[::3] + np.array([0.0, 0.0, 0.01])))
+    with World(loaded) as w:
         assert w.rest_contacts == []  # measured with every pair enabled, on loading
         assert w.contacts(w.loaded.robot.start_configuration) == []
+        pts = w.client.getClosestPoints(w.tool_id, w.fixture_ids[rest.fixture], 0.01)
+        assert abs(min(pt[8] for pt in pts)) < 5e-5  # m
+        others = [f for n, f in w.fixture_ids.items() if n != rest.fixture]
+        assert all(pt[8] > 0 for f in others for pt in w.client.getClosestPoints(
+            w.tool_id, f, 0.0))
 
 
 def test_a_rest_pose_inside_the_holder_keeps_its_contacts_checked() -> None:

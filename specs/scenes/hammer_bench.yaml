@@ -28,7 +28,8 @@ fixtures:
     shape: {type: cylinder, radius_m: 0.002, length_m: 0.001}
 tool_rest:
   fixture: holder
-  # tooluse.tools.build.features()["holder_hammer"]["T_holder_tool"], in metres.
-  pose: {xyz: [0.0175, 0.0, 0.1125], rpy: [3.141592654, 0.0, 0.0]}
-  # the working end sits 40 mm deep in the pocket; rise 10 mm more to clear it
+  # tooluse.tools.build.features()["holder_hammer"]["T_holder_tool_rest"], in metres: the
+  # hammer lowered into its pocket until it rests on the floor.
+  pose: {xyz: [0.0175, 0.0, 0.11], rpy: [3.141592654, 0.0, 0.0]}
+  # the working end sits 42.5 mm deep in the pocket; rise 7.5 mm more to clear it
   lift_m: 0.05

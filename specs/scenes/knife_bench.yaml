@@ -29,6 +29,7 @@ fixtures:
     shape: {type: mesh, mesh: ../../tools_stl/sheet.stl, scale: 0.001}
 tool_rest:
   fixture: holder
-  pose: {xyz: [0.0, 0.0, 0.1805], rpy: [3.141592654, 0.0, 0.0]}
-  # the working end sits 105 mm deep in the pocket; rise 10 mm more to clear it
+  # features()["holder_knife"]["T_holder_tool_rest"] in metres: on the pocket floor
+  pose: {xyz: [0.0, 0.0, 0.178], rpy: [3.141592654, 0.0, 0.0]}
+  # the working end sits 107.5 mm deep in the pocket; rise 7.5 mm more to clear it
   lift_m: 0.115

@@ -23,6 +23,7 @@ fixtures:
     shape: {type: cylinder, radius_m: 0.00275, length_m: 0.002}
 tool_rest:
   fixture: holder
-  pose: {xyz: [0.0, 0.0, 0.1785], rpy: [3.141592654, 0.0, 0.0]}
-  # the working end sits 100 mm deep in the pocket; rise 10 mm more to clear it
+  # features()["holder_screwdriver"]["T_holder_tool_rest"] in metres: on the pocket floor
+  pose: {xyz: [0.0, 0.0, 0.176], rpy: [3.141592654, 0.0, 0.0]}
+  # the working end sits 102.5 mm deep in the pocket; rise 7.5 mm more to clear it
   lift_m: 0.11

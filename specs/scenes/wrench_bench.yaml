@@ -23,6 +23,7 @@ fixtures:
     shape: {type: mesh, mesh: ../../tools_stl/nut.stl, scale: 0.001}
 tool_rest:
   fixture: holder
-  pose: {xyz: [0.0, 0.0, 0.1365], rpy: [3.141592654, 0.0, 0.0]}
-  # the working end sits 60 mm deep in the pocket; rise 10 mm more to clear it
+  # features()["holder_wrench"]["T_holder_tool_rest"] in metres: on the pocket floor
+  pose: {xyz: [0.0, 0.0, 0.133229891], rpy: [3.141592654, 0.0, 0.0]}
+  # the working end sits 63.3 mm deep in the pocket; rise 6.7 mm more to clear it
   lift_m: 0.07

@@ -17,6 +17,7 @@ import numpy as np
 import trimesh
 
 from tooluse.tools import models
+from tooluse.tools.checks import vertical_gap
 
 TOOL_NAMES: tuple[str, ...] = ("hammer", "screwdriver", "wrench", "knife")
 HOLDER_NAMES: tuple[str, ...] = tuple(f"holder_{t}" for t in TOOL_NAMES)
@@ -51,9 +52,14 @@ def _build() -> tuple[dict[str, mf.Manifold], dict[str, dict[str, object]]]:
     for name, tool in tools.items():
         solid, T = models.holder(tool)
         solids[f"holder_{name}"] = solid
+        # where the tool comes to rest when lowered from T into its pocket (on the floor)
+        placed = models.to_trimesh(tool.solid).apply_transform(T)
+        rest = np.array(T, dtype=float)
+        rest[2, 3] -= vertical_gap(placed, models.to_trimesh(solid))
         features[f"holder_{name}"] = {
             "tool": name,
             "T_holder_tool": [[round(float(c), 9) + 0.0 for c in row] for row in T],
+            "T_holder_tool_rest": [[round(float(c), 9) + 0.0 for c in row] for row in rest],
         }
     rigs = {
         "nail_block": models.hole_block(models.NAIL_BLOCK),

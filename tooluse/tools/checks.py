@@ -81,3 +81,39 @@ def winding_number(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
 def contains(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
     """Boolean array: is each point strictly inside the closed ``mesh`` (winding number > 1/2)?"""
     return winding_number(mesh, points) > 0.5
+
+
+def vertical_gap(upper: trimesh.Trimesh, lower: trimesh.Trimesh, chunk: int = 256) -> float:
+    """How far ``upper`` can move straight down (-z) before it touches ``lower`` (both in one
+    frame, same units): the least vertical distance from a vertex of either mesh to a face of
+    the other above or below it (vertex-face contacts, which is how a flat-bottomed part meets
+    a floor; an edge-edge first contact is not looked for). ``inf`` when nothing is below.
+    Gaps down to -1e-4 (binary STL files round vertices to float32) count as touching and are
+    returned as they are; a vertex deeper behind a face is not a contact from above."""
+
+    def gaps(points: np.ndarray, mesh: trimesh.Trimesh, down: bool) -> float:
+        tri = mesh.triangles
+        a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+        e0, e1 = c[:, :2] - a[:, :2], b[:, :2] - a[:, :2]
+        d00, d01, d11 = (e0 * e0).sum(1), (e0 * e1).sum(1), (e1 * e1).sum(1)
+        den = d00 * d11 - d01 * d01
+        # a face seen edge-on from above (a wall) does not stop a vertical drop: its edges
+        # belong to the faces around it
+        flat = (np.abs(mesh.face_normals[:, 2]) > 1e-6) & (np.abs(den) > 1e-12)
+        best = np.inf
+        for P in np.array_split(points, max(1, len(points) // chunk)):
+            v2 = P[:, None, :2] - a[None, :, :2]
+            d20, d21 = (v2 * e0).sum(-1), (v2 * e1).sum(-1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                u = np.where(flat, (d11 * d20 - d01 * d21) / den, -1.0)
+                v = np.where(flat, (d00 * d21 - d01 * d20) / den, -1.0)
+            inside = (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1.0 + 1e-9)
+            z = a[None, :, 2] + u * (c[None, :, 2] - a[None, :, 2]) + v * (b[None, :, 2]
+                                                                           - a[None, :, 2])
+            gap = (P[:, None, 2] - z) if down else (z - P[:, None, 2])
+            gap = np.where(inside & (gap >= -1e-4), gap, np.inf)
+            best = min(best, float(gap.min()))
+        return best
+
+    return min(gaps(np.asarray(upper.vertices), lower, down=True),
+               gaps(np.asarray(lower.vertices), upper, down=False))

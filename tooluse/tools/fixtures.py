@@ -90,7 +90,9 @@ def holder(tool: ToolModel, d: HolderDims = HolderDims()) -> tuple[mf.Manifold, 
     Returns ``(solid, T_holder_tool)`` with ``T_holder_tool`` a 4×4 (mm) transform. The pocket
     is the union of convex hulls of each working-end piece Minkowski-summed with the box
     ``[-c, c]² × [-c, +∞)``, so the tool can be lowered straight in and never touches the holder
-    at ``T_holder_tool`` (it settles ``d.clearance`` lower when it rests on the pocket floor).
+    at ``T_holder_tool``; it rests on the pocket floor ``d.clearance`` lower (up to ~1.4× that
+    under slanted faces; ``tooluse.tools.build.features()`` gives the resting pose as
+    ``T_holder_tool_rest``), touching nothing but the floor.
     """
     c = d.clearance
     R = np.diag([1.0, -1.0, -1.0])

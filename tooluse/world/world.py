@@ -43,10 +43,14 @@ from tooluse.world.meter import Meter
 from tooluse.world.poses import compose_xyzw
 from tooluse.world.quiet import quiet_stdout
 
-__all__ = ["Contact", "World", "pair_allowed", "tool_grasp"]
+__all__ = ["REST_PENETRATION_M", "Contact", "World", "pair_allowed", "tool_grasp"]
 
 Array = NDArray[np.float64]
 Pair = tuple[int, int, int, int]  # (body_a, link_a, body_b, link_b) of a contact
+
+REST_PENETRATION_M = 1e-4
+"""The tool at rest sits on its holder's pocket floor: its convex parts touch the holder
+(within ~0.01 mm on the built-in scenes). Deeper than this is a scene error."""
 
 
 class World:
@@ -130,9 +134,10 @@ class World:
         self._disabled: frozenset[Pair] = frozenset()  # pairs PyBullet now skips
         self.set_configuration(robot.start_configuration)
         self.place_tool(self.T_world_tool_rest)
-        self.rest_contacts = [k for k in self.contacts()
+        self.rest_contacts = [k for k in self.contacts(tolerance=REST_PENETRATION_M)
                               if TOOL in (k.a, k.b) and ({k.a, k.b} & set(self.fixture_ids))]
-        """Contacts of the resting tool with the fixtures (a scene error when not empty)."""
+        """Contacts of the resting tool with the fixtures deeper than
+        :data:`REST_PENETRATION_M` (a scene error when not empty)."""
         self._rest_is_free = not self.rest_contacts
         self.place_tool(self.T_world_tool_rest)
 
