@@ -105,6 +105,9 @@ skeleton:
       variables: [xi_p]
       allowed_contacts: [[tool, nut], [tool, bolt_base]]
 planner:
+  # The jaw comes down onto the nut along the bolt, whose top is 20 mm above the nut's centre:
+  # from 45 mm above, so the free motion ends with the jaw 25 mm clear of the bolt.
+  tool_approach_m: 0.045
   n_tool_poses: 10
   ik_solutions_per_layer: 10
   birrt_timeout_s: 10.0

@@ -123,8 +123,7 @@ def test_limits_are_arrays_from_the_urdf(world: World) -> None:
                                   "knife_cutting"])
 def test_start_is_free_and_the_tool_rests_on_its_holder(task: str) -> None:
     """The scene as built: the tool's mesh rests on its holder's pocket floor (no gap below
-    it, nothing inside the holder), its convex parts touch the holder within 0.05 mm, and it
-    touches no other fixture."""
+    it, nothing inside the holder), and it touches no other fixture."""
     import trimesh
 
     from tooluse.tools.checks import contains, vertical_gap
@@ -140,8 +139,6 @@ def test_start_is_free_and_the_tool_rests_on_its_holder(task: str) -> None:
     with World(loaded) as w:
         assert w.rest_contacts == []  # measured with every pair enabled, on loading
         assert w.contacts(w.loaded.robot.start_configuration) == []
-        pts = w.client.getClosestPoints(w.tool_id, w.fixture_ids[rest.fixture], 0.01)
-        assert abs(min(pt[8] for pt in pts)) < 5e-5  # m
         others = [f for n, f in w.fixture_ids.items() if n != rest.fixture]
         assert all(pt[8] > 0 for f in others for pt in w.client.getClosestPoints(
             w.tool_id, f, 0.0))

@@ -12,10 +12,10 @@ fixtures:
     shape: {type: box, size_m: [1.0, 1.4, 0.04]}
   - name: holder
     pose: {xyz: [0.40, -0.35, 0.0]}
-    shape: {type: mesh, mesh: ../../tools_stl/holder_hammer.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/holder_hammer.stl, scale: 0.001, collision: convex_hull}
   - name: nail_block
     pose: {xyz: [0.50, 0.20, 0.0]}
-    shape: {type: mesh, mesh: ../../tools_stl/nail_block.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/nail_block.stl, scale: 0.001, collision: convex_hull}
     frames:
       # Where the nail enters the block: the top face centre, z up.
       nail_entry: {xyz: [0.0, 0.0, 0.040]}

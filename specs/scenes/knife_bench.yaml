@@ -14,19 +14,19 @@ fixtures:
     shape: {type: box, size_m: [1.0, 1.4, 0.04]}
   - name: holder
     pose: {xyz: [0.40, -0.35, 0.0]}
-    shape: {type: mesh, mesh: ../../tools_stl/holder_knife.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/holder_knife.stl, scale: 0.001, collision: convex_hull}
   - name: pedestal
     pose: {xyz: [0.50, 0.20, 0.06]}
     shape: {type: box, size_m: [0.12, 0.07, 0.12]}
   - name: cutting_block
     pose: {xyz: [0.50, 0.20, 0.12]}
-    shape: {type: mesh, mesh: ../../tools_stl/cutting_block.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/cutting_block.stl, scale: 0.001, collision: convex_hull}
     frames:
       # Start of the cut on the sheet's top surface: x along the cut (block +y), z up.
       cut_start: {xyz: [0.0, -0.025, 0.028], rpy: [0.0, 0.0, 1.570796327]}
   - name: sheet
     pose: {xyz: [0.50, 0.20, 0.138]}
-    shape: {type: mesh, mesh: ../../tools_stl/sheet.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/sheet.stl, scale: 0.001, collision: convex_hull}
 tool_rest:
   fixture: holder
   # features()["holder_knife"]["T_holder_tool_rest"] in metres: on the pocket floor

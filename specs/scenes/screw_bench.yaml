@@ -11,10 +11,10 @@ fixtures:
     shape: {type: box, size_m: [1.0, 1.4, 0.04]}
   - name: holder
     pose: {xyz: [0.40, -0.35, 0.0]}
-    shape: {type: mesh, mesh: ../../tools_stl/holder_screwdriver.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/holder_screwdriver.stl, scale: 0.001, collision: convex_hull}
   - name: screw_block
     pose: {xyz: [0.50, 0.20, 0.0]}
-    shape: {type: mesh, mesh: ../../tools_stl/screw_block.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/screw_block.stl, scale: 0.001, collision: convex_hull}
     frames:
       # Bottom of the screw's slot, on the screw axis, z up (block top 0.040 + 2 mm head - 1 mm).
       slot: {xyz: [0.0, 0.0, 0.041]}

@@ -11,16 +11,16 @@ fixtures:
     shape: {type: box, size_m: [1.0, 1.4, 0.04]}
   - name: holder
     pose: {xyz: [0.40, -0.35, 0.0]}
-    shape: {type: mesh, mesh: ../../tools_stl/holder_wrench.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/holder_wrench.stl, scale: 0.001, collision: convex_hull}
   - name: bolt_base
     pose: {xyz: [0.50, 0.20, 0.0]}
-    shape: {type: mesh, mesh: ../../tools_stl/bolt_base.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/bolt_base.stl, scale: 0.001, collision: convex_hull}
     frames:
       # The nut's centre on the bolt axis, z up.
       nut_center: {xyz: [0.0, 0.0, 0.030]}
   - name: nut
     pose: {xyz: [0.50, 0.20, 0.030]}
-    shape: {type: mesh, mesh: ../../tools_stl/nut.stl, scale: 0.001}
+    shape: {type: mesh, mesh: ../../tools_stl/nut.stl, scale: 0.001, collision: convex_hull}
 tool_rest:
   fixture: holder
   # features()["holder_wrench"]["T_holder_tool_rest"] in metres: on the pocket floor

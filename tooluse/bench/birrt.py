@@ -61,7 +61,7 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
     onto T along the action frame's z, with the tool held (the first action configuration a
     collision-free IK solution of the tool path's first waypoint). ``transit`` goes from the
     start to the pre-grasp, ``transfer`` from the tool lifted out of its holder to the
-    pre-action pose, ``return`` back (contacts of the skeleton's transfer paths).
+    pre-action pose, ``return`` back (free motions: no contact allowed).
     """
     compiled = compile_task(loaded, world)
     problem = compiled.problem
@@ -97,25 +97,24 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
         T_ee_tool = a.grasp.T_ee_tool
         return [
             MotionProblem(f"{name}/transit", q0, gc.retreat[-1], None, ()),
-            MotionProblem(f"{name}/transfer", lifted[0][-1], onto[0][-1], T_ee_tool,
-                          move.allowed),
-            MotionProblem(f"{name}/return", onto[0][-1], lifted[0][-1], T_ee_tool,
-                          back.allowed),
+            MotionProblem(f"{name}/transfer", lifted[0][-1], onto[0][-1], T_ee_tool, ()),
+            MotionProblem(f"{name}/return", onto[0][-1], lifted[0][-1], T_ee_tool, ()),
         ]
     raise ToolUseError(f"{loaded.task.name}: no grasp and tool pose with collision-free IK "
                        f"and approach motions in {attempts} samples")
 
 
-def _setup(world: World, problem: MotionProblem, resolution: float) -> Space:
-    """The problem's space, the arm at its start (the caller holds the tool as it says)."""
+def _setup(world: World, problem: MotionProblem, clearance: float) -> Space:
+    """The problem's space (edges certified), the arm at its start (the caller holds the tool
+    as the problem says)."""
     world.set_configuration(problem.start)
-    return configuration_space(world, problem.allowed, resolution=resolution)
+    return configuration_space(world, problem.allowed, min_clearance=clearance)
 
 
 def _ours(world: World, loaded: LoadedTask, problem: MotionProblem,
           rng: np.random.Generator) -> dict[str, Any]:
     p = loaded.task.planner
-    space = _setup(world, problem, p.collision_resolution_rad)
+    space = _setup(world, problem, p.clearance_m)
     r = birrt(problem.start, space, rng, goals=[problem.goal], step=p.birrt_step_rad,
               timeout_s=p.birrt_timeout_s, shortcut_s=p.shortcut_timeout_s,
               goal_sample_probability=p.goal_sample_probability,
@@ -132,7 +131,7 @@ def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionProblem,
     from pybullet_planning.motion_planners import birrt as pp_birrt
 
     p = loaded.task.planner
-    space = _setup(world, problem, p.collision_resolution_rad)
+    space = _setup(world, problem, p.clearance_m)
     random.seed(int(rng.integers(2**31)))  # the package draws from Python's global random
 
     def extend(a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:

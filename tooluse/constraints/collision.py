@@ -1,12 +1,11 @@
-"""``collision_free``: a path touches nothing but what its segments allow.
+"""``collision_free``: a path keeps its clearance from everything its segments do not allow.
 
-Every configuration of the path and every edge between consecutive configurations, checked
-at the configurations :meth:`Space.edge_free` visits (every ``collision_resolution_rad``,
-max-norm, the same points whichever way the edge is walked), each segment in its own state:
-the tool held at the plan's grasp or resting in its holder, and the segment's allowed
-contacts. The planners check the same points in the same spaces
-(:func:`~tooluse.constraints.motion.segment_space`), so a planned path passes by construction
-and a path changed afterwards does not.
+Every configuration of the path and every edge between consecutive configurations, certified
+(:class:`~tooluse.planners.space.Space`: nothing can pass between two checks), each segment
+in its own state: the tool held at the plan's grasp or resting in its holder, and the
+segment's allowed contacts, ``clearance_m`` kept. The planners plan in the same spaces
+(:func:`~tooluse.constraints.motion.segment_space`), so a planned path passes by
+construction and a path changed afterwards does not.
 """
 
 from __future__ import annotations
@@ -42,46 +41,49 @@ class CollisionFree(Builtin):
                 space = segment_space(problem, seg.allowed)
                 Q = path.stretch(seg)
                 configurations += 1
-                bad: tuple[int, np.ndarray] | None = None
+                bad: tuple[int, np.ndarray, str] | None = None
                 if space.collides(Q[0]):
-                    bad = (seg.start, Q[0])
+                    bad = (seg.start, Q[0], "collision")
                 else:
                     for k, (a, b) in enumerate(itertools.pairwise(Q)):
                         edges += 1
                         configurations += 1
-                        if not space.edge_free(a, b):
-                            bad = (seg.start + k, _first_hit(space, a, b))
+                        hit = space.blocked_at(a, b)
+                        if hit is not None:
+                            bad = (seg.start + k, *hit)
                             break
                 if bad is not None:
-                    index, q = bad
-                    hits = world.contacts(q, seg.allowed)
+                    index, q, why = bad
+                    hits = world.contacts(q, seg.allowed, tolerance=-problem.params.clearance_m)
                     what = str(hits[0]) if hits else "a contact"
+                    depth = -min((h.distance for h in hits), default=0.0)
+                    if why == "uncertified":
+                        what = f"an edge not certified in {space.max_checks} checks (near {what})"
                     return Verdict(self.name, False, f"{variable}: {what} on the segment "
-                                   f"'{seg.label}' at configuration {index} of {len(path)}",
-                                   {"segment": seg.label, "configuration": index,
+                                   f"'{seg.label}' at edge {index} of {len(path) - 1}",
+                                   {"segment": seg.label, "edge": index, "why": why,
                                     "contacts": [str(h) for h in hits[:5]],
-                                    "depth_m": -min((h.distance for h in hits), default=0.0)})
-        return Verdict(self.name, True, "", {"configurations": configurations, "edges": edges})
+                                    "depth_m": depth})
+        return Verdict(self.name, True, "", {"configurations": configurations, "edges": edges,
+                                             "clearance_m": problem.params.clearance_m})
 
     def vertex_filter(self, problem: Problem, assignment: Assignment,
                       variable: str) -> VertexFilter:
-        """For the action (tool held): ``"collision"`` when ``q`` touches what its stage does
-        not allow."""
-        space = segment_space(problem, problem.graph[variable].allowed)
-        return lambda q, i: "collision" if space.collides(q) else ""
+        """For the action (tool held): ``"collision"`` when ``q`` penetrates what its stage
+        does not allow (the fast check; the edge filter certifies the vertices it joins)."""
+        space = self._space(problem, assignment, variable)
+        return lambda q, i: "collision" if space.collides_fast(q) else ""
 
     def edge_filter(self, problem: Problem, assignment: Assignment,
                     variable: str) -> EdgeFilter:
-        """For the action: ``"collision"`` when the interior of the edge collides (its ends are
-        the vertices, checked by the vertex filter)."""
-        space = segment_space(problem, problem.graph[variable].allowed)
-        return lambda a, b, i: "" if space.edge_free(a, b, check_end=False) else "collision"
+        """For the action: ``"collision"`` unless the edge and its ends are certified free."""
+        space = self._space(problem, assignment, variable)
+        return lambda a, b, i: "" if space.edge_free(a, b) else "collision"
 
-
-def _first_hit(space, a: np.ndarray, b: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
-    """The first configuration from ``a`` toward ``b`` (at the edge's check points) that
-    collides."""
-    for q in space.edge_points(a, b):
-        if space.collision_fn(q):
-            return q
-    return b
+    @staticmethod
+    def _space(problem: Problem, assignment: Assignment, variable: str):  # type: ignore[no-untyped-def]
+        """One space for the action's filters (its clearances computed once), tool held."""
+        key = ("action_space", assignment.grasp.key, variable)
+        with problem.world.holding(assignment.grasp.T_ee_tool):
+            return assignment.memoised(
+                key, lambda: segment_space(problem, problem.graph[variable].allowed))

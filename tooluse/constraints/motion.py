@@ -2,9 +2,9 @@
 checked in, the grasp configuration with its retreat, and free paths between configurations.
 
 :func:`segment_space` is the one definition of "free" for a stretch of a path: the arm's joint
-space with the World's collision check (whatever the hand holds), the stretch's allowed
-contacts, edges checked every ``collision_resolution_rad``; planners and the
-``collision_free`` check both use it, so a planned path passes its check by construction.
+space with the World's clearance (whatever the hand holds), the stretch's allowed contacts,
+``clearance_m`` kept, edges certified; planners and the ``collision_free`` check both use it,
+so a planned path passes its check by construction.
 
 :func:`grasp_configuration` is the configuration named ``grasp``: a collision-free IK solution
 of the grasp G on the tool at rest (hand open, the grasp stage's contacts allowed) whose
@@ -43,14 +43,16 @@ GRASP_IK_SOLUTIONS = 8
 
 
 def segment_space(problem: Problem, allowed: Pairs, collision: bool = True) -> Space:
-    """The joint space a stretch of a path is planned and checked in: the World's collision
-    check with ``allowed`` contacts (and the robot's own allowed pairs, the fingers on a held
-    handle), edges every ``collision_resolution_rad``. ``collision=False`` (no
-    ``collision_free`` listed for the variable) gives a space where nothing collides."""
-    world, res = problem.world, problem.params.collision_resolution_rad
+    """The joint space a stretch of a path is planned and checked in: the World's clearance
+    with ``allowed`` contacts (and the robot's own allowed pairs, the fingers on a held
+    handle), at least ``clearance_m`` everywhere, edges certified (build it inside the
+    ``World.holding`` block of the stretch: what the hand holds is part of it).
+    ``collision=False`` (no ``collision_free`` listed for the variable) gives a space where
+    nothing collides."""
+    world = problem.world
     if collision:
-        return configuration_space(world, allowed, resolution=res)
-    return Space(world.lower.copy(), world.upper.copy(), lambda q: False, resolution=res)
+        return configuration_space(world, allowed, min_clearance=problem.params.clearance_m)
+    return Space(world.lower.copy(), world.upper.copy(), lambda q: False)
 
 
 @dataclass(frozen=True)
@@ -81,9 +83,10 @@ def _grasp_configuration(problem: Problem, G: Grasp) -> GraspConfiguration:
     allowed = problem.graph.the("grasp").allowed
     rng = content_rng("grasp_configuration", G.key)
     with world.resting():
+        space = segment_space(problem, allowed)
         T_grasp = world.T_world_tool_rest @ G.T_tool_ee
         result = problem.ik.solve(T_grasp, rng, max_solutions=GRASP_IK_SOLUTIONS)
-        free = [q for q in result.solutions if not world.in_collision(q, allowed)]
+        free = [q for q in result.solutions if not space.collides(q)]
         detail = {"grasp_ik_solutions": len(result.solutions), "collision_free_ik": len(free)}
 
         def fail(reason: str) -> GraspConfiguration:
@@ -97,7 +100,6 @@ def _grasp_configuration(problem: Problem, G: Grasp) -> GraspConfiguration:
             what = f", e.g. {hits[0]}" if hits else ""
             return fail(f"all {len(result.solutions)} IK solutions of the grasp on the resting "
                         f"tool collide{what}")
-        space = segment_space(problem, allowed)
         back = T_grasp[:3, :3] @ np.array([0.0, 0.0, -params.grasp_approach_m])
         nearest = nearest_solution(problem.ik, rng, MAX_JOINT_STEP)
         reasons = []

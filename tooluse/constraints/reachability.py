@@ -3,8 +3,8 @@
 The grasp configuration exists (:func:`~tooluse.constraints.motion.grasp_configuration`: a
 collision-free IK solution of G on the resting tool with a collision-free straight retreat),
 and BiRRT connects the robot's start configuration to its pre-grasp within
-``birrt_timeout_s`` (hand open, the grasp stage's contacts allowed). The plan is memoised, so
-a transit from the start to the grasp in the same stage is this path.
+``birrt_timeout_s`` (hand open, no contact allowed: a free motion). The plan is memoised, so
+the free part of a transit from the start to the grasp is this path.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ class C3(Builtin):
         if not gc.ok or gc.retreat is None:
             return Verdict(self.name, False, gc.reason, detail)
         q0 = np.asarray(problem.loaded.robot.start_configuration, dtype=float)
-        plan = free_path(problem, assignment, q0, gc.retreat[-1], None, gc.allowed)
+        plan = free_path(problem, assignment, q0, gc.retreat[-1], None, ())
         detail.update(transit_nodes=int(plan.nodes), transit_iterations=int(plan.iterations))
         if not plan.ok:
             return Verdict(self.name, False, f"no transit path from the start configuration to "

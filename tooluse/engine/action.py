@@ -133,4 +133,4 @@ def _follow(problem: Problem, action, filters: ActionFilters,  # type: ignore[no
     return follow_path(action.reference, ik_fn=ik_fn, fk_fn=world.fk, valid_fn=valid_fn,
                        edge_fn=edge_fn, rng=rng, k=params.ik_solutions_per_layer,
                        tolerance_m=params.frechet_tolerance_m,
-                       max_joint_step=MAX_JOINT_STEP_RAD)
+                       max_joint_step=MAX_JOINT_STEP_RAD, complete_diagnostics=False)

@@ -14,9 +14,12 @@ robot spec's; no straight motion), ``grasp`` (the hand at G on the resting tool:
 - at ``action_start``/``action_end``: off the part along the action frame's z by
   ``tool_approach_m`` (the path's stage contacts allowed).
 
-The free segment allows the path's stage contacts. Collisions are checked only when the
-skeleton lists ``collision_free`` for the path; every segment is then planned in the space
-the ``collision_free`` check checks it in (:func:`~tooluse.constraints.motion.segment_space`).
+The free segment allows no contact: a stage's contacts hold on the straight motions onto and
+off the part (and on the action), the tool's holder on the lift and the lowering, the grasp
+stage's contacts on the retreat from and the approach to the grasp. Collisions are checked
+only when the skeleton lists ``collision_free`` for the path; every segment is then planned
+in the space the ``collision_free`` check checks it in
+(:func:`~tooluse.constraints.motion.segment_space`).
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from tooluse.model.graph import VariableNode
 from tooluse.model.problem import Problem
 from tooluse.model.seeds import content_key, content_rng
 from tooluse.model.values import JointPath
-from tooluse.planners.birrt import shortcut
+from tooluse.planners.birrt import shorten
 from tooluse.planners.cartesian import MAX_JOINT_STEP, cartesian_path, straight_line
 from tooluse.planners.space import Space
 from tooluse.world.ik.local import nearest_solution
@@ -104,14 +107,14 @@ def leg(problem: Problem, assignment: Assignment, node: VariableNode, name: str,
 
 def _via_hint(a: Array, b: Array, hint: Array, space: Space) -> Array | None:
     """``a``, then the configurations of ``hint`` (k, n), then ``b``, when every edge of that
-    chain is free (hint's own edges included: its stage may allow other contacts); else
-    None."""
+    chain passes the fast checks (hint's own edges included); else None. The caller
+    certifies what it keeps."""
     chain = np.vstack([a[None], hint, b[None]])
     keep = [chain[0]]
     for q in chain[1:]:
         if float(np.max(np.abs(q - keep[-1]))) > 1e-12:
             keep.append(q)
-    if any(not space.edge_free(x, y) for x, y in itertools.pairwise(keep)):
+    if any(not space.edge_free_fast(x, y) for x, y in itertools.pairwise(keep)):
         return None
     return np.asarray(keep)
 
@@ -142,20 +145,20 @@ def plan_path(problem: Problem, assignment: Assignment, variable: str,
     free, reused = None, False
     if hint is not None:
         with problem.world.holding(grasp.T_ee_tool if grasp is not None else None):
-            space = segment_space(problem, node.allowed, collision)
-            if not space.edge_free(out[-1], into[-1]):  # BiRRT would take the straight line
+            space = segment_space(problem, (), collision)
+            if not space.edge_free_fast(out[-1], into[-1]):  # else BiRRT's straight line
                 chain = _via_hint(out[-1], into[-1], hint, space)
                 if chain is not None:
                     rng = content_rng("hint", chain)
-                    free = shortcut(chain, space, rng, problem.params.shortcut_timeout_s)
-                    reused = True
+                    free, _ = shorten(chain, space, rng, problem.params.shortcut_timeout_s)
+                    reused = free is not None
     if free is None:
-        r = free_path(problem, assignment, out[-1], into[-1], grasp, node.allowed, collision)
+        r = free_path(problem, assignment, out[-1], into[-1], grasp, (), collision)
         if not r.ok or r.path is None:
             return Drawn(None, f"BiRRT: {r.reason}")
         free = r.path
     path = JointPath.join([(out, "straight", held, out_allowed, out_label),
-                           (free, "free", held, node.allowed, "free space"),
+                           (free, "free", held, (), "free space"),
                            (into[::-1], "straight", held, in_allowed, in_label)],
                           start=node.start, end=node.end)
     return Drawn(path, "", reused=reused)

@@ -7,10 +7,16 @@ goal poses, for example). Extend (Algorithm 2) steps by at most ``step`` toward 
 clamping to the joint limits and checking each new edge at the space's resolution. When the
 trees meet, the path is extracted and shortened (Algorithm 3) within its own time budget.
 A straight start-goal connection is tried first. Timeouts and failures are values.
+
+Exploration and shortcutting use the space's fast checks; the path is then certified edge by
+edge (:func:`certify`: a shortcut whose edge does not certify gives back the stretch it
+replaced; a path that does not certify is a failure with that reason), so every edge returned
+carries the space's guarantee.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -20,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tooluse.planners.space import Space, path_length
 
-__all__ = ["PlanResult", "birrt", "shortcut"]
+__all__ = ["PlanResult", "birrt", "certify", "shortcut", "shorten"]
 
 Array = NDArray[np.float64]
 
@@ -78,7 +84,7 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
 
     With the Euclidean metric the nodes lie on the straight segment ``step`` apart, which
     stays inside the joint limits when both ends do, so they are computed at once (and
-    clamped); each new edge is checked by :meth:`Space.edge_free` (new node first, then
+    clamped); each new edge is checked by :meth:`Space.edge_free_fast` (new node first, then
     coarse to fine). A custom ``distance_fn`` takes the step-by-step form of the algorithm."""
     if space.distance_fn is not None:
         return _extend_stepwise(space, tree, near, target, step)
@@ -92,7 +98,7 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
                         * delta)  # a no-op unless an end lies outside the limits
     k, prev = near, q0
     for q_new in nodes:
-        if not space.edge_free(prev, q_new):
+        if not space.edge_free_fast(prev, q_new):
             return k
         k = tree.add(q_new, k)
         prev = q_new
@@ -111,7 +117,7 @@ def _extend_stepwise(space: Space, tree: _Tree, near: int, target: Array, step: 
         q_new = space.clamp(q + min(step, gap) * direction)
         if np.max(np.abs(q_new - q)) < 1e-12 or space.distance(q_new, target) > gap:
             return k  # clamping stalls or turns away from the target
-        if space.collides(q_new) or not space.edge_free(q, q_new, check_end=False):
+        if space.collides_fast(q_new) or not space.edge_free_fast(q, q_new, check_end=False):
             return k
         k = tree.add(q_new, k)
         q = q_new
@@ -124,8 +130,16 @@ def shortcut(path: Array, space: Space, rng: np.random.Generator, budget_s: floa
     pass, or every pair of non-neighbouring configurations of the current path is known not
     to connect. The attempt limits come first so that a seed gives the same path on any
     machine; the time budget is the thesis's cap. A pair that failed is not checked again
-    until the path changes (it would fail again: the check is deterministic)."""
+    until the path changes (it would fail again: the check is deterministic). Segments are
+    checked with the fast checks; :func:`certify` then gives the guarantee."""
+    return _shortcut(path, space, rng, budget_s, patience, max_attempts)[0]
+
+
+def _shortcut(path: Array, space: Space, rng: np.random.Generator, budget_s: float,
+              patience: int = 100, max_attempts: int = 120) -> tuple[Array, list[int]]:
+    """:func:`shortcut`, and the index in ``path`` of each configuration kept."""
     path = np.asarray(path, dtype=float)
+    origin = list(range(len(path)))
     deadline = time.perf_counter() + budget_s
     misses = attempts = 0
     failed: set[tuple[int, int]] = set()
@@ -140,14 +154,50 @@ def shortcut(path: Array, space: Space, rng: np.random.Generator, budget_s: floa
             misses += 1
             continue
         old = path_length(path[i: j + 1], space.distance)
-        if space.distance(path[i], path[j]) < old - 1e-12 and space.edge_free(path[i], path[j]):
+        if space.distance(path[i], path[j]) < old - 1e-12 \
+                and space.edge_free_fast(path[i], path[j]):
             path = np.vstack([path[: i + 1], path[j:]])
+            origin = origin[: i + 1] + origin[j:]
             misses = 0
             failed.clear()
         else:
             failed.add((i, j))
             misses += 1
-    return path
+    return path, origin
+
+
+def certify(path: Array, space: Space, original: Array | None = None,
+            origin: list[int] | None = None) -> tuple[Array | None, str]:
+    """``path`` (k, n) with every edge free by the space's guarantee, or None and why not.
+
+    A path shortened from ``original`` (``origin``: the index in it of each configuration of
+    ``path``) gets back the original stretch in place of an edge that does not certify, when
+    that stretch does."""
+    path = np.asarray(path, dtype=float)
+    out = [path[0]]
+    for k in range(len(path) - 1):
+        a, b = path[k], path[k + 1]
+        hit = space.blocked_at(a, b)
+        if hit is None:
+            out.append(b)
+            continue
+        if original is None or origin is None or origin[k + 1] - origin[k] < 2:
+            return None, f"{hit[1]} on an edge {np.max(np.abs(b - a)):.3f} rad long"
+        stretch = np.asarray(original[origin[k]: origin[k + 1] + 1], dtype=float)
+        for x, y in itertools.pairwise(stretch):
+            again = space.blocked_at(x, y)
+            if again is not None:
+                return None, f"{again[1]} on an edge {np.max(np.abs(y - x)):.3f} rad long"
+        out += list(stretch[1:])
+    return np.asarray(out), ""
+
+
+def shorten(path: Array, space: Space, rng: np.random.Generator,
+            budget_s: float) -> tuple[Array | None, str]:
+    """:func:`shortcut`, then :func:`certify` (an edge that does not certify gives back what
+    it replaced): the path, or None and why it does not certify."""
+    short, origin = _shortcut(path, space, rng, budget_s)
+    return certify(short, space, path, origin)
 
 
 def birrt(
@@ -181,8 +231,11 @@ def birrt(
         path, t_short = raw, 0.0
         if raw is not None:
             t1 = time.perf_counter()
-            path = shortcut(raw, space, rng, shortcut_s)
+            path, why = shorten(raw, space, rng, shortcut_s)
             t_short = time.perf_counter() - t1
+            if path is None:  # explored with the fast checks, it does not certify
+                ok, raw = False, None
+                reason = f"the path found does not certify: {why}"
         length = path_length(raw, space.distance) if raw is not None else float("nan")
         return PlanResult(ok, reason, path, raw, t_plan, t_short, length,
                           path_length(path, space.distance) if path is not None else float("nan"),
@@ -196,7 +249,7 @@ def birrt(
         g = np.asarray(g, dtype=float)
         if space.collides(g):
             continue
-        if space.edge_free(q_start, g):  # the straight line first
+        if space.edge_free_fast(q_start, g) and space.edge_free(q_start, g):  # straight first
             return done(True, "", np.vstack([q_start, g]), 0, 2)
         goal_tree.add(g, -1)
     if len(goal_tree) == 0 and goal_sampler is None:

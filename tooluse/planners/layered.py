@@ -43,7 +43,8 @@ Algorithm
    edge dominates the bottleneck.) With ``lazy_edges`` (default), ``edge_fn`` is called only on
    the edges of the current best path (first failing edge invalidated, search repeated, as in
    LazySP); the result is the same as checking every edge up front, with far fewer calls. On
-   failure every remaining edge is checked so the diagnostics are complete.
+   failure every remaining edge is checked so the diagnostics are complete (unless
+   ``complete_diagnostics`` is off).
 4. **Fréchet error.** The dense path is the chosen joint path sampled at the same ``S`` points
    per edge (shared end points once: ``M = (m-1)(S-1)+1`` rows), the dense reference is the
    reference sampled identically; ``frechet_m`` is the discrete Fréchet distance (pose metric
@@ -346,6 +347,7 @@ def follow_path(
     max_joint_step: float | None = None,
     max_deviation_m: float | None = None,
     lazy_edges: bool = True,
+    complete_diagnostics: bool = True,
 ) -> FollowResult:
     """Plan a joint path whose end effector follows ``reference`` (see the module doc).
 
@@ -369,6 +371,9 @@ def follow_path(
             bottleneck search already prefers small deviations).
         lazy_edges: call ``edge_fn`` only on the edges of candidate best paths (same result,
             fewer calls); ``False`` checks every candidate edge up front.
+        complete_diagnostics: on failure, check every remaining edge so the reason names
+            every broken transition (``False``: the reason is from the edges checked so far,
+            which is cheaper when ``edge_fn`` is dear).
 
     Returns:
         A :class:`FollowResult`; planning failures are reported in it, never raised.
@@ -505,7 +510,8 @@ def follow_path(
                 break
 
     if idx is None:
-        check_all()  # complete diagnostics
+        if complete_diagnostics:
+            check_all()
         broken = [(tr.index, tr.index + 1) for tr in trans if not np.isfinite(tr.cost).any()]
         if broken:
             tr = trans[broken[0][0]]

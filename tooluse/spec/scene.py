@@ -18,6 +18,11 @@ class MeshShape(StrictModel):
     type: Literal["mesh"]
     mesh: str = Field(description="mesh file relative to the scene file")
     scale: PositiveFloat = Field(0.001, description="metres per mesh unit (0.001 for mm)")
+    collision: Literal["exact", "convex_hull"] = Field(
+        "exact", description="collision geometry: exact (the triangle mesh, concavities and "
+        "all; a distance query near it costs ~1 ms) or convex_hull (its convex hull: "
+        "conservative, nothing that is outside the hull touches the mesh, and fast; use it "
+        "when nothing needs to enter the part's concavities, or only what may touch it)")
 
 
 class BoxShape(StrictModel):

@@ -103,8 +103,11 @@ class Stage(StrictModel):
     variables: list[Identifier] = Field(min_length=1, description="variables of this stage")
     allowed_contacts: list[tuple[str, str]] = Field(
         default_factory=list,
-        description="pairs of bodies that may touch in this stage: 'tool', 'robot', "
-        "'robot.<link>', or a fixture name",
+        description="pairs of bodies that may touch in this stage ('tool', 'robot', "
+        "'robot.<link>', or a fixture name), where the task needs it: along the action, on "
+        "the straight motions of the stage's paths onto and off the part (at action_start "
+        "and action_end), and, for the grasp's stage, at the grasp configuration and its "
+        "approach and retreat; never on the free (BiRRT) part of a path",
     )
 
 

@@ -188,8 +188,11 @@ class PlannerParams(StrictModel):
     birrt_step_rad: PositiveFloat = Field(0.05, description="BiRRT Extend step, rad")
     goal_sample_probability: float = Field(0.1, ge=0.0, le=1.0,
                                            description="P_sample of Algorithm 1")
-    collision_resolution_rad: PositiveFloat = Field(0.02, description="edge collision-check "
-                                                    "resolution, rad")
+    clearance_m: PositiveFloat = Field(
+        1e-4, description="the least distance (m) a path keeps between bodies that may not "
+        "touch (collision geometry; a pair that both move, robot links or the held tool and "
+        "the arm, twice this); every edge is certified to keep it "
+        "(docs/architecture.md, 'certified edges')")
     frechet_tolerance_m: PositiveFloat = Field(0.01, description="largest accepted discrete "
                                                "Fréchet deviation of xi_a from the reference, m")
     grasp_approach_m: NonNegativeFloat = Field(0.05, description="the hand approaches and "

@@ -61,13 +61,15 @@ BUILTIN_CONSTRAINTS: dict[str, ConstraintInfo] = {c.name: c for c in (
         "Reachability (Table 6.1): the grasp on the tool at rest has a collision-free IK "
         "solution (hand open, the grasp stage's contacts allowed) with a collision-free "
         "straight retreat of grasp_approach_m along the hand's -z, and BiRRT connects the "
-        "robot's start configuration to that pre-grasp within birrt_timeout_s."),
+        "robot's start configuration to that pre-grasp (no contact allowed) within "
+        "birrt_max_iterations and birrt_timeout_s."),
     ConstraintInfo(
         "collision_free", ("action", "transit", "transfer"), ("self",), False,
         "Every configuration of the path, and every edge between consecutive configurations "
-        "checked every collision_resolution_rad (max-norm), touches nothing but the contacts "
-        "allowed on its segment (the stage's, the robot's own allowed pairs, the fingers on a "
-        "held handle)."),
+        "(certified: nothing can pass between its checks), keeps planner.clearance_m from "
+        "everything but the contacts allowed on its segment (the stage's on the action and "
+        "the straight motions onto and off the part, the tool's holder while it is lifted out "
+        "or lowered in, the robot's own allowed pairs, the fingers on a held handle)."),
     ConstraintInfo(
         "torque", ("action",), ("self", "grasp", "tool_pose"), False,
         "At every waypoint configuration of the action path the motor torques under the "

@@ -103,6 +103,7 @@ class KinematicModel:
         self._link_index = index
         self._parent_joint = {jt.child: jt for jt in joints}
         self._compile_cache: dict[int, tuple[list[tuple[Array, _Joint]], Array]] = {}
+        self._reach: list[dict[int, float]] | None = None
         # the arm joints that move each link (its ancestors), as a boolean mask (L, n)
         n = len(self.arm_joints)
         self._moves = np.zeros((len(order), n), dtype=bool)
@@ -147,6 +148,34 @@ class KinematicModel:
         except KeyError:
             raise ValueError(f"unknown link {link!r}; valid: {', '.join(self.link_names)}") \
                 from None
+
+    def moved_by(self, link: str) -> tuple[bool, ...]:
+        """Which arm joints move ``link`` (n,): two links moved by the same joints never move
+        relative to each other."""
+        return tuple(bool(v) for v in self._moves[self.link_index(link)])
+
+    def origin_distance_bounds(self) -> list[dict[int, float]]:
+        """For each arm joint k: ``{link index: bound}`` over the links it moves, a bound (m)
+        on the distance from joint k's frame origin (on its axis) to the link's frame origin
+        that holds in every configuration: the sum of the lengths of the joint offsets in
+        between (a revolute joint turns its child, it does not move it away; a prismatic
+        one adds its largest travel, or its fixed value when it is not an arm joint)."""
+        if self._reach is None:
+            reach: list[dict[int, float]] = []
+            for k in range(self.n):
+                start = int(self._arm_joint_child[k])
+                found = {start: 0.0}
+                for jt in self._joints:  # topological: a parent is reached before its child
+                    if jt.parent in found and jt.child not in found:
+                        step = float(np.linalg.norm(jt.origin[:3, 3]))
+                        if jt.kind == "prismatic":
+                            travel = abs(jt.fixed_value) if jt.var < 0 else max(
+                                abs(self.lower[jt.var]), abs(self.upper[jt.var]))
+                            step += float(travel)
+                        found[jt.child] = found[jt.parent] + step
+                reach.append(found)
+            self._reach = reach
+        return self._reach
 
     def _chain(self, link: int) -> list[_Joint]:
         chain = []
@@ -196,6 +225,14 @@ class KinematicModel:
             out[:, jt.child] = self._apply(out[:, jt.parent] @ jt.origin, jt,
                                            self._values(jt, q2))
         return out[0] if single else out
+
+    def origins_and_axes(self, q: ArrayLike) -> tuple[Array, Array, Array]:
+        """From one pass of FK at ``q`` (n,): the world position of every link origin (L, 3),
+        of every arm joint (n, 3, on its axis) and that joint's axis direction (n, 3)."""
+        poses = self.link_poses(q)
+        joint_T = poses[self._arm_joint_child]
+        axes = np.einsum("kij,kj->ki", joint_T[:, :3, :3], self._axes)
+        return poses[:, :3, 3], joint_T[:, :3, 3], axes
 
     def compiled_chain(self, link: int) -> tuple[list[tuple[Array, _Joint]], Array]:
         """The chain to link index ``link`` with fixed joints (and fixed-valued movable ones)

@@ -25,12 +25,15 @@ def load_fixture(c: Any, fixture: Fixture, mesh_file: Path | None) -> int:
     resolved mesh of a mesh fixture."""
     p = c  # a BulletClient passes pybullet's constants through
     shape = fixture.shape
-    if isinstance(shape, MeshShape):
+    if isinstance(shape, MeshShape) and shape.collision == "exact":
         mesh = trimesh.load_mesh(mesh_file)
         col = c.createCollisionShape(
             p.GEOM_MESH, vertices=(mesh.vertices * shape.scale).tolist(),
             indices=mesh.faces.reshape(-1).astype(int).tolist(),
             flags=p.GEOM_FORCE_CONCAVE_TRIMESH)
+    elif isinstance(shape, MeshShape):  # PyBullet takes the hull of a mesh's vertices
+        mesh = trimesh.load_mesh(mesh_file)
+        col = c.createCollisionShape(p.GEOM_MESH, vertices=(mesh.vertices * shape.scale).tolist())
     elif isinstance(shape, BoxShape):
         col = c.createCollisionShape(p.GEOM_BOX, halfExtents=[s / 2 for s in shape.size_m])
     elif isinstance(shape, CylinderShape):

@@ -21,6 +21,7 @@ __all__ = ["WORK_MS", "Meter"]
 
 WORK_MS: dict[str, float] = {
     "collision_queries": 0.018,
+    "clearance_queries": 0.1,
     "ik_solves": 0.2,
     "fk_calls": 0.06,
     "fk_configurations": 0.001,
@@ -35,6 +36,7 @@ class Meter:
     """Operation counts of one World (and of the IK solver counting into it)."""
 
     collision_queries: int = 0
+    clearance_queries: int = 0
     ik_solves: int = 0
     fk_calls: int = 0
     fk_configurations: int = 0  # beyond the first of each call

@@ -36,12 +36,14 @@ from tooluse.geometry.se3 import (
     rpy_to_matrix,
 )
 from tooluse.spec.resolve import LoadedTask
+from tooluse.world.clearance import ROBOT_HULL_MARGIN_M, Clearance, link_radii
 from tooluse.world.contacts import ROBOT, TOOL, Contact, pair_allowed
 from tooluse.world.kinematics import KinematicModel, Payload
 from tooluse.world.loading import load_fixture, load_tool
 from tooluse.world.meter import Meter
 from tooluse.world.poses import compose_xyzw
 from tooluse.world.quiet import quiet_stdout
+from tooluse.world.shapes import convex_decomposition, read_obj_parts
 
 __all__ = ["REST_PENETRATION_M", "Contact", "World", "pair_allowed", "tool_grasp"]
 
@@ -49,8 +51,8 @@ Array = NDArray[np.float64]
 Pair = tuple[int, int, int, int]  # (body_a, link_a, body_b, link_b) of a contact
 
 REST_PENETRATION_M = 1e-4
-"""The tool at rest sits on its holder's pocket floor: its convex parts touch the holder
-(within ~0.01 mm on the built-in scenes). Deeper than this is a scene error."""
+"""The tool at rest sits on its holder's pocket floor, touching nothing else: a contact with
+another fixture deeper than this (m) is a scene error."""
 
 
 class World:
@@ -121,6 +123,7 @@ class World:
         self._set_fingers()
         self.body_name = {self.robot_id: ROBOT, self.tool_id: TOOL,
                           **{i: n for n, i in self.fixture_ids.items()}}
+        self._margin = {self.robot_id: ROBOT_HULL_MARGIN_M}  # see world/clearance.py
         self.T_ee_tool: Array | None = None
         self.meter = Meter()
         """Operations this world has done (collision queries, FK and torque evaluations)."""
@@ -128,16 +131,25 @@ class World:
                                   tuple[frozenset[Pair], frozenset[Pair]]] = {}
         self.T_world_tool_rest = loaded.scene.frame_pose(loaded.scene.tool_rest.fixture) @ \
             loaded.scene.tool_rest.pose.matrix()
-        self._resting = False  # the tool at its (contact-free) rest pose
+        self._resting = False  # the tool at its rest pose, touching only its holder
         self._T_world_tool = self.T_world_tool_rest  # where the tool was put, when not held
         self._rest_is_free = False
         self._disabled: frozenset[Pair] = frozenset()  # pairs PyBullet now skips
         self.set_configuration(robot.start_configuration)
         self.place_tool(self.T_world_tool_rest)
+        self._clearance = Clearance(self, link_radii(c, self.robot_id,
+                                                     sorted(self.link_index.values())))
+        parts = read_obj_parts(convex_decomposition(loaded.tool_mesh_file))
+        self._tool_points = np.vstack(parts) * loaded.tool.mesh_scale  # tool frame, m
+        self._radii: dict[tuple[object, ...], Array] = {}
+        holder = loaded.scene.tool_rest.fixture
         self.rest_contacts = [k for k in self.contacts(tolerance=REST_PENETRATION_M)
-                              if TOOL in (k.a, k.b) and ({k.a, k.b} & set(self.fixture_ids))]
-        """Contacts of the resting tool with the fixtures deeper than
-        :data:`REST_PENETRATION_M` (a scene error when not empty)."""
+                              if TOOL in (k.a, k.b) and ({k.a, k.b} & set(self.fixture_ids))
+                              and holder not in (k.a, k.b)]
+        """Contacts of the resting tool with fixtures other than its holder deeper than
+        :data:`REST_PENETRATION_M` (a scene error when not empty). It rests in its holder:
+        that contact is the rest (a convex-hull holder even contains it), and a test holds
+        the meshes of the built-in scenes to it."""
         self._rest_is_free = not self.rest_contacts
         self.place_tool(self.T_world_tool_rest)
 
@@ -341,8 +353,9 @@ class World:
         (:attr:`rest_contacts` is empty; see :meth:`_prepare`)."""
         ok = self._prepare(q, tuple(allowed))
         out: dict[tuple[str, str], Contact] = {}
+        margin = self._margin
         for pt in self._contact_points():
-            distance = pt[8]
+            distance = pt[8] + margin.get(pt[1], 0.0) + margin.get(pt[2], 0.0)
             if distance >= -tolerance or (pt[1], pt[3], pt[2], pt[4]) in ok:
                 continue
             a, b = self._name(pt[1], pt[3]), self._name(pt[2], pt[4])
@@ -356,8 +369,50 @@ class World:
         """Whether :meth:`contacts` finds anything (the same test, stopping at the first
         contact that is not allowed)."""
         ok = self._prepare(q, tuple(allowed))
-        return any(pt[8] < -tolerance and (pt[1], pt[3], pt[2], pt[4]) not in ok
-                   for pt in self._contact_points())
+        margin = self._margin
+        return any(pt[8] + margin.get(pt[1], 0.0) + margin.get(pt[2], 0.0) < -tolerance
+                   and (pt[1], pt[3], pt[2], pt[4]) not in ok for pt in self._contact_points())
+
+    def clearance(self, q: ArrayLike | None = None, allowed: Iterable[tuple[str, str]] = (),
+                  cap: float = 0.05) -> Array:
+        """The clearance (m, each at most ``cap``) of ``q`` (default: the current
+        configuration) for each class of pairs that may not touch (``allowed`` adds pairs
+        that may, as in :meth:`contacts`), in the order of :meth:`motion_bounds`; negative
+        where something penetrates. Distances are those of the collision geometry,
+        PyBullet's margin on the robot's hulls added back; see
+        :mod:`tooluse.world.clearance`."""
+        if q is not None:
+            self.set_configuration(q)
+        self.meter.clearance_queries += 1
+        ok, _ = self._allowed_ids(tuple(allowed))
+        return self._clearance(ok, cap)
+
+    def _tool_radius(self) -> float:
+        """How far the held tool's collision geometry reaches from the end-effector origin
+        (m; 0 when nothing is held)."""
+        if self.T_ee_tool is None:
+            return 0.0
+        pts = self._tool_points @ self.T_ee_tool[:3, :3].T + self.T_ee_tool[:3, 3]
+        return float(np.max(np.linalg.norm(pts, axis=1)))
+
+    def local_motion_radii(self, q: ArrayLike | None = None) -> Array:
+        """The radii of :meth:`motion_bounds` at configuration ``q`` (default: the current
+        one) (C, n): each body's distance from each joint's axis there, plus its radius; see
+        :meth:`~tooluse.world.clearance.Clearance.local`."""
+        if q is not None:
+            self.set_configuration(q)
+        return self._clearance.local(self._tool_radius())
+
+    def motion_bounds(self) -> Array:
+        """``r`` (C, n), m per rad: along a straight joint motion ``dq`` the bodies of class
+        c move at most ``r[c] @ |dq|`` relative to each other, in every configuration, for
+        what the world holds now (the tool in the hand counts; the fingers as they are)."""
+        grasp = None if self.T_ee_tool is None else self.T_ee_tool.tobytes()
+        key = (tuple(self.finger_positions), grasp)
+        found = self._radii.get(key)
+        if found is None:
+            found = self._radii[key] = self._clearance.bounds(self._tool_radius())
+        return found
 
     def _prepare(self, q: ArrayLike | None, allowed: tuple[tuple[str, str], ...]
                  ) -> frozenset[Pair]:

@@ -1,0 +1,293 @@
+"""Clearance of a configuration, and how far things can move: what certifies an edge.
+
+An edge ``a -> b`` of joint space (straight interpolation) is certified free when nothing can
+pass between the configurations checked on it. The pairs of bodies that may not touch fall
+into *classes*, each with a bound on how far its bodies move relative to each other along
+the edge, ``L_c(a, b) = sum_i r_ci |b_i - a_i|``:
+
+- a moving robot link against the static bodies (fixtures, the resting tool): ``r_ci`` bounds
+  the distance from joint i's axis to any point of the link, for the joints that move it;
+- the held tool against the static bodies: the same for the tool;
+- two links that move relative to each other, and a link against the held tool: the joints
+  that move one but not the other, about which the farther body turns (the joints that move
+  both carry them along together). The hand and its fingers never move relative to the held
+  tool; where they are against it is the grasp configuration's business, so they are not
+  queried while it is held.
+
+The distance from joint i's origin to a link origin downstream is at most the sum of the fixed
+offsets in between (:meth:`KinematicModel.origin_distance_bounds`), and every point of a link
+is within its radius (:func:`link_radii`) of its origin, so the bounds hold in every
+configuration. An edge is free when, for every class, the clearances at its ends add up to more
+than its bound (the planners bisect until they do, :class:`~tooluse.planners.space.Space`).
+
+:class:`Clearance` answers the clearance of the current configuration, per class, in metres,
+up to a cap, with PyBullet's ``getClosestPoints``; a pair whose bounding boxes are farther
+apart than the distance in question is not queried. Distances are those of the collision
+geometry: PyBullet inflates the convex hulls it builds from a URDF by a margin
+(:data:`ROBOT_HULL_MARGIN_M`, which ``changeDynamics(collisionMargin=0)`` does not reach; a
+test measures it), which is added back.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from tooluse.geometry.se3 import quat_xyzw_to_matrix
+
+__all__ = ["ROBOT_HULL_MARGIN_M", "Clearance", "link_radii"]
+
+Array = NDArray[np.float64]
+
+ROBOT_HULL_MARGIN_M = 1e-3
+"""PyBullet's collision margin on the convex hulls of a URDF's mesh links (m): a link 2.000 mm
+from a box reads 1.000 mm (tests/test_world.py measures it)."""
+
+
+def _pose(pos: Sequence[float], orn: Sequence[float]) -> Array:
+    T = np.eye(4)
+    T[:3, :3] = quat_xyzw_to_matrix(orn)
+    T[:3, 3] = pos
+    return T
+
+
+def link_radii(client: Any, body: int, links: Sequence[int]) -> dict[int, float]:
+    """For each link of ``body`` with collision geometry: the largest distance (m) from its
+    link frame origin to its collision geometry (mesh vertices, or the corners of a primitive's
+    bounding box), margin included. Rigid, so one configuration tells."""
+    out: dict[int, float] = {}
+    for link in links:
+        shapes = client.getCollisionShapeData(body, link)
+        if not shapes:
+            continue
+        if link == -1:
+            pos, orn = client.getBasePositionAndOrientation(body)
+            origin, inertial = np.asarray(pos), (pos, orn)
+        else:
+            state = client.getLinkState(body, link, computeForwardKinematics=True)
+            origin, inertial = np.asarray(state[4]), (state[0], state[1])
+        r = 0.0
+        for shape in shapes:
+            kind, dims, path = shape[2], np.asarray(shape[3], dtype=float), shape[4]
+            T = _pose(*inertial) @ _pose(shape[5], shape[6])
+            if kind == client.GEOM_MESH and path:
+                mesh = trimesh.load_mesh(path.decode() if isinstance(path, bytes) else path,
+                                         force="mesh")
+                v = mesh.vertices * dims
+            else:  # a primitive: its bounding box
+                half = np.abs(dims) / 2.0 if kind == client.GEOM_BOX else np.full(3, dims.max())
+                v = np.array(list(itertools.product(*[(-h, h) for h in half])))
+            points = v @ T[:3, :3].T + T[:3, 3]
+            r = max(r, float(np.max(np.linalg.norm(points - origin, axis=1))))
+        out[link] = r + ROBOT_HULL_MARGIN_M
+    return out
+
+
+def _rotate(q: Array, v: Array) -> Array:
+    """Vectors ``v`` (k, 3) rotated by unit quaternions ``q`` (k, 4, xyzw), row by row:
+    ``v + 2 w (u x v) + 2 u x (u x v)``."""
+    u, w = q[:, :3], q[:, 3:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def _gaps(lo_a: Array, hi_a: Array, lo_b: Array, hi_b: Array) -> Array:
+    """Distances between axis-aligned boxes, row by row (0 when they overlap): a lower bound
+    of the distance between anything inside them."""
+    gap = np.maximum(0.0, np.maximum(lo_a - hi_b, lo_b - hi_a))
+    return np.sqrt(np.einsum("ij,ij->i", gap, gap))
+
+
+class Clearance:
+    """The classes of pairs of one World and their clearances (built by the World; see
+    :meth:`World.clearance` and :meth:`World.motion_bounds`).
+
+    Class order: one per moving robot link (against the static bodies), then the held tool
+    (against the static bodies), then one per pair of robot links that move relative to each
+    other, then one per robot link against the held tool. Without a held tool its classes
+    stay at the cap."""
+
+    def __init__(self, world: Any, link_radius: dict[int, float]) -> None:
+        """``world``: the :class:`~tooluse.world.world.World` that builds it (its client, body
+        ids, links and allowed pairs); ``link_radius``: :func:`link_radii` of its robot."""
+        self.world = world
+        c = world.client
+        self.closest, self.aabb = c.getClosestPoints, c.getAABB
+        km = world.kinematics
+        self.radius = link_radius
+        self.moving = [link for link in sorted(link_radius) if link >= 0
+                       and any(km.moved_by(world.link_name[link]))]
+        self.shaped = sorted(link_radius)
+        moved = {link: km.moved_by(world.link_name[link]) for link in self.shaped}
+        allowed = {frozenset((world.link_index[a], world.link_index[b]))
+                   for a, b in world.loaded.robot.allowed_collisions}
+        self.self_pairs = [(a, b) for a, b in itertools.combinations(self.shaped, 2)
+                           if frozenset((a, b)) not in allowed and moved[a] != moved[b]]
+        self.n_links = len(self.moving)
+        self.tool_class = self.n_links
+        self.first_self = self.n_links + 1
+        self.first_tool_pair = self.first_self + len(self.self_pairs)
+        self.size = self.first_tool_pair + len(self.moving)
+        self.link_class = {link: k for k, link in enumerate(self.moving)}
+        hand = km.moved_by(world.ee_link)
+        self.rigid_with_hand = {link for link in self.moving if moved[link] == hand}
+        self.pair_class = {pair: self.first_self + k for k, pair in enumerate(self.self_pairs)}
+        index = {link: i for i, link in enumerate(self.shaped)}
+        self.pi = np.array([index[a] for a, _ in self.self_pairs], dtype=int)
+        self.pj = np.array([index[b] for _, b in self.self_pairs], dtype=int)
+        self.mi = np.array([index[link] for link in self.moving], dtype=int)
+        boxes = {f: np.array(c.getAABB(f, -1)) for f in world.fixture_ids.values()}
+        self.fixtures = list(boxes)
+        self.fixture_lo = np.array([boxes[f][0] for f in self.fixtures])
+        self.fixture_hi = np.array([boxes[f][1] for f in self.fixtures])
+        self._local_terms: dict[bool, tuple[Array, Array, Array, Array]] = {}
+        # the PyBullet links whose frames local() reads: every robot link that is a body
+        # centre of some class or the child of an arm joint
+        jinfo = {c.getJointInfo(world.robot_id, j)[1].decode(): c.getJointInfo(world.robot_id, j)
+                 for j in range(c.getNumJoints(world.robot_id))}
+        model_names = km.link_names
+        self.model_links = [world.link_index[name] for name in model_names
+                            if world.link_index.get(name, -1) >= 0]
+        self.row_of_model = {km.link_index(world.link_name[link]): i
+                             for i, link in enumerate(self.model_links)}
+        arm = world.loaded.robot.arm_joints
+        self.joint_rows = np.array([self.row_of_model[km.link_index(world.link_name[
+            jinfo[name][0]])] for name in arm], dtype=int)
+        self.joint_axes = np.array([jinfo[name][13] for name in arm], dtype=float)
+
+    def robot_allowed(self, ok: frozenset[tuple[int, int, int, int]], body: int) -> bool:
+        """Whether every moving robot link may touch ``body`` (then its distances do not
+        matter)."""
+        robot = self.world.robot_id
+        return all((robot, link, body, -1) in ok for link in self.moving)
+
+    def _terms(self, held: bool) -> list[list[tuple[int, float | None, Array]]]:
+        """Per class, the bodies whose motion it bounds: (model link index of the body's
+        centre, its radius (None: the held tool's), the joints that move it relative to the
+        other body of the pair)."""
+        w = self.world
+        km = w.kinematics
+        name = w.link_name
+        ee = km.link_index(w.ee_link)
+        ee_moved = np.array(km.moved_by(w.ee_link))
+
+        def moved(link: int) -> Array:
+            return np.array(km.moved_by(name[link]))
+
+        terms: list[list[tuple[int, float | None, Array]]] = [[] for _ in range(self.size)]
+        for link in self.moving:
+            terms[self.link_class[link]] = [(km.link_index(name[link]), self.radius[link],
+                                             moved(link))]
+        if held:
+            terms[self.tool_class] = [(ee, None, ee_moved)]
+        for (a, b), k in self.pair_class.items():
+            ma, mb = moved(a), moved(b)
+            terms[k] = [(km.link_index(name[b]), self.radius[b], mb & ~ma),
+                        (km.link_index(name[a]), self.radius[a], ma & ~mb)]
+        if held:
+            for j, link in enumerate(self.moving):
+                terms[self.first_tool_pair + j] = [(ee, None, ee_moved & ~moved(link))]
+        return terms
+
+    def bounds(self, tool_radius: float) -> Array:
+        """``R`` (C, n), m: row c bounds, in every configuration, how far the bodies of class
+        c move relative to each other per radian of each joint (see the module docstring);
+        ``tool_radius`` (m) bounds the held tool's points about the end-effector origin (0:
+        no tool held)."""
+        reach = self.world.kinematics.origin_distance_bounds()
+        R = np.zeros((self.size, self.world.kinematics.n))
+        for c, terms in enumerate(self._terms(tool_radius > 0)):
+            for center, extent, mask in terms:
+                e = tool_radius if extent is None else extent
+                for k in np.flatnonzero(mask):
+                    R[c, k] += reach[k][center] + e
+        return R
+
+    def local(self, tool_radius: float) -> Array:
+        """``r`` (C, n), m: the same as :meth:`bounds` at the current configuration: the
+        distance of each body's centre from each joint's axis there, plus its radius (and
+        1 µm for PyBullet's float32 link frames)."""
+        w = self.world
+        states = w.client.getLinkStates(w.robot_id, self.model_links, computeForwardKinematics=1)
+        frames = np.array([s[4] for s in states])  # (L, 3) link frame origins
+        orns = np.array([s[5] for s in states])
+        joint_o = frames[self.joint_rows]
+        axes = _rotate(orns[self.joint_rows], self.joint_axes)
+        cache = self._local_terms.get(tool_radius > 0)
+        if cache is None:
+            terms = self._terms(tool_radius > 0)
+            rows = [(c, self.row_of_model[center], extent, mask) for c, ts in enumerate(terms)
+                    for center, extent, mask in ts if mask.any()]
+            onehot = np.zeros((self.size, len(rows)))
+            onehot[[r[0] for r in rows], np.arange(len(rows))] = 1.0
+            cache = self._local_terms[tool_radius > 0] = (
+                onehot, np.array([r[1] for r in rows], int),
+                np.array([np.nan if r[2] is None else r[2] for r in rows]),
+                np.array([r[3] for r in rows], dtype=float))
+        onehot, center, extent, mask = cache
+        extent = np.where(np.isnan(extent), tool_radius, extent) + 1e-6
+        v = frames[center][:, None, :] - joint_o[None]  # (T, n, 3)
+        along = np.einsum("tki,ki->tk", v, axes)
+        dist = np.sqrt(np.maximum(np.einsum("tki,tki->tk", v, v) - along**2, 0.0))
+        return onehot @ (mask * (dist + extent[:, None]))
+
+    def __call__(self, ok: frozenset[tuple[int, int, int, int]], cap: float) -> Array:
+        """The clearance (m, at most ``cap``) of each class in the current configuration,
+        the pairs in ``ok`` allowed; negative where something penetrates."""
+        w = self.world
+        robot, tool = w.robot_id, w.tool_id
+        margin = ROBOT_HULL_MARGIN_M
+        held = w.T_ee_tool is not None
+        d = np.full(self.size, cap)
+        boxes = np.array([np.concatenate(self.aabb(robot, link)) for link in self.shaped])
+        lo, hi = boxes[:, :3], boxes[:, 3:]
+        mlo, mhi = lo[self.mi], hi[self.mi]
+        link_class = self.link_class
+        t_lo, t_hi = (np.asarray(v) for v in self.aabb(tool, -1))
+        # box gaps of every moving link to every fixture and to the tool, at once (M, F + 1)
+        olo = np.vstack([self.fixture_lo, t_lo])
+        ohi = np.vstack([self.fixture_hi, t_hi])
+        gap = np.maximum(0.0, np.maximum(mlo[:, None, :] - ohi[None], olo[None] - mhi[:, None, :]))
+        gaps_mf = np.sqrt(np.einsum("mfi,mfi->mf", gap, gap))
+        near = gaps_mf.min(axis=0) < cap
+        link_tool = gaps_mf[:, -1]
+        for k, f in enumerate(self.fixtures):
+            if near[k] and not self.robot_allowed(ok, f):
+                for p in self.closest(robot, f, cap):
+                    cls = link_class.get(p[3])
+                    if cls is not None and (p[1], p[3], p[2], p[4]) not in ok:
+                        d[cls] = min(d[cls], p[8] + margin)
+        if held:
+            far = _gaps(self.fixture_lo, self.fixture_hi, t_lo[None], t_hi[None])
+            for k, f in enumerate(self.fixtures):
+                if far[k] < cap and (tool, -1, f, -1) not in ok:
+                    for p in self.closest(tool, f, cap):
+                        if (p[1], p[3], p[2], p[4]) not in ok:
+                            d[self.tool_class] = min(d[self.tool_class], p[8])
+        if held:  # the links that move relative to the hand (the hand and fingers carry
+            # the tool along: their distances to it were those of the grasp configuration)
+            for j in np.flatnonzero(link_tool < cap):
+                link = self.moving[j]
+                if link not in self.rigid_with_hand and (robot, link, tool, -1) not in ok:
+                    cls = self.first_tool_pair + j
+                    for p in self.closest(robot, tool, cap, link, -1):
+                        d[cls] = min(d[cls], p[8] + margin)
+        elif near[-1] and not self.robot_allowed(ok, tool):
+            for p in self.closest(robot, tool, cap):
+                cls = link_class.get(p[3])
+                if cls is not None and (p[1], p[3], p[2], p[4]) not in ok:
+                    d[cls] = min(d[cls], p[8] + margin)
+        gaps = _gaps(lo[self.pi], hi[self.pi], lo[self.pj], hi[self.pj])
+        for k in np.flatnonzero(gaps < cap):
+            a, b = self.self_pairs[k]
+            if (robot, a, robot, b) in ok:
+                continue
+            cls = self.first_self + int(k)
+            for p in self.closest(robot, robot, cap, a, b):
+                d[cls] = min(d[cls], p[8] + 2.0 * margin)
+        return d
