@@ -558,3 +558,68 @@ def test_bad_arguments_raise() -> None:
             np.eye(4), ik_fn=robot.ik, fk_fn=robot.fk, valid_fn=lambda q, i: "",
             rng=np.random.default_rng(0),
         )  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------------
+# refinement between waypoints (max_sample_step)
+# --------------------------------------------------------------------------------------------
+
+WIGGLE_M = 0.02
+"""Amplitude (m) of the wiggle of the WiggleRobot's end effector between waypoints."""
+
+
+def wiggle_fk(Q: np.ndarray) -> np.ndarray:
+    """``q = (q1, q2)``: end effector at ``x = q1``, ``y = A g(q2) sin(2 pi 10 q1)``, with
+    ``g(q2) = max(0, 2 (q2 - 1/2))``: on the branch ``q2 <= 1/2`` it tracks ``y = 0``
+    exactly; on ``q2 = 1`` it wiggles by ``A`` across the path between the integer waypoints,
+    where it is exact."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    g = np.maximum(0.0, 2.0 * (Q[:, 1] - 0.5))
+    return pose_xy(Q[:, 0], WIGGLE_M * g * np.sin(2 * math.pi * 10 * Q[:, 0]))
+
+
+def wiggle_follow(**kw: object) -> FollowResult:
+    """Two waypoints x = 0 and x = 1; IK gives the straight branch (q2 = 0, then 0.3: longer)
+    and the wiggling one (q2 = 1 at both: shorter, so the end-point cost alone prefers it)."""
+    table = {0.0: [[0.0, 0.0], [0.0, 1.0]], 1.0: [[1.0, 0.3], [1.0, 1.0]]}
+
+    def ik(T: np.ndarray, rng: np.random.Generator, seed: np.ndarray | None,
+           k: int) -> np.ndarray:
+        rows = np.asarray(table[round(float(T[0, 3]), 6)])
+        if seed is not None:  # the solution nearest the seed
+            rows = rows[np.argsort(np.linalg.norm(rows - seed, axis=1))]
+        return rows[:k]
+
+    args: dict[str, object] = {"ik_fn": ik, "fk_fn": wiggle_fk, "valid_fn": lambda q, i: "",
+                               "rng": np.random.default_rng(0), "k": 4,
+                               "interpolation_steps": 2, "tolerance_m": 0.01}
+    args.update(kw)
+    return follow_path(pose_xy(np.array([0.0, 1.0]), np.zeros(2)), **args)  # type: ignore[arg-type]
+
+
+def test_without_refinement_the_wiggle_between_waypoints_is_not_seen() -> None:
+    res = wiggle_follow()
+    assert res.ok and res.frechet_m < 1e-12
+    assert res.path is not None and res.path[0, 1] == 1.0  # the wiggling branch
+
+
+def test_refinement_finds_the_deviation_between_waypoints_and_avoids_it() -> None:
+    res = wiggle_follow(max_sample_step=0.005)
+    assert res.ok and res.frechet_m < 1e-12
+    assert res.path is not None and res.path.tolist() == [[0.0, 0.0], [1.0, 0.3]]
+    assert res.dense_path is not None
+    assert float(np.max(np.abs(np.diff(res.dense_path, axis=0)))) <= 0.005 + 1e-12
+
+
+def test_refined_frechet_error_is_the_deviation_between_waypoints() -> None:
+    """With only the wiggling branch, the refined Fréchet error is the wiggle's amplitude (the
+    samples at 0.005 rad hit the sine's crests at q1 = 0.025 + 0.1 j)."""
+    table = {0.0: [[0.0, 1.0]], 1.0: [[1.0, 1.0]]}
+
+    def ik(T: np.ndarray, rng: np.random.Generator, seed: object, k: int) -> np.ndarray:
+        return np.asarray(table[round(float(T[0, 3]), 6)])[:k]
+
+    res = wiggle_follow(ik_fn=ik, max_sample_step=0.005)
+    assert not res.ok and "exceeds the tolerance" in res.reason
+    assert res.frechet_m == pytest.approx(WIGGLE_M, abs=1e-9)
+    assert res.bottleneck_m == pytest.approx(WIGGLE_M, abs=1e-9)

@@ -35,7 +35,7 @@ def test_every_builtin_task_plans_and_passes_the_independent_recheck(task: str) 
     assert listed == rechecked and ("G", "C3") in listed and ("xi_p", "collision_free") in listed
     s = outcome.summary
     assert all(r <= 1.0 for r in s["peak_torque_ratio"])
-    assert s["stability_margin"] > 0 and s["frechet_m"] <= 0.01
+    assert s["stability_margin"] > 0 and s["frechet_m_at_action_frame"] <= 0.01
     values = outcome.record["values"]
     assert set(values) == {"G", "T", "xi_a", "xi_g", "xi_m", "xi_p"}
     # the paths join up: xi_g ends where xi_m starts, xi_m ends where xi_a starts, ...

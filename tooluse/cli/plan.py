@@ -73,7 +73,8 @@ def _print_plan(s: dict[str, Any]) -> None:
         table.add_row(name, p["kind"], str(p["waypoints"]), f"{p['length_rad']:.2f}",
                       ", ".join(p["segments"]))
     out.print(table)
-    out.print(f"{s['action']} Fréchet error {s['frechet_m'] * 1000:.2f} mm (hand frame); peak "
+    out.print(f"{s['action']} Fréchet error {s['frechet_m_at_action_frame'] * 1000:.2f} mm (action "
+              "frame); peak "
               "torque / limit per joint: " + " ".join(f"{r:.2f}" for r in s["peak_torque_ratio"]),
               highlight=False)
     out.print("counts: " + ", ".join(f"{k} {v}" for k, v in s["counts"].items()),

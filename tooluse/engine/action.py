@@ -1,10 +1,13 @@
 """Drawing the action variable: force-aware path following of the tool path (thesis §4.4).
 
 The layered-graph planner (:func:`~tooluse.planners.layered.follow_path`) runs on the
-end-effector reference of the assignment's (G, T), with the filters of the constraints the
-skeleton lists for the action: ``torque`` and ``stable`` keep only configurations within the
-torque limits and the limit surface, ``collision_free`` only collision-free configurations and
-edges. A constraint that is not listed shapes nothing. The tool is held at G throughout.
+action-frame poses of the assignment's (G, T) (the tool path is a path of the action frame:
+its forward kinematics is ``fk(q) @ T_ee_action``, its IK solves for the hand pose), each edge
+evaluated at joint steps of at most ``ACTION_SAMPLE_STEP_RAD``, with the filters of the
+constraints the skeleton lists for the action: ``torque`` and ``stable`` keep only
+configurations within the torque limits and the limit surface, ``collision_free`` only
+collision-free configurations and edges. A constraint that is not listed shapes nothing. The
+tool is held at G throughout.
 """
 
 from __future__ import annotations
@@ -21,7 +24,19 @@ from tooluse.model.problem import Problem
 from tooluse.model.values import JointPath, Segment
 from tooluse.planners.layered import FollowResult, follow_path
 
-__all__ = ["ActionFilters", "Drawn", "action_filters", "blocked_waypoint", "follow_action"]
+__all__ = ["ACTION_INTERPOLATION_STEPS", "ACTION_SAMPLE_STEP_RAD", "ActionFilters", "Drawn",
+           "action_filters", "blocked_waypoint", "follow_action"]
+
+ACTION_SAMPLE_STEP_RAD = 0.005
+"""Largest joint change (rad, max-norm) between the samples at which the action path's
+deviation from the tool path is measured, by the planner and by the re-check: the spacing at
+which issue 10's independent referee interpolates paths. Between two samples the action frame
+moves by at most ``sum_j 0.005 r_j`` (``r_j`` its distance from joint j's axis)."""
+
+ACTION_INTERPOLATION_STEPS = 8
+"""Coarse samples per edge of the action path (end points included) at which the layered
+graph's candidate edges are first costed; the chosen path's edges are refined to
+``ACTION_SAMPLE_STEP_RAD``."""
 
 MAX_JOINT_STEP_RAD = 0.5
 """Largest joint change between consecutive waypoints of the action path (rad, max-norm):
@@ -102,17 +117,20 @@ def follow_action(problem: Problem, constraints: dict[str, Constraint], assignme
 def _follow(problem: Problem, action, filters: ActionFilters,  # type: ignore[no-untyped-def]
             rng: np.random.Generator, table: WaypointTable | None) -> FollowResult:
     params, world = problem.params, problem.world
-    layer_of = {T.tobytes(): i for i, T in enumerate(action.reference)}
+    layer_of = {T.tobytes(): i for i, T in enumerate(action.actions)}
     known: set[tuple[int, bytes]] = set()
 
     def ik_fn(T: np.ndarray, r: np.random.Generator, seed: np.ndarray | None,
               k: int) -> np.ndarray:
+        i = layer_of[np.asarray(T).tobytes()]
         if table is not None and seed is None:
-            i = layer_of[np.asarray(T).tobytes()]
             Q = table.passing(i, filters.vertex)[:k]
             known.update((i, q.tobytes()) for q in Q)
             return Q
-        return problem.ik.solve(T, r, seed=seed, max_solutions=k).solutions
+        return problem.ik.solve(action.reference[i], r, seed=seed, max_solutions=k).solutions
+
+    def fk_fn(Q: np.ndarray) -> np.ndarray:
+        return world.fk(Q) @ action.T_ee_action
 
     def valid_fn(q: np.ndarray, i: int) -> str:
         if (i, q.tobytes()) in known:
@@ -130,7 +148,9 @@ def _follow(problem: Problem, action, filters: ActionFilters,  # type: ignore[no
                 return why
         return ""
 
-    return follow_path(action.reference, ik_fn=ik_fn, fk_fn=world.fk, valid_fn=valid_fn,
+    return follow_path(action.actions, ik_fn=ik_fn, fk_fn=fk_fn, valid_fn=valid_fn,
                        edge_fn=edge_fn, rng=rng, k=params.ik_solutions_per_layer,
                        tolerance_m=params.frechet_tolerance_m,
-                       max_joint_step=MAX_JOINT_STEP_RAD, complete_diagnostics=False)
+                       interpolation_steps=ACTION_INTERPOLATION_STEPS,
+                       max_joint_step=MAX_JOINT_STEP_RAD, complete_diagnostics=False,
+                       max_sample_step=ACTION_SAMPLE_STEP_RAD)

@@ -6,8 +6,11 @@ content-derived seeds), and must hold and agree with the engine's verdict; a con
 skeleton does not list is not checked. Besides, the plan must be well formed: every variable
 assigned; every configuration within the joint limits; each path starting and ending at the
 named configurations it runs between (the robot's start, the grasp configuration, the ends of
-the action path), to 1e-9 rad; the action one configuration per waypoint, its end effector
-within ``frechet_tolerance_m`` (discrete Fréchet, at the hand frame) of its reference.
+the action path), to 1e-9 rad; the action one configuration per waypoint, its action frame
+within ``frechet_tolerance_m`` of the tool path: the discrete Fréchet distance (pose metric of
+:func:`~tooluse.geometry.frechet.pose_curve_distance`) between ``fk(q) @ T_ee_action`` and
+the tool path, both sampled between waypoints at joint steps of at most
+``ACTION_SAMPLE_STEP_RAD`` (:func:`~tooluse.planners.layered.dense_samples`).
 """
 
 from __future__ import annotations
@@ -18,12 +21,14 @@ import numpy as np
 
 from tooluse.constraints.base import evaluate
 from tooluse.constraints.verdict import Verdict
+from tooluse.engine.action import ACTION_INTERPOLATION_STEPS, ACTION_SAMPLE_STEP_RAD
 from tooluse.engine.connect import configuration
 from tooluse.engine.problem import Compiled, Plan
 from tooluse.geometry.frechet import discrete_frechet, pose_curve_distance
 from tooluse.model.action import action_problem
 from tooluse.model.assignment import Assignment
 from tooluse.model.values import JointPath
+from tooluse.planners.layered import dense_samples
 
 __all__ = ["JOIN_TOL_RAD", "Recheck", "recheck"]
 
@@ -34,11 +39,13 @@ JOIN_TOL_RAD = 1e-9
 @dataclass
 class Recheck:
     """What the re-check found: the verdicts (variable, verdict) and the problems (empty when
-    the plan is sound); ``failed_constraint`` names the first failing constraint, if any."""
+    the plan is sound); ``failed_constraint`` names the first failing constraint, if any;
+    ``frechet_m_at_action_frame`` is the action path's measured deviation (m)."""
 
     verdicts: list[tuple[str, Verdict]] = field(default_factory=list)
     problems: list[str] = field(default_factory=list)
     failed_constraint: str | None = None
+    frechet_m_at_action_frame: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -82,12 +89,14 @@ def recheck(compiled: Compiled, plan: Plan) -> Recheck:
         out.problems.append(f"{act.name}: {len(path)} configurations for {len(action)} "
                             "waypoints of the tool path")
     else:
-        err = discrete_frechet(world.fk(path.q), action.reference,
-                               lambda a, b: pose_curve_distance(a, b))
+        Q, T = dense_samples(path.q, action.actions, ACTION_INTERPOLATION_STEPS,
+                             ACTION_SAMPLE_STEP_RAD)
+        out.frechet_m_at_action_frame = err = discrete_frechet(
+            world.fk(Q) @ action.T_ee_action, T, lambda a, b: pose_curve_distance(a, b))
         tol = problem.params.frechet_tolerance_m
         if err > tol + 1e-12:
-            out.problems.append(f"{act.name}: its waypoints deviate {err:.4f} m from the "
-                                f"reference (tolerance {tol:g} m)")
+            out.problems.append(f"{act.name}: its action frame deviates {err:.4f} m from the "
+                                f"tool path (tolerance {tol:g} m)")
     engine = {(v, x.constraint): x for v, x in plan.verdicts}
     for node in graph:
         for name in node.constraints:

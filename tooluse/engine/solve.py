@@ -86,7 +86,7 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
                       "segments": [s.label for s in a[name].segments]}
                for name in graph.execution},
         action=act.name,
-        frechet_m=path.frechet_m,
+        frechet_m_at_action_frame=path.frechet_m,
         peak_torque_ratio=np.atleast_2d(ratios).max(axis=0).tolist(),
         stability_margin=stability.detail.get("margin") if stability else None,
     )
@@ -102,7 +102,8 @@ def _value_record(value: Any) -> dict[str, Any]:
         out: dict[str, Any] = {"from": value.start, "to": value.end, "joint_path": value.q,
                                "segments": [s.record() for s in value.segments]}
         if value.frechet_m is not None:
-            out.update(frechet_m_at_hand=value.frechet_m, layers_kept=list(value.layers_kept))
+            out.update(frechet_m_at_action_frame=value.frechet_m,
+                       layers_kept=list(value.layers_kept))
         return out
     return {"value": repr(value)}
 

@@ -2,9 +2,11 @@
 
 For a grasp G (``T_ee_tool``) and a tool start pose T (``T_world_tool``), the tool path xi_T
 (poses of the action frame relative to its start) becomes the world poses of the action frame
-``actions`` (m, 4, 4), of the hand ``reference = actions @ T_action_tool @ T_tool_ee``
-(m, 4, 4), and the task wrench at each waypoint ``wrenches`` (m, 6): what the part exerts on
-the tool, ``[f, m]`` in world axes about the action frame origin (N, N·m).
+``actions`` (m, 4, 4), of the hand ``reference = actions @ T_action_ee`` (m, 4, 4) with
+``T_action_ee = T_action_tool @ T_tool_ee``, and the task wrench at each waypoint ``wrenches``
+(m, 6): what the part exerts on the tool, ``[f, m]`` in world axes about the action frame
+origin (N, N·m). The tool path is a path of the action frame: its deviation is measured
+there (``fk(q) @ T_ee_action``), IK is solved for the hand pose.
 """
 
 from __future__ import annotations
@@ -51,7 +53,9 @@ class ActionProblem:
         T_tool_action = loaded.tool.action_frames[ts.action_frame].pose.matrix()
         self.T_world_start = np.asarray(T_world_tool, dtype=float) @ T_tool_action
         self.actions = self.T_world_start @ loaded.task.tool_path.poses()  # (m, 4, 4)
-        self.reference = self.actions @ invert(T_tool_action) @ invert(self.T_ee_tool)
+        self.T_ee_action = self.T_ee_tool @ T_tool_action  # (4, 4) action frame in the hand
+        self.T_action_ee = invert(self.T_ee_action)
+        self.reference = self.actions @ self.T_action_ee
         self.wrenches = np.stack([task_wrench_world(loaded, self.level, self.T_world_start, T)
                                   for T in self.actions])
 

@@ -95,8 +95,9 @@ class JointPath:
     """A joint path ``q`` (k, n) between two named configurations (``start``, ``end``; None
     for the action), cut into consecutive :class:`Segment` s that share their end points.
 
-    For the action: ``frechet_m`` is the discrete Fréchet distance of the end effector's
-    dense path from its reference (m, measured at the hand frame), ``layers_kept`` the IK
+    For the action: ``frechet_m`` is the discrete Fréchet distance (m) of the tool's action
+    frame from the tool path, both sampled at joint steps of at most 0.005 rad
+    (:mod:`tooluse.engine.action`), ``layers_kept`` the IK
     solutions kept per layer of the path-following graph."""
 
     q: Array

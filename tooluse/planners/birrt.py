@@ -8,10 +8,13 @@ clamping to the joint limits and checking each new edge at the space's resolutio
 trees meet, the path is extracted and shortened (Algorithm 3) within its own time budget.
 A straight start-goal connection is tried first. Timeouts and failures are values.
 
-Exploration and shortcutting use the space's fast checks; the path is then certified edge by
-edge (:func:`certify`: a shortcut whose edge does not certify gives back the stretch it
-replaced; a path that does not certify is a failure with that reason), so every edge returned
-carries the space's guarantee.
+Exploration and shortcutting use the space's fast checks; what is returned carries the
+space's guarantee. When the trees meet, the tree edges of the path found are certified
+lazily (each edge once): an edge that does not certify is cut from its tree with the subtree
+below it, and the search goes on (as in lazy collision checking: the fast check finds most
+obstacles cheaply, the certificate the rest). The shortened path is certified edge by edge
+(:func:`certify`: a shortcut whose edge does not certify gives back the certified stretch it
+replaced).
 """
 
 from __future__ import annotations
@@ -50,11 +53,15 @@ class PlanResult:
 
 
 class _Tree:
-    """Nodes in a growing array with parent indices; roots have parent -1."""
+    """Nodes in a growing array with parent indices; roots have parent -1. A node is
+    ``dead`` once its edge, or one above it, failed certification (it stays in the arrays,
+    never the nearest again); ``certified[k]``: the edge from node k's parent to it is."""
 
     def __init__(self, n: int) -> None:
         self.nodes = np.empty((64, n))
         self.parent: list[int] = []
+        self.dead = np.zeros(64, dtype=bool)
+        self.certified: list[bool] = []
 
     def __len__(self) -> int:
         return len(self.parent)
@@ -63,12 +70,30 @@ class _Tree:
         k = len(self.parent)
         if k == len(self.nodes):
             self.nodes = np.vstack([self.nodes, np.empty_like(self.nodes)])
+            self.dead = np.concatenate([self.dead, np.zeros_like(self.dead)])
         self.nodes[k] = q
         self.parent.append(parent)
+        self.certified.append(parent < 0)
         return k
 
     def nearest(self, space: Space, q: Array) -> int:
-        return int(np.argmin(space.distances(self.nodes[: len(self)], q)))
+        d = space.distances(self.nodes[: len(self)], q)
+        return int(np.argmin(np.where(self.dead[: len(self)], np.inf, d)))
+
+    def certify_branch(self, space: Space, k: int) -> bool:
+        """Certify the edges from node k up to its root; at the first that fails, cut it with
+        the subtree below it and return False."""
+        while k >= 0 and self.parent[k] >= 0:
+            p = self.parent[k]
+            if not self.certified[k]:
+                if space.blocked_at(self.nodes[p], self.nodes[k]) is not None:
+                    self.dead[k] = True
+                    for j in range(k + 1, len(self)):  # children come after their parents
+                        self.dead[j] = self.dead[j] or bool(self.dead[self.parent[j]])
+                    return False
+                self.certified[k] = True
+            k = p
+        return True
 
     def branch(self, k: int) -> list[Array]:
         """Configurations from node k up to its root."""
@@ -272,6 +297,10 @@ def birrt(
         q_a = a.nodes[reach_a]
         reach_b = _extend(space, b, b.nearest(space, q_a), q_a, step)
         if space.distance(b.nodes[reach_b], q_a) < 1e-9:
+            # both branches certified (short-circuit: a cut in one tree is a new search)
+            if not (a.certify_branch(space, reach_a) and b.certify_branch(space, reach_b)):
+                trees = [b, a]
+                continue
             branch_a, branch_b = a.branch(reach_a), b.branch(reach_b)
             if a is start_tree:
                 raw = np.array(branch_a[::-1] + branch_b[1:])

@@ -34,6 +34,15 @@ Algorithm
    max_joint_step`` (reason ``"joint_step"``), when its cost exceeds ``max_deviation_m``
    (``"deviation"``), when its cost is not finite (``"nonfinite"``), or when
    ``edge_fn(q_a, q_b, i)`` returns a reason.
+
+   With ``max_sample_step`` (rad), an edge's cost is instead its *refined* cost: the same
+   maximum over ``n = (S-1) r + 1`` samples, ``r = max(1, ceil(max|q_b - q_a| / ((S-1)
+   max_sample_step)))``, so that consecutive samples are at most ``max_sample_step`` apart
+   (max-norm) and the ``S`` coarse samples are among them. The coarse cost is then a lower
+   bound of the refined one; the search (3.) runs on the bounds and refines the edges of the
+   current best path lazily, as it checks ``edge_fn``: a refined cost that is larger replaces
+   the bound (an edge over ``max_deviation_m`` is invalid) and the search is repeated. Since a
+   bound never exceeds its cost, the path found is optimal for the refined costs.
 3. **Search.** Among paths with one vertex per layer, minimise lexicographically (bottleneck
    cost = the largest edge cost, then total joint length ``sum |q_{i+1} - q_i|_2``). This is
    done exactly in two passes over the DAG: a min-max DP gives the optimal bottleneck ``B*``;
@@ -45,11 +54,12 @@ Algorithm
    LazySP); the result is the same as checking every edge up front, with far fewer calls. On
    failure every remaining edge is checked so the diagnostics are complete (unless
    ``complete_diagnostics`` is off).
-4. **Fréchet error.** The dense path is the chosen joint path sampled at the same ``S`` points
-   per edge (shared end points once: ``M = (m-1)(S-1)+1`` rows), the dense reference is the
-   reference sampled identically; ``frechet_m`` is the discrete Fréchet distance (pose metric
-   ``d`` above) between ``fk(dense_path)`` and the dense reference. The result is ``ok`` only
-   if ``frechet_m <= tolerance_m``.
+4. **Fréchet error.** The dense path is the chosen joint path sampled at the same points per
+   edge as its cost (``S``, or the refined ``n`` with ``max_sample_step``; shared end points
+   once: ``M = (m-1)(S-1)+1`` rows without refinement), the dense reference is the reference
+   sampled identically (:func:`dense_samples`); ``frechet_m`` is the discrete Fréchet
+   distance (pose metric ``d`` above) between ``fk(dense_path)`` and the dense reference. The
+   result is ``ok`` only if ``frechet_m <= tolerance_m``.
 
    Because both dense curves have the same length ``M`` and the index-wise coupling is one of
    the couplings, ``max(d_first, d_last) <= frechet_m <= bottleneck_m``: the Fréchet error
@@ -92,6 +102,8 @@ __all__ = [
     "IkFn",
     "LayerReport",
     "ValidFn",
+    "dense_samples",
+    "edge_samples",
     "follow_path",
 ]
 
@@ -203,18 +215,59 @@ def _dedupe(Q: Array, tol: float = DUPLICATE_TOL) -> Array:
     return np.asarray(kept).reshape(len(kept), Q.shape[1])
 
 
+def edge_samples(q_a: Array, q_b: Array, steps: int, max_sample_step: float | None) -> Array:
+    """The interpolation parameters ``s`` (n,) in [0, 1] of one edge ``q_a -> q_b``.
+
+    ``linspace(0, 1, steps)`` without ``max_sample_step``; with it, ``n = (steps-1) r + 1``
+    evenly spaced values, ``r`` the smallest integer >= 1 for which consecutive samples are at
+    most ``max_sample_step`` (rad, max-norm) apart. The ``steps`` coarse values are among them.
+    """
+    r = 1
+    if max_sample_step is not None:
+        span = float(np.max(np.abs(np.asarray(q_b, dtype=float) - np.asarray(q_a, dtype=float))))
+        r = max(1, math.ceil(span / ((steps - 1) * float(max_sample_step)) - 1e-12))
+    return np.linspace(0.0, 1.0, (steps - 1) * r + 1)
+
+
+def dense_samples(path: Array, reference: Array, steps: int,
+                  max_sample_step: float | None = None) -> tuple[Array, Array]:
+    """A joint path and its reference sampled alike along each edge (:func:`edge_samples`).
+
+    Args:
+        path: (m, n) one configuration per waypoint (rad).
+        reference: (m, 4, 4) the waypoint poses; between waypoints it is interpolated by
+            :func:`~tooluse.geometry.frechet.interpolate_poses` (lerp + slerp).
+        steps: samples per edge without refinement (>= 2, end points included).
+        max_sample_step: optional largest joint change (rad, max-norm) between samples.
+
+    Returns:
+        ``(Q (M, n), T (M, 4, 4))``: the straight-line joint samples and the reference poses at
+        the same parameters, each waypoint once.
+    """
+    path = np.asarray(path, dtype=float)
+    reference = np.asarray(reference, dtype=float)
+    Qs, Ts = [path[:1]], [reference[:1]]
+    for t in range(len(path) - 1):
+        s = edge_samples(path[t], path[t + 1], steps, max_sample_step)[1:]
+        Qs.append(path[t] + s[:, None] * (path[t + 1] - path[t]))
+        Ts.append(interpolate_poses(reference[t], reference[t + 1], s))
+    return np.concatenate(Qs, axis=0), np.concatenate(Ts, axis=0)
+
+
 @dataclass
 class _Transition:
     """Candidate edges between layers ``i`` and ``i+1`` (mutable, internal).
 
-    ``cost`` (a, b) is the deviation (m), ``inf`` where invalid; ``length`` (a, b) the joint
-    distance; ``checked`` marks the edges whose ``edge_fn`` verdict is known (or not needed)."""
+    ``cost`` (a, b) is the deviation (m), ``inf`` where invalid (a lower bound until
+    ``refined``); ``length`` (a, b) the joint distance; ``checked`` marks the edges whose
+    ``edge_fn`` verdict is known (or not needed); ``refined`` those whose cost is final."""
 
     index: int
     cost: Array
     length: Array
     checked: NDArray[np.bool_]
     rejected: Counter[str]
+    refined: NDArray[np.bool_]
 
     @property
     def candidates(self) -> int:
@@ -275,7 +328,17 @@ def _build_transition(
             good &= ~over
         cost[ia[good], ib[good]] = c[good]
     checked[~np.isfinite(cost)] = True
-    return _Transition(i, cost, length, checked, rejected)
+    return _Transition(i, cost, length, checked, rejected, ~np.isfinite(cost))
+
+
+def _edge_cost(q_a: Array, q_b: Array, T0: Array, T1: Array, s: Array, fk_fn: FkFn,
+               w: float) -> float:
+    """Largest deviation (m) of the straight motion ``q_a -> q_b`` from the reference segment
+    at the parameters ``s``; ``inf`` when not finite."""
+    Q = q_a[None] + s[:, None] * (q_b - q_a)[None]
+    poses = np.asarray(fk_fn(Q), dtype=float).reshape(len(s), 4, 4)
+    dev = pose_curve_distance(poses, interpolate_poses(T0, T1, s), w)
+    return float(np.max(dev)) if np.all(np.isfinite(dev)) else math.inf
 
 
 def _search(trans: Sequence[_Transition], n0: int) -> tuple[list[int] | None, int, float]:
@@ -348,6 +411,7 @@ def follow_path(
     max_deviation_m: float | None = None,
     lazy_edges: bool = True,
     complete_diagnostics: bool = True,
+    max_sample_step: float | None = None,
 ) -> FollowResult:
     """Plan a joint path whose end effector follows ``reference`` (see the module doc).
 
@@ -374,6 +438,9 @@ def follow_path(
         complete_diagnostics: on failure, check every remaining edge so the reason names
             every broken transition (``False``: the reason is from the edges checked so far,
             which is cheaper when ``edge_fn`` is dear).
+        max_sample_step: optional largest joint change (rad, max-norm) between the samples at
+            which an edge's deviation and the Fréchet error are evaluated (refined lazily,
+            see the module doc); ``None``: ``interpolation_steps`` samples per edge.
 
     Returns:
         A :class:`FollowResult`; planning failures are reported in it, never raised.
@@ -388,6 +455,8 @@ def follow_path(
         raise ValueError(
             f"follow_path: expected interpolation_steps >= 2, got {interpolation_steps}"
         )
+    if max_sample_step is not None and not float(max_sample_step) > 0:
+        raise ValueError(f"follow_path: expected max_sample_step > 0, got {max_sample_step}")
     k = int(k)
     m = len(ref)
     S = int(interpolation_steps)
@@ -482,6 +551,27 @@ def follow_path(
             for a, b in zip(*np.nonzero(~tr.checked), strict=True):
                 check(tr, int(a), int(b))
 
+    def refine(tr: _Transition, a: int, b: int) -> bool:
+        """Replace the lower bound of one edge by its refined cost; True if it did not grow."""
+        tr.refined[a, b] = True
+        qa, qb = layers[tr.index][a], layers[tr.index + 1][b]
+        s_ab = edge_samples(qa, qb, S, max_sample_step)
+        if len(s_ab) == S:
+            return True
+        c = _edge_cost(qa, qb, ref[tr.index], ref[tr.index + 1], s_ab, fk_fn, w)
+        if not math.isfinite(c):
+            tr.invalidate(a, b, "nonfinite")
+            return False
+        if max_deviation_m is not None and c > max_deviation_m:
+            tr.invalidate(a, b, "deviation")
+            return False
+        grew = c > tr.cost[a, b] + BOTTLENECK_TOL
+        tr.cost[a, b] = max(c, float(tr.cost[a, b]))
+        return not grew
+
+    if max_sample_step is None:
+        for tr in trans:
+            tr.refined[:] = True
     if edge_fn is None:
         for tr in trans:
             tr.checked[:] = True
@@ -498,15 +588,18 @@ def follow_path(
     else:
         while True:
             idx, t_fail, bottleneck = _search(trans, len(layers[0]))
-            if idx is None or edge_fn is None:
+            if idx is None:
                 break
-            failed = False
+            changed = False
             for tr in trans:
                 a, b = idx[tr.index], idx[tr.index + 1]
-                if not tr.checked[a, b] and not check(tr, a, b):
-                    failed = True
+                if not tr.refined[a, b] and not refine(tr, a, b):
+                    changed = True
                     break
-            if not failed:
+                if not tr.checked[a, b] and not check(tr, a, b):
+                    changed = True
+                    break
+            if not changed:
                 break
 
     if idx is None:
@@ -531,16 +624,7 @@ def follow_path(
 
     # ---- 4. dense path and Fréchet error -----------------------------------------------------
     path = np.stack([layers[i][v] for i, v in enumerate(idx)])
-    if m == 1:
-        dense = path.copy()
-        dense_ref = ref[:1].copy()
-    else:
-        seg = path[:-1, None, :] + s[None, 1:, None] * (path[1:, None, :] - path[:-1, None, :])
-        dense = np.concatenate([path[:1], seg.reshape(-1, path.shape[1])], axis=0)
-        dense_ref = np.concatenate(
-            [ref[:1]] + [interpolate_poses(ref[t], ref[t + 1], s)[1:] for t in range(m - 1)],
-            axis=0,
-        )
+    dense, dense_ref = dense_samples(path, ref, S, max_sample_step)
     fk_dense = np.asarray(fk_fn(dense), dtype=float).reshape(len(dense), 4, 4)
     D = np.nan_to_num(pose_distance_matrix(fk_dense, dense_ref, w), nan=math.inf)
     frechet = frechet_from_matrix(D)

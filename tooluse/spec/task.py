@@ -194,7 +194,9 @@ class PlannerParams(StrictModel):
         "the arm, twice this); every edge is certified to keep it "
         "(docs/architecture.md, 'certified edges')")
     frechet_tolerance_m: PositiveFloat = Field(0.01, description="largest accepted discrete "
-                                               "Fréchet deviation of xi_a from the reference, m")
+                                               "Fréchet deviation of the tool's action frame "
+                                               "along xi_a from the tool path, sampled at "
+                                               "joint steps of at most 0.005 rad, m")
     grasp_approach_m: NonNegativeFloat = Field(0.05, description="the hand approaches and "
                                                "leaves a grasp along its approach axis (z) over "
                                                "this distance, m")

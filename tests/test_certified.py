@@ -1,0 +1,139 @@
+"""Certified edges (tooluse.planners.space): nothing can pass between two checks.
+
+A pure-numpy world: configurations are points of the plane (metres standing in for radians,
+so the bound of how far the "robot" moves along an edge a -> b is exactly ``|b - a|``), the
+obstacles are axis-aligned walls, the clearance of a point its exact Euclidean distance to the
+nearest wall (negative inside). Nothing here touches PyBullet.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tooluse.planners.birrt import birrt
+from tooluse.planners.space import Space
+
+OLD_STEP_RAD = 0.02
+"""The edge step of the planner before certification (issue 10): what the walls slip between."""
+
+
+def box_distance(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Signed distance (m) from point ``q`` to the box [lo, hi]: negative inside."""
+    outside = np.maximum(0.0, np.maximum(lo - q, q - hi))
+    if np.any(outside > 0):
+        return float(np.linalg.norm(outside))
+    return -float(np.min(np.minimum(q - lo, hi - q)))
+
+
+def walls_space(walls: list[tuple[np.ndarray, np.ndarray]], size: float = 4.0,
+                min_clearance: float = 0.0) -> Space:
+    def clearance(q: np.ndarray) -> float:
+        return min(box_distance(q, lo, hi) for lo, hi in walls)
+
+    return Space(np.zeros(2), np.full(2, size), lambda q: clearance(q) < 0.0,
+                 resolution=OLD_STEP_RAD, clearance_fn=clearance,
+                 bound_fn=lambda a, b: float(np.linalg.norm(b - a)),
+                 min_clearance=min_clearance)
+
+
+def segment_hits_box(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Exact segment-box intersection (slab method)."""
+    d = b - a
+    t0, t1 = 0.0, 1.0
+    for i in range(2):
+        if abs(d[i]) < 1e-15:
+            if a[i] < lo[i] or a[i] > hi[i]:
+                return False
+            continue
+        u0, u1 = sorted(((lo[i] - a[i]) / d[i], (hi[i] - a[i]) / d[i]))
+        t0, t1 = max(t0, u0), min(t1, u1)
+        if t0 > t1:
+            return False
+    return True
+
+
+def segment_box_distance(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    """Smallest distance from the segment to the box, by dense sampling (1e-4 of the length)."""
+    q = a + np.linspace(0.0, 1.0, 10001)[:, None] * (b - a)
+    outside = np.linalg.norm(np.maximum(0.0, np.maximum(lo - q, q - hi)), axis=1)
+    inside = np.min(np.minimum(q - lo, hi - q), axis=1)
+    return float(np.min(np.where(outside > 0, outside, -inside)))
+
+
+THIN = (np.array([2.001, 0.0]), np.array([2.019, 4.0]))
+"""A wall 18 mm thick across the whole space: between two checks 20 mm apart."""
+
+
+def test_a_thin_wall_across_a_long_edge_is_found() -> None:
+    s = walls_space([THIN])
+    a, b = np.array([0.0, 1.0]), np.array([4.0, 1.0])
+    assert s.edge_free_fast(a, b)  # the old step checks x = 2.00 and 2.02: it slips through
+    hit = s.blocked_at(a, b)
+    assert hit is not None and hit[1] == "collision"
+    assert THIN[0][0] <= hit[0][0] <= THIN[1][0]  # the point reported is inside the wall
+    assert not s.edge_free(a, b)
+
+
+def test_a_certified_edge_keeps_the_clearance_it_asks_for() -> None:
+    """An edge passing 3 mm from a wall corner is free at 2 mm and blocked at 4 mm."""
+    wall = (np.array([2.0, 0.0]), np.array([2.01, 1.0]))
+    a, b = np.array([0.0, 1.003]), np.array([4.0, 1.003])
+    assert walls_space([wall], min_clearance=0.002).edge_free(a, b)
+    assert not walls_space([wall], min_clearance=0.004).edge_free(a, b)
+
+
+def test_certified_edges_against_exact_geometry_on_random_cases() -> None:
+    """Sound: a certified edge never meets a wall. Complete: an edge 0.1 mm clear of every
+    wall is certified (within the check budget)."""
+    rng = np.random.default_rng(7)
+    sound = complete = 0
+    for _ in range(300):
+        walls = []
+        for _ in range(3):
+            lo = rng.uniform(0.0, 3.9, 2)
+            walls.append((lo, lo + rng.uniform([0.001, 0.001], [0.05, 1.0])))
+        s = walls_space(walls)
+        a, b = rng.uniform(0.0, 4.0, 2), rng.uniform(0.0, 4.0, 2)
+        hits = any(segment_hits_box(a, b, lo, hi) for lo, hi in walls)
+        free = s.edge_free(a, b)
+        if free:
+            assert not hits, (a, b, walls)
+            sound += 1
+        if not hits and min(segment_box_distance(a, b, lo, hi) for lo, hi in walls) > 1e-4:
+            assert free, (a, b, walls)
+            complete += 1
+    assert sound > 100 and complete > 100  # both sides were exercised
+
+
+def test_an_edge_that_cannot_be_certified_in_budget_is_blocked_not_free() -> None:
+    """An edge that grazes a wall at 1e-9 m needs ever finer checks; past ``max_checks`` it
+    counts as blocked, with the reason."""
+    wall = (np.array([2.0, 0.0]), np.array([2.01, 1.0]))
+    s = walls_space([wall])
+    s.max_checks = 50
+    hit = s.blocked_at(np.array([0.0, 1.0 + 1e-9]), np.array([4.0, 1.0 + 1e-9]))
+    assert hit is not None and hit[1] == "uncertified"
+
+
+def test_both_ends_of_a_certified_edge_are_checked() -> None:
+    s = walls_space([THIN])
+    inside = np.array([2.01, 1.0])
+    assert s.blocked_at(np.array([0.5, 1.0]), inside, check_end=False) is not None
+    assert s.blocked_at(inside, np.array([0.5, 1.0])) is not None
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_birrt_paths_do_not_cross_a_thin_wall(seed: int) -> None:
+    """BiRRT explores with the old 20 mm step, which passes through the 18 mm wall; what it
+    returns is certified, so it goes round through the gap (y > 3.5) or fails, never across."""
+    wall = (np.array([2.001, 0.0]), np.array([2.019, 3.5]))
+    s = walls_space([wall])
+    res = birrt(np.array([0.5, 0.5]), s, np.random.default_rng(seed),
+                goals=[np.array([3.5, 0.5])], step=0.2, timeout_s=60.0, max_iterations=20000)
+    assert res.ok, res.reason
+    path = res.path
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        assert not segment_hits_box(a, b, *wall)
+        assert s.edge_free(a, b)
+    assert np.max(path[:, 1]) > 3.5
