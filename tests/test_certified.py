@@ -8,6 +8,8 @@ nearest wall (negative inside). Nothing here touches PyBullet.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -133,7 +135,7 @@ def test_birrt_paths_do_not_cross_a_thin_wall(seed: int) -> None:
                 goals=[np.array([3.5, 0.5])], step=0.2, timeout_s=60.0, max_iterations=20000)
     assert res.ok, res.reason
     path = res.path
-    for a, b in zip(path[:-1], path[1:], strict=True):
+    for a, b in itertools.pairwise(path):
         assert not segment_hits_box(a, b, *wall)
         assert s.edge_free(a, b)
     assert np.max(path[:, 1]) > 3.5
