@@ -59,16 +59,24 @@ def validate(
 def schema(
     markdown: Annotated[bool, typer.Option("--markdown", help="the Markdown reference instead "
                                            "of the JSON Schema")] = False,
+    plan: Annotated[bool, typer.Option("--plan", help="of plan.json instead of the spec "
+                                       "files")] = False,
     output: Annotated[Path | None, typer.Option("--out", help="write to this file")] = None,
 ) -> None:
-    """Print the JSON Schema of spec files (for editors) or the Markdown language reference.
+    """Print the JSON Schema of spec files (for editors) or the Markdown language reference;
+    with --plan, those of plan.json.
 
     Example: tooluse schema --out tooluse.schema.json ; tooluse schema --markdown --out
-    docs/spec-reference.md
+    docs/spec-reference.md ; tooluse schema --plan --markdown --out docs/plan-format.md
     """
-    from tooluse.spec.schema import json_schema, markdown_reference
+    if plan:
+        from tooluse.engine.plan_file import plan_json_schema, plan_markdown
 
-    text = markdown_reference() if markdown else json.dumps(json_schema(), indent=2)
+        text = plan_markdown() if markdown else json.dumps(plan_json_schema(), indent=2)
+    else:
+        from tooluse.spec.schema import json_schema, markdown_reference
+
+        text = markdown_reference() if markdown else json.dumps(json_schema(), indent=2)
     if output is None:
         sys.stdout.write(text + "\n")
     else:

@@ -24,14 +24,17 @@ from tooluse.model.problem import Problem
 from tooluse.model.values import JointPath, Segment
 from tooluse.planners.layered import FollowResult, follow_path
 
-__all__ = ["ACTION_INTERPOLATION_STEPS", "ACTION_SAMPLE_STEP_RAD", "ActionFilters", "Drawn",
-           "action_filters", "blocked_waypoint", "follow_action"]
+__all__ = ["ACTION_INTERPOLATION_STEPS", "ACTION_LABEL", "ACTION_SAMPLE_STEP_RAD",
+           "ActionFilters", "Drawn", "action_filters", "blocked_waypoint", "follow_action"]
 
 ACTION_SAMPLE_STEP_RAD = 0.005
 """Largest joint change (rad, max-norm) between the samples at which the action path's
 deviation from the tool path is measured, by the planner and by the re-check: the spacing at
 which issue 10's independent referee interpolates paths. Between two samples the action frame
 moves by at most ``sum_j 0.005 r_j`` (``r_j`` its distance from joint j's axis)."""
+
+ACTION_LABEL = "follow the tool path"
+"""The label of the action's segment."""
 
 ACTION_INTERPOLATION_STEPS = 8
 """Coarse samples per edge of the action path (end points included) at which the layered
@@ -108,8 +111,7 @@ def follow_action(problem: Problem, constraints: dict[str, Constraint], assignme
     if not result.ok or result.path is None:
         return Drawn(None, result.reason)
     node = problem.graph[variable]
-    segment = Segment("action", 0, len(result.path) - 1, True, node.allowed,
-                      "follow the tool path")
+    segment = Segment("action", 0, len(result.path) - 1, True, node.allowed, ACTION_LABEL)
     return Drawn(JointPath(result.path, (segment,), frechet_m=float(result.frechet_m),
                            layers_kept=tuple(layer.kept for layer in result.layers)), "")
 

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tooluse.constraints.motion import free_path, grasp_configuration, segment_space
-from tooluse.engine.action import Drawn
+from tooluse.engine.action import ACTION_LABEL, Drawn
 from tooluse.model.assignment import Assignment
 from tooluse.model.graph import VariableNode
 from tooluse.model.problem import Problem
@@ -41,10 +41,13 @@ from tooluse.planners.cartesian import MAX_JOINT_STEP, cartesian_path, straight_
 from tooluse.planners.space import Space
 from tooluse.world.ik.local import nearest_solution
 
-__all__ = ["Leg", "configuration", "leg", "plan_path"]
+__all__ = ["FREE_LABEL", "Leg", "configuration", "expected_segments", "leg", "leg_contacts",
+           "plan_path"]
 
 Array = NDArray[np.float64]
 Pairs = tuple[tuple[str, str], ...]
+FREE_LABEL = "free space"
+"""The label of a path's free segment."""
 Leg = tuple[Array, bool, Pairs, str, str]
 """A straight motion out of a configuration: (q (k, n) from it, held, allowed, what it does
 leaving, what it does entering (walked backwards))."""
@@ -64,33 +67,65 @@ def configuration(problem: Problem, assignment: Assignment, name: str) -> tuple[
     raise KeyError(name)
 
 
+def leg_contacts(problem: Problem, node: VariableNode, name: str,
+                 held: bool) -> tuple[Pairs, str, str] | None:
+    """What the spec allows on the straight motion at configuration ``name`` of path
+    ``node`` and what it does: ``(allowed contacts, label leaving, label entering)``; None at
+    ``start`` (no straight motion). The one statement of these rules: the planner builds its
+    segments from it and the re-check compares a plan's segments with it."""
+    if name == "start":
+        return None
+    if name == "grasp" and not held:
+        return problem.graph.the("grasp").allowed, "retreat from the grasp", "approach the grasp"
+    if name == "grasp":
+        return ((("tool", problem.loaded.scene.tool_rest.fixture),), "lift out of the holder",
+                "lower into the holder")
+    at = name.removeprefix("action_")
+    return (node.allowed, f"off the part at the {at} of the action",
+            f"onto the part at the {at} of the action")
+
+
+def expected_segments(problem: Problem, node: VariableNode
+                      ) -> list[tuple[str, bool, Pairs, str]]:
+    """``(kind, held, allowed contacts, label)`` of each segment of path ``node``, in order,
+    as the spec makes them (the action: one segment)."""
+    if node.kind == "action":
+        return [("action", True, node.allowed, ACTION_LABEL)]
+    held = node.kind == "transfer"
+    assert node.start is not None and node.end is not None
+    out: list[tuple[str, bool, Pairs, str]] = []
+    first = leg_contacts(problem, node, node.start, held)
+    if first is not None:
+        out.append(("straight", held, first[0], first[1]))
+    out.append(("free", held, (), FREE_LABEL))
+    last = leg_contacts(problem, node, node.end, held)
+    if last is not None:
+        out.append(("straight", held, last[0], last[2]))
+    return out
+
+
 def leg(problem: Problem, assignment: Assignment, node: VariableNode, name: str, q: Array,
         held: bool) -> tuple[Leg | None, str]:
     """The straight motion leaving configuration ``name`` at ``q`` for path ``node``, or None
     and why not (memoised by what it depends on)."""
-    if name == "start":
+    rules = leg_contacts(problem, node, name, held)
+    if rules is None:
         return (q[None], held, (), "start", "start"), ""
+    allowed, *labels = rules
     if name == "grasp" and not held:
         gc = grasp_configuration(problem, assignment)
         if not gc.ok or gc.retreat is None:
             return None, f"no grasp configuration: {gc.reason}"
-        return (gc.retreat, False, gc.allowed, "retreat from the grasp",
-                "approach the grasp"), ""
+        return (gc.retreat, False, allowed, *labels), ""
     collision = "collision_free" in node.constraints
     loaded, params, world = problem.loaded, problem.params, problem.world
     if name == "grasp":
         offset = np.array([0.0, 0.0, loaded.scene.tool_rest.lift_m])
-        allowed: Pairs = (("tool", loaded.scene.tool_rest.fixture),)
-        labels = ("lift out of the holder", "lower into the holder")
     else:
         T_ee = world.fk(q)
         T_act = T_ee @ assignment.grasp.T_ee_tool @ loaded.tool.action_frames[
             loaded.task.tool_start.action_frame].pose.matrix()
         offset = T_act[:3, :3] @ np.array([0.0, 0.0, params.tool_approach_m])
-        allowed = node.allowed
-        at = name.removeprefix("action_")
-        labels = (f"off the part at the {at} of the action",
-                  f"onto the part at the {at} of the action")
     key = ("leg", name, content_key(q), assignment.grasp.key, allowed, collision)
 
     def plan() -> tuple[Leg | None, str]:
@@ -100,7 +135,7 @@ def leg(problem: Problem, assignment: Assignment, node: VariableNode, name: str,
             r = cartesian_path(q, straight_line(world.fk(q), offset), nearest, space)
         if not r.ok or r.path is None:
             return None, f"{labels[0]}: {r.reason}"
-        return (r.path, True, allowed, *labels), ""
+        return (r.path, True, allowed, labels[0], labels[1]), ""
 
     return assignment.memoised(key, plan)
 
@@ -158,7 +193,7 @@ def plan_path(problem: Problem, assignment: Assignment, variable: str,
             return Drawn(None, f"BiRRT: {r.reason}")
         free = r.path
     path = JointPath.join([(out, "straight", held, out_allowed, out_label),
-                           (free, "free", held, (), "free space"),
+                           (free, "free", held, (), FREE_LABEL),
                            (into[::-1], "straight", held, in_allowed, in_label)],
                           start=node.start, end=node.end)
     return Drawn(path, "", reused=reused)

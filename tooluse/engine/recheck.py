@@ -6,7 +6,11 @@ content-derived seeds), and must hold and agree with the engine's verdict; a con
 skeleton does not list is not checked. Besides, the plan must be well formed: every variable
 assigned; every configuration within the joint limits; each path starting and ending at the
 named configurations it runs between (the robot's start, the grasp configuration, the ends of
-the action path), to 1e-9 rad; the action one configuration per waypoint, its action frame
+the action path), to 1e-9 rad; each path made of the segments the spec makes (kind, order,
+gripper state, label, allowed contacts: :func:`~tooluse.engine.connect.expected_segments`,
+so a contact the spec does not allow on a stretch is not allowed there), its straight
+segments the straight motions the spec makes at its ends (planned again, to 1e-9 rad); the
+action one configuration per waypoint, its action frame
 within ``frechet_tolerance_m`` of the tool path: the discrete Fréchet distance (pose metric of
 :func:`~tooluse.geometry.frechet.pose_curve_distance`) between ``fk(q) @ T_ee_action`` and
 the tool path, both sampled between waypoints at joint steps of at most
@@ -22,11 +26,13 @@ import numpy as np
 from tooluse.constraints.base import evaluate
 from tooluse.constraints.verdict import Verdict
 from tooluse.engine.action import ACTION_INTERPOLATION_STEPS, ACTION_SAMPLE_STEP_RAD
-from tooluse.engine.connect import configuration
+from tooluse.engine.connect import configuration, expected_segments, leg
 from tooluse.engine.problem import Compiled, Plan
 from tooluse.geometry.frechet import discrete_frechet, pose_curve_distance
 from tooluse.model.action import action_problem
 from tooluse.model.assignment import Assignment
+from tooluse.model.graph import VariableNode
+from tooluse.model.problem import Problem
 from tooluse.model.values import JointPath
 from tooluse.planners.layered import dense_samples
 
@@ -52,6 +58,27 @@ class Recheck:
         return not self.problems
 
 
+def _pairs(allowed: tuple[tuple[str, str], ...]) -> frozenset[frozenset[str]]:
+    return frozenset(frozenset(p) for p in allowed)
+
+
+def _segment_problems(problem: Problem, node: VariableNode, path: JointPath) -> list[str]:
+    """What is wrong with the segments of ``path`` against what the spec makes of ``node``:
+    their kinds, order, gripper state, labels and allowed contacts."""
+    want = [(k, h, _pairs(a), lab) for k, h, a, lab in expected_segments(problem, node)]
+    got = [(s.kind, s.held, _pairs(s.allowed), s.label) for s in path.segments]
+    if got == want:
+        return []
+
+    def show(segs: list[tuple[str, bool, frozenset[frozenset[str]], str]]) -> str:
+        return "; ".join(f"{k} '{lab}' ({'held' if h else 'not held'}, allowed: "
+                         f"{', '.join(sorted('-'.join(sorted(p)) for p in a)) or 'none'})"
+                         for k, h, a, lab in segs)
+
+    return [f"{node.name}: its segments are not what the spec makes: expected {show(want)}; "
+            f"found {show(got)}"]
+
+
 def recheck(compiled: Compiled, plan: Plan) -> Recheck:
     """Re-check a solved ``plan`` (a failed one has nothing to check)."""
     out = Recheck()
@@ -71,18 +98,30 @@ def recheck(compiled: Compiled, plan: Plan) -> Recheck:
         if not np.all(inside):
             out.problems.append(f"{name}: configuration {int(np.argmin(inside))} leaves the "
                                 "joint limits")
+    act = graph.the("action")
+    for node in [*graph.paths(), act]:
+        out.problems += _segment_problems(problem, node, fresh[node.name])
     for node in graph.paths():
         path = fresh[node.name]
         for end, q in ((node.start, path.first), (node.end, path.last)):
             assert end is not None
             want, why = configuration(problem, fresh, end)
+            side = "start" if end == node.start else "end"
             if want is None:
                 out.problems.append(f"{node.name}: {why}")
             elif (off := float(np.max(np.abs(q - want)))) > JOIN_TOL_RAD:
-                side = "start" if end == node.start else "end"
                 out.problems.append(f"{node.name}: does not {side} at the {end} configuration "
                                     f"({off:.2e} rad off)")
-    act = graph.the("action")
+            elif end != "start" and len(path.segments) > 1:
+                seg = path.segments[0 if side == "start" else -1]
+                one, why = leg(problem, fresh, node, end, want, node.kind == "transfer")
+                stretch = path.stretch(seg) if side == "start" else path.stretch(seg)[::-1]
+                if one is None:
+                    out.problems.append(f"{node.name}: {why}")
+                elif one[0].shape != stretch.shape or float(
+                        np.max(np.abs(one[0] - stretch))) > JOIN_TOL_RAD:
+                    out.problems.append(f"{node.name}: its segment '{seg.label}' is not the "
+                                        f"straight motion the spec makes at {end}")
     action = action_problem(problem, fresh)
     path = fresh[act.name]
     if len(path) != len(action):

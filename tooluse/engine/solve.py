@@ -4,15 +4,16 @@
 when the engine found one and the re-check (:mod:`tooluse.engine.recheck`) finds nothing
 wrong with it; otherwise it is a failed plan that names the constraint that failed.
 
-plan.json (:func:`plan_record`) holds every variable's value under the skeleton's own name,
-the execution order, every verdict, the seed, the specs' SHA-256 and the provenance. The same
-spec, seed and engine give the same file except for the fields that are times: every key
-that contains ``seconds``, and the provenance's ``utc``.
+plan.json (:func:`~tooluse.engine.plan_file.plan_record`, format in
+:mod:`tooluse.engine.plan_file`) holds every variable's value under the skeleton's own name,
+the segments with the gripper and allowed contacts, the execution, every verdict, the
+re-check, every input file's SHA-256 and the provenance. The same spec, seed and engine give
+the same file except for the fields that are times: every key that contains ``seconds``, and
+the provenance's ``utc``.
 """
 
 from __future__ import annotations
 
-import hashlib
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,24 +22,16 @@ from typing import Any
 import numpy as np
 
 from tooluse.engine.engines import make_engine
-from tooluse.engine.problem import Budget, Compiled, Plan, as_jsonable, compile_task
+from tooluse.engine.plan_file import plan_record
+from tooluse.engine.problem import Budget, Compiled, Plan, compile_task
 from tooluse.engine.recheck import Recheck, recheck
 from tooluse.geometry.se3 import matrix_to_rpy
 from tooluse.model.action import action_problem
 from tooluse.model.values import Grasp, JointPath, ToolPose
-from tooluse.provenance import provenance
-from tooluse.spec.resolve import LoadedTask, load_task
+from tooluse.spec.resolve import load_task
 from tooluse.world.world import World
 
-__all__ = ["SolveOutcome", "plan_record", "solve_task", "spec_hash", "summarise"]
-
-
-def spec_hash(loaded: LoadedTask) -> str:
-    """SHA-256 of the task, robot, tool and scene files (the inputs of a plan)."""
-    h = hashlib.sha256()
-    for f in (loaded.task_file, loaded.robot_file, loaded.tool_file, loaded.scene_file):
-        h.update(Path(f).read_bytes())
-    return h.hexdigest()
+__all__ = ["SolveOutcome", "solve_task", "summarise"]
 
 
 @dataclass
@@ -91,43 +84,6 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
         stability_margin=stability.detail.get("margin") if stability else None,
     )
     return out
-
-
-def _value_record(value: Any) -> dict[str, Any]:
-    if isinstance(value, Grasp):
-        return {"family": value.family, "T_tool_ee": value.T_tool_ee}
-    if isinstance(value, ToolPose):
-        return {"T_world_tool": value.T_world_tool, "candidate": value.candidate}
-    if isinstance(value, JointPath):
-        out: dict[str, Any] = {"from": value.start, "to": value.end, "joint_path": value.q,
-                               "segments": [s.record() for s in value.segments]}
-        if value.frechet_m is not None:
-            out.update(frechet_m_at_action_frame=value.frechet_m,
-                       layers_kept=list(value.layers_kept))
-        return out
-    return {"value": repr(value)}
-
-
-def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
-                checked: Recheck, seed: int) -> dict[str, Any]:
-    """plan.json: every variable's value under its skeleton name, the execution order, the
-    verdicts, the re-check, the seed, the spec hash and the provenance."""
-    problem = compiled.problem
-    loaded, graph = problem.loaded, problem.graph
-    values: dict[str, Any] = {}
-    if plan.assignment is not None and plan.status == "solved":
-        for node in graph:
-            values[node.name] = {"kind": node.kind, **_value_record(plan.assignment[node.name])}
-    return as_jsonable({
-        "task": loaded.task.name, "task_file": str(loaded.task_file),
-        "spec_sha256": spec_hash(loaded), "wrench_level": problem.level,
-        "arm_joints": list(loaded.robot.arm_joints),
-        "execution_order": list(graph.execution), "summary": summary, "values": values,
-        "verdicts": [v.record(name) for name, v in plan.verdicts],
-        "recheck": {"ok": checked.ok, "problems": checked.problems,
-                    "verdicts": [v.record(name) for name, v in checked.verdicts]},
-        "provenance": provenance(seed),
-    })
 
 
 def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",

@@ -103,6 +103,10 @@ def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
     except (OSError, ET.ParseError) as exc:
         return None, [src.problem(("urdf",), f"cannot read URDF {urdf_path}: {exc}")]
     problems: list[Problem] = []
+    missing = [m for m in info.mesh_files if not m.is_file()]
+    if missing:
+        problems.append(src.problem(("urdf",), f"{urdf_path.name} names meshes that do not "
+                                    f"exist: expected files at {', '.join(map(str, missing))}"))
     movable = sorted(n for n, j in info.joints.items() if j.movable)
 
     def joint_exists(loc: tuple[Any, ...], name: str) -> bool:
@@ -178,9 +182,9 @@ def check_file(path: Path) -> list[Problem]:
     return _load_task(parsed)[1]
 
 
-def load_task(path: Path) -> LoadedTask:
+def load_task(path: Path | str) -> LoadedTask:
     """Load a task file and what it names; raise :class:`SpecError` listing every problem."""
-    parsed, problems = parse_spec(path)
+    parsed, problems = parse_spec(Path(path))
     if parsed is None:
         raise SpecError(problems)
     if not isinstance(parsed.spec, TaskSpec):

@@ -14,7 +14,7 @@ from tooluse.spec.task import CONFIGURATIONS, PATH_ENDS, TaskSpec
 from tooluse.spec.tool import ToolSpec
 from tooluse.spec.vocabulary import BUILTIN_CONSTRAINTS
 
-__all__ = ["json_schema", "markdown_reference"]
+__all__ = ["json_schema", "markdown_reference", "model_tables"]
 
 
 def json_schema() -> dict[str, Any]:
@@ -90,6 +90,13 @@ def markdown_reference() -> str:
     ]
     order = [m.__name__ for m in SPEC_KINDS.values()]
     order += sorted(n for n in defs if n not in order)
+    return "\n".join(lines + model_tables(defs, order) + _skeleton_reference())
+
+
+def model_tables(defs: dict[str, Any], order: list[str]) -> list[str]:
+    """Markdown lines: a section per JSON Schema definition in ``order`` (its description,
+    then a table of its fields: type, required, default, constraints, description)."""
+    lines: list[str] = []
     for name in order:
         d = defs[name]
         lines += [f"## {name}", ""]
@@ -109,7 +116,7 @@ def markdown_reference() -> str:
                 f"| {default} | {_constraints(prop)} | {desc} |"
             )
         lines.append("")
-    return "\n".join(lines + _skeleton_reference())
+    return lines
 
 
 _KINDS = {

@@ -62,6 +62,7 @@ class UrdfInfo:
     links: tuple[str, ...]
     joints: dict[str, UrdfJoint]
     inertials: dict[str, UrdfInertial] | None = None
+    mesh_files: tuple[Path, ...] = ()  # every mesh a visual or collision element names
 
 
 def resolve_urdf_path(ref: str, base_dir: Path) -> Path:
@@ -122,4 +123,12 @@ def read_urdf(path: Path) -> UrdfInfo:
             _vec(origin, "rpy", (0.0, 0.0, 0.0)),
             tuple(_float(I, k) or 0.0 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),  # type: ignore[arg-type]
         )
-    return UrdfInfo(path, links, joints, inertials)
+    meshes = dict.fromkeys(mesh_path(e.get("filename", ""), Path(path).parent)
+                           for e in root.iter("mesh"))
+    return UrdfInfo(path, links, joints, inertials, tuple(meshes))
+
+
+def mesh_path(filename: str, urdf_dir: Path) -> Path:
+    """The file a URDF ``<mesh filename>`` names, as PyBullet finds it: ``package://`` dropped,
+    relative to the URDF's directory."""
+    return (urdf_dir / filename.removeprefix("package://")).resolve()

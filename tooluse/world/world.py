@@ -113,9 +113,10 @@ class World:
         for a, b in robot.allowed_collisions:
             c.setCollisionFilterPair(self.robot_id, self.robot_id, self.link_index[a],
                                      self.link_index[b], 0)
-        self._self_allowed = [(f"{ROBOT}.{a}", f"{ROBOT}.{b}") for a, b in robot.allowed_collisions]
-        self._finger_links = [f"{ROBOT}.{c.getJointInfo(self.robot_id, j)[12].decode()}"
-                              for j in self._fingers]
+        # always allowed: the robot's own allowed pairs, and the fingers on a held tool
+        self.self_allowed = [(f"{ROBOT}.{a}", f"{ROBOT}.{b}") for a, b in robot.allowed_collisions]
+        self.finger_links = [f"{ROBOT}.{c.getJointInfo(self.robot_id, j)[12].decode()}"
+                             for j in self._fingers]
         self.fixture_ids: dict[str, int] = {}
         for f in loaded.scene.fixtures:
             self.fixture_ids[f.name] = load_fixture(c, f, loaded.fixture_mesh_files.get(f.name))
@@ -449,9 +450,9 @@ class World:
         key = (allowed, self.T_ee_tool is not None, self._resting)
         found = self._allowed_cache.get(key)
         if found is None:
-            pairs = [*allowed, *self._self_allowed]
+            pairs = [*allowed, *self.self_allowed]
             if self.T_ee_tool is not None:
-                pairs += [(TOOL, f) for f in self._finger_links]
+                pairs += [(TOOL, f) for f in self.finger_links]
             c = self.client
             parts = [(b, link) for b in self.body_name
                      for link in range(-1, c.getNumJoints(b))]

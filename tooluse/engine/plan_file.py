@@ -1,0 +1,393 @@
+"""plan.json: the complete record of a plan, its format as pydantic models, its JSON Schema.
+
+:func:`plan_record` builds the record of a plan and validates it against :class:`PlanFile`;
+:func:`plan_json_schema` is the JSON Schema the tests validate every written plan against,
+:func:`plan_markdown` the reference ``docs/plan-format.md`` (``tooluse schema --plan``).
+
+Frames and units: poses are world-frame unless named otherwise (``T_a_b``: frame b in frame
+a, 4x4 row-major lists); ``*_xyz_qxyzw`` rows are ``[x, y, z, qx, qy, qz, qw]`` (m, unit
+quaternion); joint values in rad in the order of ``arm_joints``; lengths in m, times in s.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
+
+from tooluse.engine.problem import Compiled, Plan, as_jsonable
+from tooluse.engine.recheck import Recheck
+from tooluse.geometry.se3 import matrix_to_quat_xyzw
+from tooluse.model.values import Grasp, JointPath, Segment, ToolPose
+from tooluse.provenance import provenance
+from tooluse.spec.resolve import LoadedTask
+from tooluse.spec.schema import model_tables
+from tooluse.spec.urdf import PYBULLET_DATA_PREFIX
+
+__all__ = ["PLAN_FORMAT", "PlanFile", "input_files", "plan_json_schema", "plan_markdown",
+           "plan_record", "spec_hash"]
+
+PLAN_FORMAT = "tooluse.plan/2"
+"""The format tag of plan.json; changes when a field changes meaning or goes."""
+
+Matrix4 = Annotated[list[list[float]], Field(min_length=4, max_length=4,
+                                             description="4x4 homogeneous transform, rows")]
+PoseRow = Annotated[list[float], Field(min_length=7, max_length=7)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+
+
+class InputFile(_Model):
+    """A file the plan depends on, with its SHA-256."""
+
+    role: str = Field(description="task, robot, tool, scene, urdf, urdf_mesh, tool_mesh or "
+                      "fixture_mesh:<fixture>")
+    path: str = Field(description="the file: relative to the task file's directory when it "
+                      "is below it, pybullet_data:<path> in that package, else absolute")
+    sha256: str = Field(pattern="^[0-9a-f]{64}$")
+
+
+class AllowedContacts(_Model):
+    """Contacts allowed everywhere, beyond each segment's own."""
+
+    robot_self: list[list[str]] = Field(description="pairs of robot links that may touch "
+                                        "(the robot spec's allowed_collisions)")
+    fingers_on_held_tool: list[list[str]] = Field(description="pairs allowed while the tool "
+                                                  "is held: the finger links on the tool")
+
+
+class Gripper(_Model):
+    """The gripper along a segment."""
+
+    state: Literal["open", "closed"]
+    opening_m: float = Field(ge=0, description="distance between the pads, m")
+    grasp: str | None = Field(description="the grasp variable the tool is held at (closed), "
+                              "else null")
+
+
+class SegmentRecord(_Model):
+    """A stretch ``joint_path[start..end]`` (inclusive) of a path, planned one way."""
+
+    kind: Literal["straight", "free", "action"] = Field(description="straight: a straight "
+        "task-space motion (approach, retreat, lift, onto/off the part); free: BiRRT with "
+        "shortcutting; action: path following of the tool path")
+    start: int = Field(ge=0)
+    end: int = Field(ge=0)
+    held: bool = Field(description="the tool is in the hand at the plan's grasp")
+    gripper: Gripper
+    allowed_contacts: list[list[str]] = Field(description="pairs of bodies that may touch on "
+        "this segment besides contacts_always_allowed (the spec's, by segment: see "
+        "docs/architecture.md)")
+    label: str = Field(description="what the segment does, e.g. 'lift out of the holder'")
+
+
+class GraspValue(_Model):
+    """The grasp G."""
+
+    kind: Literal["grasp"]
+    family: str = Field(description="the grasp set family it was drawn from")
+    T_tool_ee: Matrix4 = Field(description="the end-effector frame in the tool frame")
+
+
+class ToolPoseValue(_Model):
+    """The tool start pose T."""
+
+    kind: Literal["tool_pose"]
+    T_world_tool: Matrix4
+    candidate: int = Field(ge=0, description="which tool_start candidate it was drawn from "
+                           "(0-based)")
+
+
+class PathValue(_Model):
+    """A joint path: an action, transit or transfer."""
+
+    kind: Literal["action", "transit", "transfer"]
+    from_: str | None = Field(alias="from", description="the named configuration it starts "
+                              "at (null for the action)")
+    to: str | None = Field(description="the named configuration it ends at (null for the "
+                           "action)")
+    joint_path: list[list[float]] = Field(description="(k, n) configurations, rad, in the "
+                                          "order of arm_joints; straight joint motion between")
+    segments: list[SegmentRecord]
+    tool_xyz_qxyzw: list[PoseRow] = Field(description="(k, 7) the tool frame in the world at "
+                                          "each configuration (in the hand when held, else "
+                                          "at its rest pose)")
+    frechet_m_at_action_frame: float | None = Field(None, description="the action only: "
+        "discrete Fréchet distance of the action frame from the tool path, both sampled at "
+        "joint steps of at most 0.005 rad, m (pose metric: position and 0.1 m/rad of "
+        "rotation)")
+    layers_kept: list[int] | None = Field(None, description="the action only: IK solutions "
+                                          "kept per layer of the path-following graph")
+
+
+class OtherValue(_Model):
+    """A value of a kind this format does not know (an extension's)."""
+
+    kind: str
+    value: str = Field(description="its repr")
+
+
+class VerdictRecord(_Model):
+    """One constraint evaluated on one variable."""
+
+    variable: str
+    constraint: str
+    ok: bool
+    reason: str
+    detail: dict[str, Any] = Field(description="the constraint's figures (see "
+                                   "docs/spec-reference.md, Constraints)")
+    seconds: float
+
+
+class RecheckRecord(_Model):
+    """The re-check of the plan's values (tooluse/engine/recheck.py)."""
+
+    ok: bool
+    problems: list[str]
+    verdicts: list[VerdictRecord]
+    frechet_m_at_action_frame: float | None = Field(description="the action's deviation "
+                                                    "measured by the re-check, m")
+
+
+class ExecutionStep(_Model):
+    """One step of executing the plan, in order."""
+
+    step: Literal["path", "close_gripper", "open_gripper"]
+    variable: str | None = Field(description="path: the path variable; close_gripper: the "
+                                 "grasp variable; open_gripper: null")
+    opening_m: float | None = Field(None, description="close_gripper: the pads' distance "
+                                    "on the handle, m")
+
+
+class Provenance(_Model):
+    """What produced the plan."""
+
+    tooluse_version: str
+    commit: str | None
+    dirty: bool | None = Field(description="a tracked file outside results/ had uncommitted "
+                               "changes")
+    machine: dict[str, Any]
+    seed: int | None
+    utc: str
+
+
+class PlanFile(_Model):
+    """plan.json, written by ``tooluse plan``. Every figure that is a time has ``seconds``
+    in its key (with ``provenance.utc`` the only fields that differ between two runs of the
+    same spec, seed and engine)."""
+
+    format: Literal["tooluse.plan/2"] = Field(description="the format tag")
+    task: str = Field(description="the task's name")
+    task_file: str = Field(description="the task spec, absolute path")
+    spec_sha256: str = Field(pattern="^[0-9a-f]{64}$", description="SHA-256 over the "
+                             "inputs' SHA-256s, in the order listed")
+    inputs: list[InputFile] = Field(description="every file the plan depends on")
+    wrench_level: str = Field(description="the task wrench level planned for")
+    arm_joints: list[str] = Field(description="the URDF joints of joint_path's columns")
+    execution_order: list[str] = Field(description="the path variables in the order they run")
+    execution: list[ExecutionStep] = Field(description="the paths and the gripper between "
+                                           "them, in order (empty when not solved)")
+    contacts_always_allowed: AllowedContacts = Field(description="body pairs (robot, "
+        "robot.<link>, tool, fixture names) that may touch on every segment")
+    summary: dict[str, Any] = Field(description="what `tooluse plan --json` prints")
+    values: dict[str, GraspValue | ToolPoseValue | PathValue | OtherValue] = Field(
+        description="every variable's value under its skeleton name (empty when not solved)")
+    verdicts: list[VerdictRecord] = Field(description="the engine's verdicts on the final "
+                                          "values")
+    recheck: RecheckRecord = Field(description="the re-check; a plan is solved only when "
+                                   "it is ok")
+    provenance: Provenance = Field(description="code version, commit, machine, seed, time")
+
+
+# --------------------------------------------------------------------------------------------
+# inputs and their hash
+# --------------------------------------------------------------------------------------------
+
+
+def input_files(loaded: LoadedTask) -> list[tuple[str, Path]]:
+    """Every file a plan of ``loaded`` depends on, with its role, in a fixed order: the four
+    spec files, the URDF and every mesh it names, the tool mesh, the fixture meshes."""
+    out = [("task", loaded.task_file), ("robot", loaded.robot_file),
+           ("tool", loaded.tool_file), ("scene", loaded.scene_file),
+           ("urdf", loaded.urdf_file)]
+    out += [("urdf_mesh", p) for p in loaded.urdf.mesh_files]
+    out.append(("tool_mesh", loaded.tool_mesh_file))
+    out += [(f"fixture_mesh:{name}", p) for name, p in sorted(loaded.fixture_mesh_files.items())]
+    return out
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _shown(path: Path, base: Path) -> str:
+    """``path`` relative to ``base`` when below it, ``pybullet_data:<path>`` when in that
+    package (as robot specs name it), else absolute."""
+    import pybullet_data  # a data package: a directory, no physics client
+
+    path = Path(path).resolve()
+    for root, prefix in ((base.resolve(), ""),
+                         (Path(pybullet_data.getDataPath()).resolve(), PYBULLET_DATA_PREFIX)):
+        if path.is_relative_to(root):
+            return prefix + str(path.relative_to(root))
+    return str(path)
+
+
+def spec_hash(loaded: LoadedTask) -> str:
+    """SHA-256 over the SHA-256 of every input file (:func:`input_files`), in order."""
+    h = hashlib.sha256()
+    for _, path in input_files(loaded):
+        h.update(_sha256(path).encode())
+    return h.hexdigest()
+
+
+# --------------------------------------------------------------------------------------------
+# the record
+# --------------------------------------------------------------------------------------------
+
+
+def _pose_rows(T: np.ndarray) -> list[list[float]]:
+    """(k, 4, 4) poses as (k, 7) ``[x, y, z, qx, qy, qz, qw]`` rows."""
+    return [[*t[:3, 3].tolist(), *matrix_to_quat_xyzw(t[:3, :3]).tolist()] for t in T]
+
+
+def _segment_record(compiled: Compiled, seg: Segment, grasp: Grasp | None,
+                    grasp_name: str) -> dict[str, Any]:
+    world, robot = compiled.problem.world, compiled.problem.loaded.robot
+    if seg.held and grasp is not None:
+        gripper = {"state": "closed", "opening_m": world.grip_width(grasp.T_ee_tool),
+                   "grasp": grasp_name}
+    else:
+        gripper = {"state": "open", "opening_m": robot.gripper.max_opening_m, "grasp": None}
+    return {**seg.record(), "gripper": gripper}
+
+
+def _value_record(compiled: Compiled, value: Any, kind: str, grasp: Grasp | None,
+                  grasp_name: str) -> dict[str, Any]:
+    if isinstance(value, Grasp):
+        return {"kind": kind, "family": value.family, "T_tool_ee": value.T_tool_ee}
+    if isinstance(value, ToolPose):
+        return {"kind": kind, "T_world_tool": value.T_world_tool,
+                "candidate": value.candidate}
+    if isinstance(value, JointPath):
+        world = compiled.problem.world
+        T = np.repeat(world.T_world_tool_rest[None], len(value), axis=0)
+        if grasp is not None:
+            for seg in value.segments:
+                if seg.held:
+                    sl = slice(seg.start, seg.end + 1)
+                    T[sl] = world.fk(value.q[sl]) @ grasp.T_ee_tool
+        out: dict[str, Any] = {
+            "kind": kind, "from": value.start, "to": value.end, "joint_path": value.q,
+            "segments": [_segment_record(compiled, s, grasp, grasp_name)
+                         for s in value.segments],
+            "tool_xyz_qxyzw": _pose_rows(T)}
+        if value.frechet_m is not None:
+            out.update(frechet_m_at_action_frame=value.frechet_m,
+                       layers_kept=list(value.layers_kept))
+        return out
+    return {"kind": kind, "value": repr(value)}
+
+
+def _execution(compiled: Compiled, plan: Plan) -> list[dict[str, Any]]:
+    """The paths in execution order, the gripper closing and opening where the tool's state
+    changes between them."""
+    if plan.status != "solved" or plan.assignment is None:
+        return []
+    graph, world = compiled.problem.graph, compiled.problem.world
+    a = plan.assignment
+    G = graph.the("grasp").name
+    steps: list[dict[str, Any]] = []
+    held = False
+    for name in graph.execution:
+        path: JointPath = a[name]
+        first = path.segments[0].held
+        if first != held:
+            steps.append({"step": "close_gripper", "variable": G,
+                          "opening_m": world.grip_width(a.grasp.T_ee_tool)} if first
+                         else {"step": "open_gripper", "variable": None})
+        steps.append({"step": "path", "variable": name})
+        held = path.segments[-1].held
+    if held:
+        steps.append({"step": "open_gripper", "variable": None})
+    return steps
+
+
+def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
+                checked: Recheck, seed: int) -> dict[str, Any]:
+    """plan.json: every variable's value under its skeleton name, the execution order with
+    the gripper, every verdict, the re-check, the inputs and their hash, the provenance;
+    validated against :class:`PlanFile`."""
+    problem = compiled.problem
+    loaded, graph = problem.loaded, problem.graph
+    values: dict[str, Any] = {}
+    if plan.assignment is not None and plan.status == "solved":
+        grasp = plan.assignment.grasp
+        G = graph.the("grasp").name
+        for node in graph:
+            values[node.name] = _value_record(compiled, plan.assignment[node.name], node.kind,
+                                              grasp, G)
+    base = Path(loaded.task_file).parent
+    world = problem.world
+    record = as_jsonable({
+        "format": PLAN_FORMAT,
+        "task": loaded.task.name, "task_file": str(loaded.task_file),
+        "spec_sha256": spec_hash(loaded),
+        "inputs": [{"role": role, "path": _shown(p, base), "sha256": _sha256(p)}
+                   for role, p in input_files(loaded)],
+        "wrench_level": problem.level,
+        "arm_joints": list(loaded.robot.arm_joints),
+        "execution_order": list(graph.execution),
+        "execution": _execution(compiled, plan),
+        "contacts_always_allowed": {
+            "robot_self": [list(p) for p in world.self_allowed],
+            "fingers_on_held_tool": [["tool", f] for f in world.finger_links]},
+        "summary": summary, "values": values,
+        "verdicts": [v.record(name) for name, v in plan.verdicts],
+        "recheck": {"ok": checked.ok, "problems": checked.problems,
+                    "verdicts": [v.record(name) for name, v in checked.verdicts],
+                    "frechet_m_at_action_frame": checked.frechet_m_at_action_frame},
+        "provenance": provenance(seed),
+    })
+    PlanFile.model_validate(record)
+    return record
+
+
+# --------------------------------------------------------------------------------------------
+# schema and reference
+# --------------------------------------------------------------------------------------------
+
+
+def plan_json_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of plan.json."""
+    schema = TypeAdapter(PlanFile).json_schema(mode="validation", by_alias=True)
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "tooluse plan.json"
+    return schema
+
+
+def plan_markdown() -> str:
+    """The plan.json reference (``docs/plan-format.md``), generated from the models."""
+    schema = plan_json_schema()
+    defs: dict[str, Any] = {**schema.get("$defs", {}), "PlanFile": schema}
+    lines = [
+        "# plan.json format",
+        "",
+        "Generated by `tooluse schema --plan --markdown` from the pydantic models in",
+        "`tooluse/engine/plan_file.py`; do not edit by hand (a test checks that this file is up",
+        "to date). `tooluse schema --plan` prints the JSON Schema; the tests validate every plan",
+        "they write against it.",
+        "",
+        f"Format tag: `{PLAN_FORMAT}`. Poses are world-frame unless named otherwise (`T_a_b`:",
+        "frame b in frame a, 4x4 row-major lists); `*_xyz_qxyzw` rows are",
+        "`[x, y, z, qx, qy, qz, qw]`; joint values in rad in the order of `arm_joints`; SI",
+        "units. A path's configurations are joined by straight joint-space motions.",
+        "",
+    ]
+    order = ["PlanFile", *sorted(n for n in defs if n != "PlanFile")]
+    return "\n".join(lines + model_tables(defs, order))
