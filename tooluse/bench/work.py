@@ -1,10 +1,12 @@
 """``tooluse bench work``: the cost of the operations the work meter counts.
 
 The adaptive engine orders its checks by work counted in machine-independent units
-(:class:`~tooluse.world.meter.Meter`: collision queries, IK solves, forward kinematics and
-torque evaluations per configuration, each weighed by :data:`~tooluse.world.meter.WORK_MS`).
-This bench times each operation on configurations drawn inside the joint limits of a task's
-robot, in that task's world: a call of one configuration, and for the batched ones (FK,
+(:class:`~tooluse.world.meter.Meter`: collision and clearance queries, IK solves, forward
+kinematics and torque evaluations per configuration, each weighed by
+:data:`~tooluse.world.meter.WORK_MS`). This bench times each operation on configurations drawn
+inside the joint limits of a task's robot, in that task's world: a call of one configuration
+(clearance: half of them with the hand empty, half holding the tool at a grasp from the
+task's grasp set), and for the batched ones (FK,
 torques) the cost of each further configuration of a 64-configuration call; it reports the
 medians next to the weights, so the weights can be checked against (and were set from) a
 measurement.
@@ -20,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from tooluse.engine.problem import compile_task
+from tooluse.model.samplers import sample_grasp
 from tooluse.spec.resolve import load_task
 from tooluse.world.meter import WORK_MS
 from tooluse.world.world import World
@@ -27,13 +30,18 @@ from tooluse.world.world import World
 __all__ = ["run_work_bench"]
 
 
-def _median_ms(calls: list[Callable[[], object]]) -> float:
+def _times(calls: list[Callable[[], object]]) -> list[float]:
+    """Wall time (s) of each call."""
     times = []
     for call in calls:
         t0 = time.perf_counter()
         call()
         times.append(time.perf_counter() - t0)
-    return float(np.median(times) * 1e3)
+    return times
+
+
+def _median_ms(calls: list[Callable[[], object]]) -> float:
+    return float(np.median(_times(calls)) * 1e3)
 
 
 def run_work_bench(task_file: Path, configurations: int, seed: int,
@@ -64,6 +72,13 @@ def run_work_bench(task_file: Path, configurations: int, seed: int,
                 lambda c=c: world.static_torques(Q[c], points[c], wrench) for c in chunks]),
         }
         measured = {name: _median_ms(calls) for name, calls in single.items()}
+        # clearance: half the configurations with the hand empty (a transit), half holding the
+        # tool at a grasp drawn from the task's grasp set (a transfer)
+        half = len(Q) // 2
+        times_rest = _times([lambda q=q: world.clearance(q) for q in Q[:half]])
+        with world.holding(sample_grasp(loaded, rng).T_ee_tool):
+            times_held = _times([lambda q=q: world.clearance(q) for q in Q[half:]])
+        measured["clearance_queries"] = float(np.median(times_rest + times_held) * 1e3)
         for name, (call, calls) in batched.items():
             measured[name] = max(_median_ms(calls) - measured[call], 0.0) / (batch - 1)
         rows = []

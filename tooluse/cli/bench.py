@@ -192,8 +192,8 @@ def bench_work(
     as_json: JsonOption = False,
 ) -> None:
     """The median cost of each operation the adaptive engine's work meter counts (collision
-    query, IK solve, FK and torque calls and their further configurations), next to its
-    weight.
+    and clearance queries, IK solve, FK and torque calls and their further configurations),
+    next to its weight.
 
     Example: tooluse bench work --out results/bench_work.json
     """

@@ -25,7 +25,7 @@ from tooluse.model.values import Grasp, JointPath, Segment, ToolPose
 from tooluse.provenance import provenance
 from tooluse.spec.resolve import LoadedTask
 from tooluse.spec.schema import model_tables
-from tooluse.spec.urdf import PYBULLET_DATA_PREFIX
+from tooluse.spec.urdf import spec_path_text
 
 __all__ = ["PLAN_FORMAT", "PlanFile", "input_files", "plan_json_schema", "plan_markdown",
            "plan_record", "spec_hash"]
@@ -225,19 +225,6 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def _shown(path: Path, base: Path) -> str:
-    """``path`` relative to ``base`` when below it, ``pybullet_data:<path>`` when in that
-    package (as robot specs name it), else absolute."""
-    import pybullet_data  # a data package: a directory, no physics client
-
-    path = Path(path).resolve()
-    for root, prefix in ((base.resolve(), ""),
-                         (Path(pybullet_data.getDataPath()).resolve(), PYBULLET_DATA_PREFIX)):
-        if path.is_relative_to(root):
-            return prefix + str(path.relative_to(root))
-    return str(path)
-
-
 def spec_hash(loaded: LoadedTask) -> str:
     """SHA-256 over the SHA-256 of every input file (:func:`input_files`), in order."""
     h = hashlib.sha256()
@@ -338,7 +325,7 @@ def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
         "format": PLAN_FORMAT,
         "task": loaded.task.name, "task_file": str(loaded.task_file),
         "spec_sha256": spec_hash(loaded),
-        "inputs": [{"role": role, "path": _shown(p, base), "sha256": _sha256(p)}
+        "inputs": [{"role": role, "path": spec_path_text(p, base), "sha256": _sha256(p)}
                    for role, p in input_files(loaded)],
         "wrench_level": problem.level,
         "arm_joints": list(loaded.robot.arm_joints),

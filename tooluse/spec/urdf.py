@@ -74,6 +74,19 @@ def resolve_urdf_path(ref: str, base_dir: Path) -> Path:
     return (base_dir / ref).resolve()
 
 
+def spec_path_text(path: Path, base: Path) -> str:
+    """``path`` as a spec would name it: relative to ``base`` when below it,
+    ``pybullet_data:<path>`` when in that package, else absolute."""
+    import pybullet_data  # a data package: gives a directory, starts no physics client
+
+    path = Path(path).resolve()
+    for root, prefix in ((Path(base).resolve(), ""),
+                         (Path(pybullet_data.getDataPath()).resolve(), PYBULLET_DATA_PREFIX)):
+        if path.is_relative_to(root):
+            return prefix + str(path.relative_to(root))
+    return str(path)
+
+
 def _float(elem: ET.Element | None, key: str) -> float | None:
     if elem is None or elem.get(key) is None:
         return None
