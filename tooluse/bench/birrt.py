@@ -7,8 +7,11 @@ the pre-action pose above T, tool held, contacts of the move stage allowed) and 
 place-stage contacts). The straight approach and retreat motions that join them to the grasp,
 the holder and T are checked when the problems are built.
 Every run has its own seed. When the ``pybullet-planning`` package is installed, its BiRRT
-(RRT-Connect with restarts) runs on the same problems with the same collision function and
-checking resolution, and the ratio of median planning times is reported.
+(RRT-Connect with restarts) runs on the same problems with the same fast collision check at the
+same resolution, and its path is then certified edge by edge as ours are
+(:func:`~tooluse.planners.birrt.certify`; a path that does not certify is a failure), so both
+return the same guarantee; its time includes the certification, as ours includes the lazy
+certification of the tree edges. The ratio of median planning times is reported.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from tooluse.model.action import action_problem
 from tooluse.model.assignment import Assignment
 from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.model.values import ToolPose
-from tooluse.planners.birrt import birrt
+from tooluse.planners.birrt import birrt, certify
 from tooluse.planners.space import Space, path_length
 from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.world.spaces import configuration_space
@@ -142,19 +145,23 @@ def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionProblem,
                                                                    strict=True)])
 
     def collides(q: np.ndarray, **_: Any) -> bool:  # the package passes diagnosis=...
-        return space.collides(q)
+        return space.collides_fast(q)
 
     checks0 = space.checks
     t0 = time.perf_counter()
     path = pp_birrt(problem.start, problem.goal, space.distance, sample, extend, collides,
                     max_time=p.birrt_timeout_s, smooth=None)
+    reason = "" if path else "no path within the budget"
+    if path:
+        certified, why = certify(np.asarray(path), space)
+        if certified is None:
+            path, reason = None, f"the path found does not certify: {why}"
     seconds = time.perf_counter() - t0
     length = path_length(np.asarray(path), space.distance) if path else float("nan")
     return {"ok": path is not None, "seconds": seconds, "shortcut_seconds": 0.0,
             "iterations": None,
             "length_before": length, "length_after": float("nan"),
-            "collision_checks": space.checks - checks0,
-            "reason": "" if path else "no path within the budget"}
+            "collision_checks": space.checks - checks0, "reason": reason}
 
 
 PLANNERS: dict[str, Callable[..., dict[str, Any]]] = {
