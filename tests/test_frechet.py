@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 from tooluse.geometry.frechet import (
+    aligned_frechet,
     discrete_frechet,
     frechet_from_matrix,
     interpolate_poses,
     pose_curve_distance,
     pose_distance_matrix,
 )
-from tooluse.geometry.se3 import axis_angle_to_matrix, make_pose
+from tooluse.geometry.se3 import axis_angle_to_matrix, make_pose, rpy_to_matrix
 from tooluse.geometry.tsr import pose_residual, rotation_angle
 
 
@@ -236,3 +237,30 @@ def test_interpolate_poses_about_z_and_near_pi() -> None:
     mid = interpolate_poses(T0, T2, [0.5])[0]
     assert rotation_angle(mid[:3, :3]) == pytest.approx(math.pi / 2, abs=1e-9)
     assert rotation_angle(mid[:3, :3].T @ T2[:3, :3]) == pytest.approx(math.pi / 2, abs=1e-9)
+
+
+def test_aligned_frechet_equals_the_full_dynamic_programme() -> None:
+    """On curves sampled alike, the banded computation with its certificate gives exactly
+    the full O(m^2) value: small and large deviations (where the band must grow), every
+    starting band, lengths 1-80, and pose curves."""
+    rng = np.random.default_rng(12)
+    grown = 0
+    for _ in range(300):
+        m = int(rng.integers(1, 80))
+        t = np.cumsum(rng.uniform(0.0, 1.0, m))
+        base = np.stack([t, np.zeros(m)], axis=1)
+        P = base + rng.normal(0.0, rng.choice([0.01, 0.5, 3.0]), (m, 2))
+        Q = base + rng.normal(0.0, rng.choice([0.01, 0.5, 3.0]), (m, 2))
+        band = int(rng.integers(1, 6))
+        assert aligned_frechet(P, Q, band=band) == pytest.approx(discrete_frechet(P, Q),
+                                                                 abs=1e-12)
+        grown += 2 * band + 1 < m
+    assert grown > 100
+    s = np.linspace(0.0, 1.0, 120)
+    A = interpolate_poses(np.eye(4), make_pose([0.1, 0.0, 0.0], rpy_to_matrix([0, 0, 1.5])), s)
+    B = A.copy()
+    B[:, :3, 3] += rng.normal(0.0, 0.002, (120, 3))
+    assert aligned_frechet(A, B, pose_curve_distance) == pytest.approx(
+        discrete_frechet(A, B, pose_curve_distance), abs=1e-12)
+    with pytest.raises(ValueError):
+        aligned_frechet(A, B[:-1], pose_curve_distance)

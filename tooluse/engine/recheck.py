@@ -28,7 +28,7 @@ from tooluse.constraints.verdict import Verdict
 from tooluse.engine.action import ACTION_INTERPOLATION_STEPS, ACTION_SAMPLE_STEP_RAD
 from tooluse.engine.connect import configuration, expected_segments, leg
 from tooluse.engine.problem import Compiled, Plan
-from tooluse.geometry.frechet import discrete_frechet, pose_curve_distance
+from tooluse.geometry.frechet import aligned_frechet, pose_curve_distance
 from tooluse.model.action import action_problem
 from tooluse.model.assignment import Assignment
 from tooluse.model.graph import VariableNode
@@ -130,8 +130,8 @@ def recheck(compiled: Compiled, plan: Plan) -> Recheck:
     else:
         Q, T = dense_samples(path.q, action.actions, ACTION_INTERPOLATION_STEPS,
                              ACTION_SAMPLE_STEP_RAD)
-        out.frechet_m_at_action_frame = err = discrete_frechet(
-            world.fk(Q) @ action.T_ee_action, T, lambda a, b: pose_curve_distance(a, b))
+        out.frechet_m_at_action_frame = err = aligned_frechet(
+            world.fk(Q) @ action.T_ee_action, T, pose_curve_distance)
         tol = problem.params.frechet_tolerance_m
         if err > tol + 1e-12:
             out.problems.append(f"{act.name}: its action frame deviates {err:.4f} m from the "

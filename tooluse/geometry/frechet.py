@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from tooluse.geometry.se3 import rotation_log
 
 __all__ = [
+    "aligned_frechet",
     "discrete_frechet",
     "frechet_from_matrix",
     "interpolate_poses",
@@ -66,6 +67,75 @@ def frechet_from_matrix(D: ArrayLike) -> float:
         best_prev = np.minimum(np.minimum(C[i, j + 1], C[i + 1, j]), C[i, j])
         C[i + 1, j + 1] = np.maximum(D[i, j], best_prev)
     return float(C[m, k])
+
+
+def aligned_frechet(P: ArrayLike, Q: ArrayLike, dist: DistFn | None = None,
+                    band: int = 8) -> float:
+    """Exact discrete Fréchet distance of two sequences of one length ``m`` that are sampled
+    alike (a path and its reference at the same parameters), without the full matrix.
+
+    The identity coupling gives an upper bound; the dynamic programme runs on the band
+    ``|i - j| <= K`` of the matrix only, giving ``F_K`` (an upper bound of the distance). Every
+    coupling that leaves the band passes a cell with ``|i - j| = K + 1``, so when each of those
+    is at least ``F_K`` away no coupling does better and ``F_K`` is the distance; otherwise
+    ``K`` doubles (the full matrix once the band covers it). Cost ``O(m K)`` instead of
+    ``O(m^2)``; the result equals :func:`discrete_frechet`.
+
+    Args:
+        P, Q: (m, ...) sequences, m >= 1.
+        dist: elementwise distance ``dist(A, B)`` of equally long (n, ...) arrays -> (n,)
+            (:func:`pose_curve_distance` for poses); ``None``: Euclidean on the flattened
+            elements.
+        band: the first ``K`` (>= 1).
+    """
+    P = np.asarray(P, dtype=float)
+    Q = np.asarray(Q, dtype=float)
+    if P.ndim == 0 or Q.ndim == 0 or len(P) != len(Q) or len(P) == 0:
+        raise ValueError(f"aligned_frechet: expected two non-empty sequences of one length, "
+                         f"got shapes {P.shape}, {Q.shape}")
+    m = len(P)
+
+    def pair(i: np.ndarray, j: np.ndarray) -> Array:
+        if dist is None:
+            d = P[i].reshape(len(i), -1) - Q[j].reshape(len(j), -1)
+            return np.sqrt(np.einsum("ij,ij->i", d, d))
+        return np.asarray(dist(P[i], Q[j]), dtype=float).reshape(len(i))
+
+    K = max(1, int(band))
+    while m > 2 * K + 1:
+        offs = np.arange(-K - 1, K + 2)
+        i = np.repeat(np.arange(m), len(offs))
+        j = i + np.tile(offs, m)
+        inside = (j >= 0) & (j < m)
+        i, j = i[inside], j[inside]
+        d = pair(i, j)
+        if np.isnan(d).any():
+            raise ValueError("aligned_frechet: a distance is NaN")
+        edge = np.abs(i - j) == K + 1
+        D = np.full((m, m), np.inf)
+        D[i[~edge], j[~edge]] = d[~edge]
+        F = _frechet_band(D, K)
+        if not edge.any() or float(np.min(d[edge])) >= F:
+            return F
+        K *= 2
+    i, j = np.divmod(np.arange(m * m), m)
+    return frechet_from_matrix(pair(i, j).reshape(m, m))
+
+
+def _frechet_band(D: Array, K: int) -> float:
+    """:func:`frechet_from_matrix` of a square ``D`` that is ``inf`` outside ``|i - j| <= K``,
+    visiting only the band of each anti-diagonal."""
+    m = D.shape[0]
+    C = np.full((m + 1, m + 1), np.inf)
+    C[0, 0] = -np.inf
+    for s in range(2 * m - 1):
+        lo = max(0, s - m + 1, (s - K + 1) // 2)
+        hi = min(m - 1, s, (s + K) // 2)
+        i = np.arange(lo, hi + 1)
+        j = s - i
+        best_prev = np.minimum(np.minimum(C[i, j + 1], C[i + 1, j]), C[i, j])
+        C[i + 1, j + 1] = np.maximum(D[i, j], best_prev)
+    return float(C[m, m])
 
 
 def _pairwise_euclidean(P: np.ndarray, Q: np.ndarray) -> Array:

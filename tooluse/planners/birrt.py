@@ -9,12 +9,12 @@ trees meet, the path is extracted and shortened (Algorithm 3) within its own tim
 A straight start-goal connection is tried first. Timeouts and failures are values.
 
 Exploration and shortcutting use the space's fast checks; what is returned carries the
-space's guarantee. When the trees meet, the tree edges of the path found are certified
-lazily (each edge once): an edge that does not certify is cut from its tree with the subtree
-below it, and the search goes on (as in lazy collision checking: the fast check finds most
-obstacles cheaply, the certificate the rest). The shortened path is certified edge by edge
-(:func:`certify`: a shortcut whose edge does not certify gives back the certified stretch it
-replaced).
+space's guarantee, checked lazily (as in lazy collision checking: the fast check finds most
+obstacles cheaply, the certificate the rest). When the trees meet, the path found is
+shortcut and then certified edge by edge (:func:`certify`): a shortcut whose edge does not
+certify gives back the stretch of the tree path it replaced, certified edge by edge; a tree
+edge that does not certify is cut from its tree with the subtree below it, and the search
+goes on.
 """
 
 from __future__ import annotations
@@ -55,13 +55,12 @@ class PlanResult:
 class _Tree:
     """Nodes in a growing array with parent indices; roots have parent -1. A node is
     ``dead`` once its edge, or one above it, failed certification (it stays in the arrays,
-    never the nearest again); ``certified[k]``: the edge from node k's parent to it is."""
+    never the nearest again)."""
 
     def __init__(self, n: int) -> None:
         self.nodes = np.empty((64, n))
         self.parent: list[int] = []
         self.dead = np.zeros(64, dtype=bool)
-        self.certified: list[bool] = []
 
     def __len__(self) -> int:
         return len(self.parent)
@@ -73,33 +72,31 @@ class _Tree:
             self.dead = np.concatenate([self.dead, np.zeros_like(self.dead)])
         self.nodes[k] = q
         self.parent.append(parent)
-        self.certified.append(parent < 0)
         return k
 
     def nearest(self, space: Space, q: Array) -> int:
         d = space.distances(self.nodes[: len(self)], q)
         return int(np.argmin(np.where(self.dead[: len(self)], np.inf, d)))
 
-    def certify_branch(self, space: Space, k: int) -> bool:
-        """Certify the edges from node k up to its root; at the first that fails, cut it with
-        the subtree below it and return False."""
-        while k >= 0 and self.parent[k] >= 0:
-            p = self.parent[k]
-            if not self.certified[k]:
-                if space.blocked_at(self.nodes[p], self.nodes[k]) is not None:
-                    self.dead[k] = True
-                    for j in range(k + 1, len(self)):  # children come after their parents
-                        self.dead[j] = self.dead[j] or bool(self.dead[self.parent[j]])
-                    return False
-                self.certified[k] = True
-            k = p
-        return True
+    def cut(self, k: int) -> None:
+        """Cut node k's edge to its parent: k and the subtree below it are dead."""
+        self.dead[k] = True
+        for j in range(k + 1, len(self)):  # children come after their parents
+            self.dead[j] = self.dead[j] or bool(self.dead[self.parent[j]])
 
     def branch(self, k: int) -> list[Array]:
         """Configurations from node k up to its root."""
         out = []
         while k >= 0:
             out.append(self.nodes[k].copy())
+            k = self.parent[k]
+        return out
+
+    def branch_nodes(self, k: int) -> list[int]:
+        """Node indices from node k up to its root."""
+        out = []
+        while k >= 0:
+            out.append(k)
             k = self.parent[k]
         return out
 
@@ -198,6 +195,15 @@ def certify(path: Array, space: Space, original: Array | None = None,
     A path shortened from ``original`` (``origin``: the index in it of each configuration of
     ``path``) gets back the original stretch in place of an edge that does not certify, when
     that stretch does."""
+    out, _, why = _certify(path, space, original, origin)
+    return out, why
+
+
+def _certify(path: Array, space: Space, original: Array | None,
+             origin: list[int] | None) -> tuple[Array | None, int | None, str]:
+    """:func:`certify`, and on failure the index ``e`` of the edge ``original[e] ->
+    original[e + 1]`` that does not certify (None when the failing edge is not one of
+    ``original``'s)."""
     path = np.asarray(path, dtype=float)
     out = [path[0]]
     for k in range(len(path) - 1):
@@ -206,15 +212,19 @@ def certify(path: Array, space: Space, original: Array | None = None,
         if hit is None:
             out.append(b)
             continue
-        if original is None or origin is None or origin[k + 1] - origin[k] < 2:
-            return None, f"{hit[1]} on an edge {np.max(np.abs(b - a)):.3f} rad long"
+        why = f"{hit[1]} on an edge {np.max(np.abs(b - a)):.3f} rad long"
+        if original is None or origin is None:
+            return None, None, why
+        if origin[k + 1] - origin[k] < 2:
+            return None, origin[k], why
         stretch = np.asarray(original[origin[k]: origin[k + 1] + 1], dtype=float)
-        for x, y in itertools.pairwise(stretch):
+        for e, (x, y) in enumerate(itertools.pairwise(stretch)):
             again = space.blocked_at(x, y)
             if again is not None:
-                return None, f"{again[1]} on an edge {np.max(np.abs(y - x)):.3f} rad long"
+                return (None, origin[k] + e,
+                        f"{again[1]} on an edge {np.max(np.abs(y - x)):.3f} rad long")
         out += list(stretch[1:])
-    return np.asarray(out), ""
+    return np.asarray(out), None, ""
 
 
 def shorten(path: Array, space: Space, rng: np.random.Generator,
@@ -250,24 +260,31 @@ def birrt(
     checks0 = space.checks
     q_start = np.asarray(start, dtype=float)
 
-    def done(ok: bool, reason: str, raw: Array | None, iterations: int, nodes: int) -> PlanResult:
-        t_plan = time.perf_counter() - t0
-        checks = space.checks - checks0
-        path, t_short = raw, 0.0
-        if raw is not None:
-            t1 = time.perf_counter()
-            path, why = shorten(raw, space, rng, shortcut_s)
-            t_short = time.perf_counter() - t1
-            if path is None:  # explored with the fast checks, it does not certify
-                ok, raw = False, None
-                reason = f"the path found does not certify: {why}"
+    short_time, short_checks = 0.0, 0  # spent shortening and certifying paths found
+
+    def done(ok: bool, reason: str, raw: Array | None, path: Array | None, iterations: int,
+             nodes: int) -> PlanResult:
+        t_plan = time.perf_counter() - t0 - short_time
+        checks = space.checks - checks0 - short_checks
         length = path_length(raw, space.distance) if raw is not None else float("nan")
-        return PlanResult(ok, reason, path, raw, t_plan, t_short, length,
+        return PlanResult(ok, reason, path, raw, t_plan, short_time, length,
                           path_length(path, space.distance) if path is not None else float("nan"),
-                          iterations, nodes, checks, space.checks - checks0 - checks)
+                          iterations, nodes, checks, short_checks)
+
+    def shortened(raw: Array) -> tuple[Array | None, int | None, str]:
+        """Shortcut ``raw`` (fast checks), then certify (a shortcut that does not certify gives
+        back its stretch of ``raw``): the path, or None, the index of the edge of ``raw``
+        that does not certify, and why."""
+        nonlocal short_time, short_checks
+        t1, c1 = time.perf_counter(), space.checks
+        short, origin = _shortcut(raw, space, rng, shortcut_s)
+        out = _certify(short, space, raw, origin)
+        short_time += time.perf_counter() - t1
+        short_checks += space.checks - c1
+        return out
 
     if space.collides(q_start):
-        return done(False, "start configuration is in collision", None, 0, 0)
+        return done(False, "start configuration is in collision", None, None, 0, 0)
     start_tree, goal_tree = _Tree(space.n), _Tree(space.n)
     start_tree.add(q_start, -1)
     for g in goals:
@@ -275,10 +292,11 @@ def birrt(
         if space.collides(g):
             continue
         if space.edge_free_fast(q_start, g) and space.edge_free(q_start, g):  # straight first
-            return done(True, "", np.vstack([q_start, g]), 0, 2)
+            straight = np.vstack([q_start, g])
+            return done(True, "", straight, straight, 0, 2)
         goal_tree.add(g, -1)
     if len(goal_tree) == 0 and goal_sampler is None:
-        return done(False, "every goal configuration is in collision", None, 0, 1)
+        return done(False, "every goal configuration is in collision", None, None, 0, 1)
 
     trees = [start_tree, goal_tree]  # trees[0] is the one extended toward the sample
     iterations = 0
@@ -297,19 +315,22 @@ def birrt(
         q_a = a.nodes[reach_a]
         reach_b = _extend(space, b, b.nearest(space, q_a), q_a, step)
         if space.distance(b.nodes[reach_b], q_a) < 1e-9:
-            # both branches certified (short-circuit: a cut in one tree is a new search)
-            if not (a.certify_branch(space, reach_a) and b.certify_branch(space, reach_b)):
-                trees = [b, a]
-                continue
-            branch_a, branch_b = a.branch(reach_a), b.branch(reach_b)
-            if a is start_tree:
-                raw = np.array(branch_a[::-1] + branch_b[1:])
-            else:
-                raw = np.array(branch_b[::-1] + branch_a[1:])
-            return done(True, "", raw, iterations, len(start_tree) + len(goal_tree))
+            first, last = (a, b) if a is start_tree else (b, a)
+            reach = {id(a): reach_a, id(b): reach_b}
+            head = first.branch_nodes(reach[id(first)])[::-1]  # root ... meeting node
+            tail = last.branch_nodes(reach[id(last)])  # meeting node ... root
+            raw = np.vstack([first.nodes[head], last.nodes[tail[1:]]])
+            path, bad, _ = shortened(raw)
+            if path is not None:
+                return done(True, "", raw, path, iterations, len(start_tree) + len(goal_tree))
+            if bad is not None:  # cut the tree edge raw[bad] -> raw[bad + 1] and search on
+                if bad < len(head) - 1:
+                    first.cut(head[bad + 1])
+                else:
+                    last.cut(tail[bad + 1 - (len(head) - 1) - 1])
         trees = [b, a]  # swap
     budget = (f"{iterations} iterations (the iteration budget)" if iterations == max_iterations
               else f"timeout after {timeout_s:g} s: {iterations} iterations")
     reason = (f"no path after {budget}, trees of {len(start_tree)} (start) and "
               f"{len(goal_tree)} (goal) nodes")
-    return done(False, reason, None, iterations, len(start_tree) + len(goal_tree))
+    return done(False, reason, None, None, iterations, len(start_tree) + len(goal_tree))

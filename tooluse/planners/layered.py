@@ -86,12 +86,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from tooluse.geometry.frechet import (
-    frechet_from_matrix,
-    interpolate_poses,
-    pose_curve_distance,
-    pose_distance_matrix,
-)
+from tooluse.geometry.frechet import aligned_frechet, interpolate_poses, pose_curve_distance
 
 __all__ = [
     "BOTTLENECK_TOL",
@@ -626,8 +621,8 @@ def follow_path(
     path = np.stack([layers[i][v] for i, v in enumerate(idx)])
     dense, dense_ref = dense_samples(path, ref, S, max_sample_step)
     fk_dense = np.asarray(fk_fn(dense), dtype=float).reshape(len(dense), 4, 4)
-    D = np.nan_to_num(pose_distance_matrix(fk_dense, dense_ref, w), nan=math.inf)
-    frechet = frechet_from_matrix(D)
+    frechet = aligned_frechet(fk_dense, dense_ref, lambda a, b: np.nan_to_num(
+        pose_curve_distance(a, b, w), nan=math.inf))
     joint_length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     ok = frechet <= tolerance_m
     reason = (

@@ -13,7 +13,8 @@ Two levels of checks:
 - *the guarantee* (:meth:`Space.collides`, :meth:`Space.edge_free`): *certified* when
   ``clearance_fn(q)`` (m, for each class of pairs of bodies a lower bound of how far they are
   from touching; a float or an array) and ``bound_fn(a, b)`` (m, for each class a bound on how
-  far its bodies move relative to each other along the straight edge a -> b) are given: a
+  far its bodies move relative to each other along the straight edge a -> b; an optional
+  ``loose_bound_fn``, a larger bound that is cheaper to compute, is tried first) are given: a
   configuration is free when every clearance is at least ``min_clearance``, and an edge when
   both ends are and, for every class, the ends' clearances beyond that add up to more than
   its bound; otherwise its midpoint is checked and both halves in turn (breadth first, so an
@@ -89,6 +90,7 @@ class Space:
     distance_fn: Callable[[Array, Array], float] | None = None
     clearance_fn: Callable[[Array], float | Array] | None = None
     bound_fn: Callable[[Array, Array], float | Array] | None = None
+    loose_bound_fn: Callable[[Array, Array], float | Array] | None = None
     min_clearance: float = 0.0
     max_checks: int = 2000
     checks: int = field(default=0, init=False)
@@ -209,6 +211,9 @@ class Space:
         checks = 0
         while queue:
             x, y, dx, dy = queue.popleft()
+            if self.loose_bound_fn is not None and np.all(
+                    (dx - c) + (dy - c) > np.asarray(self.loose_bound_fn(x, y), dtype=float)):
+                continue
             bound = np.asarray(self.bound_fn(x, y), dtype=float)
             if np.all((dx - c) + (dy - c) > bound) or np.max(bound) <= CERTIFIED_LENGTH_M:
                 continue

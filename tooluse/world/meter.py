@@ -3,9 +3,9 @@
 An engine that orders its checks by how much they cost must not read the clock: wall times
 differ between machines and between runs on a loaded one, and the order decides which check
 fails first, what a failed plan reports and how many checks it counts. A :class:`Meter` counts
-the operations that dominate a planning query instead (collision queries, IK solves, and the
-calls and configurations of forward kinematics and torque evaluations, which are batched) and
-weighs them by fixed relative costs.
+the operations that dominate a planning query instead (collision and clearance queries, IK
+solves, and the calls and configurations of forward kinematics and torque evaluations, which
+are batched) and weighs them by fixed relative costs.
 
 The weights are median costs on the project's 2-core machine, in milliseconds, from
 ``tooluse bench work`` (results/bench_work.json: a call of one configuration, and each further
@@ -21,7 +21,7 @@ __all__ = ["WORK_MS", "Meter"]
 
 WORK_MS: dict[str, float] = {
     "collision_queries": 0.018,
-    "clearance_queries": 0.1,
+    "clearance_queries": 0.18,
     "ik_solves": 0.2,
     "fk_calls": 0.06,
     "fk_configurations": 0.001,

@@ -36,16 +36,15 @@ def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
     local: dict[bytes, np.ndarray] = {}
 
     def clearance(q: np.ndarray) -> np.ndarray:
-        d = world.clearance(q, pairs, CLEARANCE_CAP_M)
-        if len(local) > 4096:
-            local.clear()
-        local[np.asarray(q, dtype=float).tobytes()] = world.local_motion_radii()  # same q
-        return d
+        return world.clearance(q, pairs, CLEARANCE_CAP_M)
 
     def radii(q: np.ndarray) -> np.ndarray:
-        found = local.get(q.tobytes())
+        key = q.tobytes()
+        found = local.get(key)
         if found is None:
-            found = local[q.tobytes()] = world.local_motion_radii(q)
+            if len(local) > 4096:
+                local.clear()
+            found = local[key] = world.local_motion_radii(q)
         return found
 
     def bound(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -55,6 +54,10 @@ def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
         return np.minimum(np.minimum(R, radii(a) + tail) @ dq,
                           np.minimum(R, radii(b) + tail) @ dq)
 
+    def loose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return R @ np.abs(b - a)
+
     return Space(world.lower.copy(), world.upper.copy(),
                  lambda q: world.in_collision(q, pairs), resolution=resolution,
-                 clearance_fn=clearance, bound_fn=bound, min_clearance=min_clearance)
+                 clearance_fn=clearance, bound_fn=bound, loose_bound_fn=loose,
+                 min_clearance=min_clearance)
