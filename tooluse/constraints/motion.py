@@ -104,7 +104,7 @@ def _grasp_configuration(problem: Problem, G: Grasp) -> GraspConfiguration:
         nearest = nearest_solution(problem.ik, rng, MAX_JOINT_STEP)
         reasons = []
         for q in free:
-            r = cartesian_path(q, straight_line(T_grasp, back), nearest, space)
+            r = cartesian_path(q, straight_line(T_grasp, back), nearest, space, world.fk)
             if r.ok and r.path is not None:
                 return GraspConfiguration(True, "", np.array(r.path[0]), np.array(r.path),
                                           allowed, detail)

@@ -132,7 +132,7 @@ def leg(problem: Problem, assignment: Assignment, node: VariableNode, name: str,
         with world.holding(assignment.grasp.T_ee_tool):
             space = segment_space(problem, allowed, collision)
             nearest = nearest_solution(problem.ik, content_rng(*key), MAX_JOINT_STEP)
-            r = cartesian_path(q, straight_line(world.fk(q), offset), nearest, space)
+            r = cartesian_path(q, straight_line(world.fk(q), offset), nearest, space, world.fk)
         if not r.ok or r.path is None:
             return None, f"{labels[0]}: {r.reason}"
         return (r.path, True, allowed, labels[0], labels[1]), ""
