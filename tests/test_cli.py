@@ -50,3 +50,12 @@ def test_tools_build_writes_printable_stls_and_check_detects_a_changed_file(
     assert json.loads(check.stdout) == {"out": str(tmp_path), "up_to_date": False,
                                         "differ": ["nut"]}
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_committed_stl_files_are_what_the_installed_build_makes() -> None:
+    """tools_stl/ (what the specs, the hashes in plan.json and the referee read) is reproducible
+    from the code with the pinned dependencies (manifold3d 4.0 triangulated differently)."""
+    repo_stl = Path(__file__).resolve().parents[1] / "tools_stl"
+    check = runner.invoke(app, ["tools", "build", "--check", "--out", str(repo_stl), "--json"])
+    assert check.exit_code == 0, check.output
+    assert json.loads(check.stdout)["up_to_date"] is True

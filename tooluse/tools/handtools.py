@@ -21,7 +21,6 @@ import itertools
 import math
 from dataclasses import dataclass
 
-import manifold3d as mf
 import numpy as np
 
 from tooluse.tools.primitives import (
@@ -32,8 +31,8 @@ from tooluse.tools.primitives import (
     _mat,
     _pt,
     box,
-    ccw,
     convex_slabs,
+    cross_section,
     handle_solid,
     hull,
     prism_y,
@@ -222,7 +221,7 @@ def screwdriver(d: ScrewdriverDims = ScrewdriverDims(), h: HandleDims = HANDLE) 
             [0.0, z_tip],
         ]
     )
-    body = mf.CrossSection([ccw(profile_rz)], mf.FillRule.Positive).revolve(SEGMENTS)
+    body = cross_section(profile_rz).revolve(SEGMENTS)
     r_w = d.shaft_radius + 0.5
     t = 0.5 * d.tip_thickness
     z0 = d.blade_start_z - 1.0

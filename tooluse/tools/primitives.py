@@ -92,9 +92,20 @@ def regular_polygon(
     return np.column_stack([center[0] + radius * np.cos(ang), center[1] + radius * np.sin(ang)])
 
 
+def cross_section(poly: np.ndarray) -> mf.CrossSection:
+    """A 2D cross-section of one counter-clockwise polygon ``(n, 2)`` (mm), Positive fill rule.
+
+    manifold3d < 4 takes the fill rule as an argument; 4.0 removed ``FillRule`` and always
+    fills Positive, which gives the same region for one counter-clockwise contour.
+    """
+    fill_rule = getattr(mf, "FillRule", None)
+    if fill_rule is None:
+        return mf.CrossSection([ccw(poly)])
+    return mf.CrossSection([ccw(poly)], fill_rule.Positive)
+
+
 def _extrude(poly: np.ndarray, height: float) -> mf.Manifold:
-    section = mf.CrossSection([ccw(poly)], mf.FillRule.Positive)
-    return section.extrude(float(height))
+    return cross_section(poly).extrude(float(height))
 
 
 def prism_z(poly_xy: np.ndarray, z0: float, z1: float) -> mf.Manifold:
