@@ -13,7 +13,7 @@ import numpy as np
 
 from tooluse import __version__
 
-__all__ = ["git_commit", "provenance"]
+__all__ = ["PACKAGES", "git_commit", "machine_info", "provenance"]
 
 
 def git_commit(root: Path | None = None) -> dict[str, Any]:
@@ -31,6 +31,36 @@ def git_commit(root: Path | None = None) -> dict[str, Any]:
     except (OSError, subprocess.SubprocessError):
         return {"commit": None, "dirty": None}
     return {"commit": sha, "dirty": dirty}
+
+
+PACKAGES = ("numpy", "pybullet", "trimesh", "manifold3d", "coacd", "pydantic", "scipy",
+            "matplotlib", "distributed")
+"""Packages whose versions a result records (those installed)."""
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine_info() -> dict[str, Any]:
+    """The machine a result came from: CPU model, cores, OS, Python and package versions."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    packages = {}
+    for name in PACKAGES:
+        try:
+            packages[name] = version(name)
+        except PackageNotFoundError:
+            continue
+    return {"cpu": _cpu_model(), "cores": os.cpu_count(), "os": platform.platform(),
+            "hostname": platform.node(), "python": platform.python_version(),
+            "packages": packages}
 
 
 def provenance(seed: int | None = None) -> dict[str, Any]:

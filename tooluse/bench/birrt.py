@@ -25,6 +25,16 @@ from typing import Any
 
 import numpy as np
 
+from tooluse.bench.experiment import (
+    Context,
+    Draft,
+    Outcome,
+    Selection,
+    Sized,
+    TrialFailed,
+    register,
+)
+from tooluse.bench.record import TrialSpec, trial_seed
 from tooluse.constraints.motion import grasp_configuration, segment_space
 from tooluse.engine.connect import leg
 from tooluse.engine.problem import compile_task
@@ -39,7 +49,7 @@ from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
-__all__ = ["MotionProblem", "build_problems", "run_birrt_bench"]
+__all__ = ["BirrtExperiment", "MotionProblem", "build_problems", "run_birrt_bench"]
 
 
 @dataclass(frozen=True)
@@ -123,7 +133,7 @@ def _ours(world: World, loaded: LoadedTask, problem: MotionProblem,
               goal_sample_probability=p.goal_sample_probability,
               max_iterations=p.birrt_max_iterations)
     return {"ok": r.ok, "seconds": r.plan_seconds, "shortcut_seconds": r.shortcut_seconds,
-            "iterations": r.iterations,
+            "iterations": r.iterations, "nodes": int(r.nodes),
             "length_before": r.length_before, "length_after": r.length_after,
             "collision_checks": r.collision_checks, "shortcut_checks": r.shortcut_checks,
             "reason": r.reason}
@@ -159,7 +169,7 @@ def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionProblem,
     seconds = time.perf_counter() - t0
     length = path_length(np.asarray(path), space.distance) if path else float("nan")
     return {"ok": path is not None, "seconds": seconds, "shortcut_seconds": 0.0,
-            "iterations": None,
+            "iterations": None, "nodes": None,
             "length_before": length, "length_after": float("nan"),
             "collision_checks": space.checks - checks0, "reason": reason}
 
@@ -198,6 +208,58 @@ def _summary(name: str, planner: str, runs: list[dict[str, Any]]) -> dict[str, A
                               default=None),
         "failures": sorted({r["reason"] for r in runs if not r["ok"]}),
     }
+
+
+def _length(r: dict[str, Any]) -> float | None:
+    """The returned path's joint-space length (after shortcutting when the planner does)."""
+    if not r["ok"]:
+        return None
+    after = r["length_after"]
+    return float(after if np.isfinite(after) else r["length_before"])
+
+
+class BirrtExperiment:
+    """The BiRRT bench as trials: per task its three problems (from the master seed), one run
+    per (planner, problem, run index)."""
+
+    name = "birrt"
+    description = ("BiRRT (ours and pybullet-planning when installed) on each task's transit, "
+                   "transfer and return problems: success, time, length")
+    time_limit_s = 120.0
+    size = Sized(full=10, quick=1)
+
+    def drafts(self, sel: Selection) -> list[Draft]:
+        n = self.size.count(sel)
+        out = []
+        for t in sel.tasks:
+            for planner in available_planners():
+                for p_index in range(3):
+                    out += [Draft(str(t), planner, p_index * n + r,
+                                  {"planner": planner, "problem_index": p_index, "run": r})
+                            for r in range(n)]
+        return out
+
+    def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
+        world = ctx.world(spec.task_file)
+        loaded = world.loaded
+        seed = trial_seed(spec.master_seed, self.name, spec.task, "problems", 0)
+        problems = ctx.memo(("birrt_problems", spec.task_file, seed), lambda: build_problems(
+            loaded, world, np.random.default_rng(seed)))
+        problem = problems[int(spec.params["problem_index"])]
+        planner = spec.variant
+        if planner not in PLANNERS:
+            raise TrialFailed(f"unknown planner {planner!r}; valid: {', '.join(PLANNERS)}")
+        with world.holding(problem.T_ee_tool):
+            r = PLANNERS[planner](world, loaded, problem, np.random.default_rng(spec.seed))
+        result = {"planner": planner, "problem": problem.name, "ok": r["ok"],
+                  "seconds": r["seconds"], "length_rad": _length(r), "nodes": r["nodes"],
+                  "iterations": r["iterations"], "reason": r["reason"]}
+        if not r["ok"]:
+            return Outcome(result, "failed", r["reason"])
+        return Outcome(result)
+
+
+register(BirrtExperiment())
 
 
 def run_birrt_bench(tasks: Sequence[Path], runs: int, seed: int,

@@ -16,6 +16,16 @@ from typing import Any
 
 import numpy as np
 
+from tooluse.bench.experiment import (
+    Context,
+    Draft,
+    Outcome,
+    Selection,
+    Sized,
+    TrialFailed,
+    register,
+)
+from tooluse.bench.record import TrialSpec, trial_seed
 from tooluse.constraints.table import ik_table
 from tooluse.engine.action import action_filters, follow_action
 from tooluse.engine.problem import Compiled, compile_task
@@ -26,7 +36,7 @@ from tooluse.model.values import ToolPose
 from tooluse.spec.resolve import load_task
 from tooluse.world.world import World
 
-__all__ = ["feasible_pair", "run_follow_bench"]
+__all__ = ["FollowExperiment", "feasible_pair", "run_follow_bench"]
 
 
 def feasible_pair(compiled: Compiled, rng: np.random.Generator,
@@ -45,6 +55,46 @@ def feasible_pair(compiled: Compiled, rng: np.random.Generator,
             return a
     raise ToolUseError(f"{loaded.task.name}: no (G, T) with feasible IK along the tool path in "
                        f"{attempts} samples")
+
+
+class FollowExperiment:
+    """The follow bench as trials: per task one feasible (G, T) (from the master seed), and
+    one path-following run per index with the trial's seed."""
+
+    name = "follow"
+    description = "Force-aware path following on one feasible (G, T) per task: success, time"
+    time_limit_s = 120.0
+    size = Sized(full=20, quick=1)
+
+    def drafts(self, sel: Selection) -> list[Draft]:
+        n = self.size.count(sel)
+        return [Draft(str(t), "", i, {}) for t in sel.tasks for i in range(n)]
+
+    def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
+        compiled = ctx.compiled(spec.task_file)
+        problem = compiled.problem
+        act = problem.graph.the("action").name
+        pair_seed = trial_seed(spec.master_seed, self.name, spec.task, "pair", 0)
+        try:
+            a = ctx.memo(("follow_pair", spec.task_file, pair_seed), lambda: feasible_pair(
+                compiled, np.random.default_rng(pair_seed)))
+        except ToolUseError as exc:
+            raise TrialFailed(str(exc), "C2") from None
+        t0 = time.perf_counter()
+        d = follow_action(problem, compiled.constraints, a, act,
+                          np.random.default_rng(spec.seed))
+        seconds = time.perf_counter() - t0
+        result = {"ok": d.value is not None, "seconds": seconds,
+                  "frechet_m": d.value.frechet_m if d.value is not None else None,
+                  "tolerance_m": problem.params.frechet_tolerance_m,
+                  "kept_per_layer": list(d.value.layers_kept) if d.value is not None else [],
+                  "reason": d.reason}
+        if d.value is None:
+            return Outcome(result, "failed", d.reason)
+        return Outcome(result)
+
+
+register(FollowExperiment())
 
 
 def run_follow_bench(tasks: Sequence[Path], runs: int, seed: int,

@@ -16,11 +16,13 @@ from typing import Any
 
 import numpy as np
 
+from tooluse.bench.experiment import Context, Draft, Outcome, Selection, Sized, register
+from tooluse.bench.record import TrialSpec, trial_seed
 from tooluse.world.ik import make_ik_solver
 from tooluse.world.ik.base import ORIENTATION_TOL_RAD, POSITION_TOL_M, pose_error
 from tooluse.world.world import World
 
-__all__ = ["SolverStats", "ik_targets", "run_ik_bench"]
+__all__ = ["IKExperiment", "SolverStats", "ik_targets", "run_ik_bench", "time_solver"]
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,74 @@ def _valid(world: World, q: np.ndarray, T: np.ndarray) -> tuple[bool, float, flo
     return inside and pos <= POSITION_TOL_M and rot <= ORIENTATION_TOL_RAD, pos, rot
 
 
+def time_solver(world: World, name: str, targets: np.ndarray, rng: np.random.Generator,
+                max_solutions: int = 8, distinct_targets: int = 100,
+                progress: Callable[[int], None] | None = None) -> dict[str, Any]:
+    """Solve each target (k, 4, 4) once with solver ``name``, timed: ``seconds`` per target,
+    ``solved_seconds`` of the solved ones (a solution passing the independent check), the
+    worst errors of any returned solution, and ``distinct`` valid solutions for the first
+    ``distinct_targets`` targets with ``max_solutions`` asked for. ``progress(i)`` after each
+    target."""
+    solver = make_ik_solver(name, model=world.kinematics, link=world.ee_link, world=world)
+    times, solved_times = [], []
+    worst_pos = worst_rot = 0.0
+    for i, T in enumerate(targets):
+        t0 = time.perf_counter()
+        result = solver.solve(T, rng)
+        dt = time.perf_counter() - t0
+        times.append(dt)
+        checks = [_valid(world, q, T) for q in result.solutions]
+        if any(ok for ok, _, _ in checks):
+            solved_times.append(dt)
+        for _, pos, rot in checks:
+            worst_pos, worst_rot = max(worst_pos, pos), max(worst_rot, rot)
+        if progress:
+            progress(i + 1)
+    distinct = []
+    for T in targets[:distinct_targets]:
+        result = solver.solve(T, rng, max_solutions=max_solutions)
+        distinct.append(int(sum(_valid(world, q, T)[0] for q in result.solutions)))
+    return {"solver": solver.name, "seconds": times, "solved_seconds": solved_times,
+            "distinct": distinct, "max_position_error_m": worst_pos,
+            "max_orientation_error_rad": worst_rot}
+
+
+class IKExperiment:
+    """The IK bench as trials: one chunk of targets per (solver, index); every solver gets the
+    same targets (drawn from the seed of the chunk, not of the solver)."""
+
+    name = "ik"
+    description = "IK solvers on random reachable targets: success, time per solved target"
+    time_limit_s = 300.0
+    size = Sized(full=10, quick=1)
+    chunk = 100
+    solvers = ("fast", "dls", "pybullet")
+
+    def drafts(self, sel: Selection) -> list[Draft]:
+        n, k = self.size.count(sel), (10 if sel.quick else self.chunk)
+        task = str(sel.tasks[0])
+        return [Draft(task, s, i, {"solver": s, "targets": k}) for s in self.solvers
+                for i in range(n)]
+
+    def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
+        world = ctx.world(spec.task_file)
+        k = int(spec.params["targets"])
+        target_seed = trial_seed(spec.master_seed, self.name, spec.task, "targets", spec.index)
+        _, targets = ik_targets(world, k, np.random.default_rng(target_seed))
+        timed = time_solver(world, spec.variant, targets, np.random.default_rng(spec.seed),
+                            distinct_targets=min(k, 10))
+        return Outcome({"solver": spec.variant, "targets": k,
+                        "solved": len(timed["solved_seconds"]),
+                        "seconds": timed["solved_seconds"],
+                        "total_seconds": float(np.sum(timed["seconds"])),
+                        "distinct": timed["distinct"],
+                        "max_position_error_m": timed["max_position_error_m"],
+                        "max_orientation_error_rad": timed["max_orientation_error_rad"]})
+
+
+register(IKExperiment())
+
+
 def run_ik_bench(
     world: World,
     solvers: Sequence[str],
@@ -69,29 +139,16 @@ def run_ik_bench(
     _, targets = ik_targets(world, n_targets, rng)
     stats = []
     for name in solvers:
-        solver = make_ik_solver(name, model=world.kinematics, link=world.ee_link, world=world)
         solver_rng = np.random.default_rng([seed, len(stats)])
-        times, solved_times = [], []
-        worst_pos = worst_rot = 0.0
-        for i, T in enumerate(targets):
-            t0 = time.perf_counter()
-            result = solver.solve(T, solver_rng)
-            dt = time.perf_counter() - t0
-            times.append(dt)
-            checks = [_valid(world, q, T) for q in result.solutions]
-            if any(ok for ok, _, _ in checks):
-                solved_times.append(dt)
-            for _, pos, rot in checks:
-                worst_pos, worst_rot = max(worst_pos, pos), max(worst_rot, rot)
-            if progress:
-                progress(name, i + 1)
-        distinct = []
-        for T in targets[:distinct_targets]:
-            result = solver.solve(T, solver_rng, max_solutions=max_solutions)
-            distinct.append(sum(_valid(world, q, T)[0] for q in result.solutions))
+        timed = time_solver(world, name, targets, solver_rng, max_solutions, distinct_targets,
+                            progress=(lambda i, n=name: progress(n, i)) if progress else None)
+        times, solved_times = timed["seconds"], timed["solved_seconds"]
+        distinct = timed["distinct"]
+        worst_pos, worst_rot = timed["max_position_error_m"], timed["max_orientation_error_rad"]
+        solver_name = timed["solver"]
         n_solved = len(solved_times)
         stats.append(SolverStats(
-            name=solver.name, targets=n_targets, solved=n_solved,
+            name=solver_name, targets=n_targets, solved=n_solved,
             success_rate=n_solved / n_targets,
             median_seconds_per_solved=float(np.median(solved_times)) if n_solved else np.nan,
             p95_seconds_per_solved=float(np.percentile(solved_times, 95)) if n_solved else np.nan,

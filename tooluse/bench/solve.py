@@ -17,11 +17,13 @@ from typing import Any
 
 import numpy as np
 
+from tooluse.bench.experiment import Context, Draft, Outcome, Selection, Sized, register
+from tooluse.bench.record import TrialSpec
 from tooluse.engine.solve import solve_task
 from tooluse.spec.resolve import load_task
 from tooluse.world.world import World
 
-__all__ = ["CATEGORIES", "run_solve_bench"]
+__all__ = ["CATEGORIES", "SolveExperiment", "run_solve_bench", "solve_trial"]
 
 CATEGORIES = ("sampling", "action", "paths")
 
@@ -31,6 +33,53 @@ def _counts(counts: dict[str, int], graph_action: str) -> dict[str, int]:
             "action": counts.get(f"{graph_action}_draws", 0),
             "paths": sum(v for k, v in counts.items() if k.endswith("_draws")
                          and k != f"{graph_action}_draws") + counts.get("C3_checks", 0)}
+
+
+def solve_trial(task_file: Path, seed: int, engine: str, world: World,
+                action: str) -> dict[str, Any]:
+    """One plan of ``task_file`` with ``seed`` and ``engine``: status, the re-check's
+    problems, wall time, per-category seconds and counts (``action``: the action variable's
+    name)."""
+    outcome = solve_task(task_file, seed=seed, engine=engine, world=world)
+    p = outcome.plan
+    return {"seed": seed, "status": p.status, "reason": p.reason,
+            "failed_constraint": p.failed_constraint,
+            "recheck_problems": outcome.problems,
+            "wall_seconds": p.seconds.get("total", 0.0),
+            "recheck_seconds": outcome.summary["recheck_seconds"],
+            "seconds": {c: p.seconds.get(c, 0.0) for c in CATEGORIES},
+            "counts": _counts(p.counts, action)}
+
+
+class SolveExperiment:
+    """Fig. 6.7 as trials: one plan per (task, engine, index)."""
+
+    name = "solve"
+    description = ("Fig. 6.7: per task and engine, plans from their own seeds; time to a "
+                   "re-checked plan split by stage, with the count of each stage's draws")
+    time_limit_s = 300.0
+    size = Sized(full=25, quick=1)
+
+    def drafts(self, sel: Selection) -> list[Draft]:
+        n = self.size.count(sel)
+        return [Draft(str(t), e, i, {"engine": e}) for t in sel.tasks
+                for i in range(n) for e in sel.engines]
+
+    def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
+        world = ctx.world(spec.task_file)
+        action = next(v.name for v in world.loaded.task.skeleton.variables
+                      if v.kind == "action")
+        t = solve_trial(Path(spec.task_file), spec.seed, spec.variant, world, action)
+        result = {"engine": spec.variant, "solved": t["status"] == "solved",
+                  "total_seconds": t["wall_seconds"], "seconds": t["seconds"],
+                  "counts": t["counts"], "recheck_seconds": t["recheck_seconds"],
+                  "recheck_problems": t["recheck_problems"]}
+        if t["status"] != "solved":
+            return Outcome(result, "failed", t["reason"], t["failed_constraint"])
+        return Outcome(result)
+
+
+register(SolveExperiment())
 
 
 def run_solve_bench(tasks: Sequence[Path], engines: Sequence[str], trials: int, seed: int,
@@ -48,17 +97,8 @@ def run_solve_bench(tasks: Sequence[Path], engines: Sequence[str], trials: int, 
                 trial_seed = int(np.random.SeedSequence([seed, t_index, k]).generate_state(
                     1)[0])
                 for engine in engines:
-                    outcome = solve_task(task_file, seed=trial_seed, engine=engine, world=world)
-                    p = outcome.plan
-                    records[engine].append({
-                        "seed": trial_seed, "status": p.status,
-                        "failed_constraint": p.failed_constraint,
-                        "recheck_problems": outcome.problems,
-                        "wall_seconds": p.seconds.get("total", 0.0),
-                        "recheck_seconds": outcome.summary["recheck_seconds"],
-                        "seconds": {c: p.seconds.get(c, 0.0) for c in CATEGORIES},
-                        "counts": _counts(p.counts, action),
-                    })
+                    records[engine].append(solve_trial(task_file, trial_seed, engine, world,
+                                                       action))
                     if progress:
                         progress(f"{loaded.task.name} {engine}")
         for engine in engines:

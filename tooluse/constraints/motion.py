@@ -114,11 +114,13 @@ def _grasp_configuration(problem: Problem, G: Grasp) -> GraspConfiguration:
 
 
 def free_path(problem: Problem, assignment: Assignment, q_from: Array, q_to: Array,
-              grasp: Grasp | None, allowed: Pairs, collision: bool = True) -> PlanResult:
+              grasp: Grasp | None, allowed: Pairs, collision: bool = True,
+              rng: np.random.Generator | None = None) -> PlanResult:
     """BiRRT with shortcutting from ``q_from`` to ``q_to`` (thesis appendix), the tool held at
     ``grasp`` (None: resting, hand open), ``allowed`` contacts, with the task's budgets
     (``birrt_max_iterations``, ``birrt_timeout_s``, ``shortcut_timeout_s``) and step;
-    memoised by all of these and seeded by them."""
+    memoised by all of these and seeded by them. With ``rng``, one run drawing from it, not
+    memoised (the planner run again, as §6.3 does)."""
     key = ("free", content_key(np.asarray(q_from), np.asarray(q_to)),
            grasp.key if grasp is not None else None, allowed, collision)
 
@@ -126,10 +128,11 @@ def free_path(problem: Problem, assignment: Assignment, q_from: Array, q_to: Arr
         params, world = problem.params, problem.world
         with world.holding(grasp.T_ee_tool if grasp is not None else None):
             space = segment_space(problem, allowed, collision)
-            return birrt(q_from, space, content_rng(*key), goals=[q_to],
-                         step=params.birrt_step_rad, timeout_s=params.birrt_timeout_s,
+            return birrt(q_from, space, rng if rng is not None else content_rng(*key),
+                         goals=[q_to], step=params.birrt_step_rad,
+                         timeout_s=params.birrt_timeout_s,
                          shortcut_s=params.shortcut_timeout_s,
                          goal_sample_probability=params.goal_sample_probability,
                          max_iterations=params.birrt_max_iterations)
 
-    return assignment.memoised(key, plan)
+    return plan() if rng is not None else assignment.memoised(key, plan)

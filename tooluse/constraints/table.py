@@ -57,6 +57,7 @@ class WaypointTable:
         self.seed = seed
         self.max_solutions = max_solutions
         self.rows: dict[int, WaypointSolutions] = {}
+        self._source: WaypointTable | None = None  # whose IK solutions this table reuses
 
     def __len__(self) -> int:
         return len(self.action.reference)
@@ -66,19 +67,37 @@ class WaypointTable:
         found = self.rows.get(i)
         if found is not None:
             return found
-        p = self.problem
-        result = p.ik.solve(self.action.reference[i], np.random.default_rng([self.seed, i]),
-                            max_solutions=self.max_solutions)
-        Q = np.asarray(result.solutions, dtype=float).reshape(-1, p.world.lower.size)
+        if self._source is not None:
+            src = self._source.row(i)
+            Q, reason = src.solutions, src.reason
+        else:
+            p = self.problem
+            result = p.ik.solve(self.action.reference[i], np.random.default_rng([self.seed, i]),
+                                max_solutions=self.max_solutions)
+            Q = np.asarray(result.solutions, dtype=float).reshape(-1, p.world.lower.size)
+            reason = result.reason
+        found = self.rows[i] = self._solutions(i, Q, reason)
+        return found
+
+    def _solutions(self, i: int, Q: Array, reason: str) -> WaypointSolutions:
+        """The worst-joint torque ratios of configurations ``Q`` (k, n) at waypoint ``i``."""
         if len(Q):
-            ratios = np.atleast_2d(p.torque_ratios(self.grasp, Q, self.action.actions[i][:3, 3],
-                                                   self.action.wrenches[i]))
+            ratios = np.atleast_2d(self.problem.torque_ratios(
+                self.grasp, Q, self.action.actions[i][:3, 3], self.action.wrenches[i]))
             joint = np.argmax(ratios, axis=1)
             ratio = ratios[np.arange(len(Q)), joint]
         else:
             ratio, joint = np.zeros(0), np.zeros(0, dtype=np.intp)
-        found = self.rows[i] = WaypointSolutions(Q, ratio, joint, result.reason)
-        return found
+        return WaypointSolutions(Q, ratio, joint, reason)
+
+    def under(self, action: ActionProblem) -> WaypointTable:
+        """This table's IK solutions under the wrenches of ``action`` (the same grasp and
+        reference path at another wrench: another level, or a scaled one). A waypoint's
+        torque ratios are computed for ``action`` when first asked; its IK is this table's
+        (solved here once, whichever table asks first)."""
+        other = WaypointTable(self.problem, self.grasp, action, self.seed, self.max_solutions)
+        other._source = self
+        return other
 
     def first_failure(self, torque: bool) -> int | None:
         """The first waypoint with no IK solution (with ``torque``: no torque-feasible one),

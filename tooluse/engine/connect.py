@@ -155,13 +155,14 @@ def _via_hint(a: Array, b: Array, hint: Array, space: Space) -> Array | None:
 
 
 def plan_path(problem: Problem, assignment: Assignment, variable: str,
-              hint: Array | None = None) -> Drawn:
+              hint: Array | None = None, rng: np.random.Generator | None = None) -> Drawn:
     """Plan the path ``variable`` (a transit or transfer) for ``assignment``.
 
     ``hint`` (k, n) is a free path to try before BiRRT, e.g. an earlier path of the plan
     reversed: when the straight connection of the two straight motions collides and the chain
     (end of the leaving motion, hint, end of the entering motion) is free, the chain is the
-    free part, shortened like a BiRRT path (Algorithm 3)."""
+    free part, shortened like a BiRRT path (Algorithm 3). ``rng``: BiRRT runs afresh drawing
+    from it (not memoised; a benchmark's repeated runs), the hint not tried."""
     node = problem.graph[variable]
     held = node.kind == "transfer"
     ends = []
@@ -178,7 +179,7 @@ def plan_path(problem: Problem, assignment: Assignment, variable: str,
     grasp = assignment.grasp if held else None
     collision = "collision_free" in node.constraints
     free, reused = None, False
-    if hint is not None:
+    if hint is not None and rng is None:
         with problem.world.holding(grasp.T_ee_tool if grasp is not None else None):
             space = segment_space(problem, (), collision)
             if not space.edge_free_fast(out[-1], into[-1]):  # else BiRRT's straight line
@@ -188,7 +189,7 @@ def plan_path(problem: Problem, assignment: Assignment, variable: str,
                     free, _ = shorten(chain, space, rng, problem.params.shortcut_timeout_s)
                     reused = free is not None
     if free is None:
-        r = free_path(problem, assignment, out[-1], into[-1], grasp, (), collision)
+        r = free_path(problem, assignment, out[-1], into[-1], grasp, (), collision, rng=rng)
         if not r.ok or r.path is None:
             return Drawn(None, f"BiRRT: {r.reason}")
         free = r.path

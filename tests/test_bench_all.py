@@ -1,0 +1,234 @@
+"""``tooluse bench all``: the trial store, resuming after a real SIGKILL, workers and Dask giving
+the records one process gives, replay, and trials that fail, raise or time out."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tooluse.bench.experiment import (
+    EXPERIMENTS,
+    Context,
+    Draft,
+    Outcome,
+    Selection,
+    register,
+)
+from tooluse.bench.record import TrialRecord, TrialSpec, trial_seed
+from tooluse.bench.registry import expand, resolve_names
+from tooluse.bench.runner import execute, new_run, run_trials
+from tooluse.bench.store import Store
+from tooluse.cli import app
+from tooluse.errors import ToolUseError
+
+ROOT = Path(__file__).resolve().parents[1]
+SCREW = ROOT / "specs" / "screw_driving.yaml"
+WRENCH = ROOT / "specs" / "wrench_turning.yaml"
+runner = CliRunner()
+
+
+def _comparable(records: list[TrialRecord]) -> dict[str, dict]:
+    return {r.id: r.comparable() for r in records}
+
+
+def test_trial_seeds_are_fixed_by_master_seed_experiment_task_variant_and_index() -> None:
+    a = trial_seed(0, "grasps", "screw_driving", "", 3)
+    assert a == trial_seed(0, "grasps", "screw_driving", "", 3)
+    others = {trial_seed(1, "grasps", "screw_driving", "", 3),
+              trial_seed(0, "layers", "screw_driving", "", 3),
+              trial_seed(0, "grasps", "knife_cutting", "", 3),
+              trial_seed(0, "grasps", "screw_driving", "adaptive", 3),
+              trial_seed(0, "grasps", "screw_driving", "", 4)}
+    assert a not in others and len(others) == 5
+    assert 0 <= a < 2**63
+
+
+def test_quick_run_writes_full_records_for_every_experiment(tmp_path: Path) -> None:
+    store = tmp_path / "store"
+    result = runner.invoke(app, ["bench", "all", "--quick", "--task", str(SCREW), "--out",
+                                 str(store), "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert {"wall_seconds", "trials", "failed_trials", "table_6_1"} <= set(summary)
+    records = Store(store).records()
+    assert summary["trials"] == len(records) > 0
+    assert {r.experiment for r in records} == set(resolve_names(None))
+    lines = (store / "trials.jsonl").read_text().splitlines()
+    assert len(lines) == len(records)
+    for line in lines:  # every line validates against the schema, every field present
+        rec = TrialRecord.model_validate_json(line)
+        raw = json.loads(line)
+        assert set(raw) == set(TrialRecord.model_fields) - {"schema_"} | {"schema"}
+        assert rec.code["commit"] and "dirty" in rec.code
+        assert {"cpu", "cores", "os", "python", "packages"} <= set(rec.machine)
+        assert rec.spec_sha256 and len(rec.spec_sha256) == 64
+    grasps = [r for r in records if r.experiment == "grasps"]
+    t61 = summary["table_6_1"]["screw_driving"]
+    assert t61["n"] == len(grasps)
+    assert t61["C0"] == sum(r.result["C0"] for r in grasps)
+    assert t61["All"] == sum(all(r.result[c] for c in ("C0", "C1", "C2", "C3")) for r in grasps)
+    for r in grasps:
+        b = r.result["binding"]
+        assert len(b["C0"]) == len(b["scales"]) == len(b["All"])
+        # at the reference scale the sweep agrees with Table 6.1's own verdicts
+        k = b["scales"].index(1.0)
+        assert b["C0"][k] == r.result["C0"] and b["C2"][k] == r.result["C2"]
+    layers = [r for r in records if r.experiment == "layers" and r.status == "ok"]
+    for r in layers:
+        p = r.result["passing"]
+        # a heavier wrench never lets more IK solutions through (same solutions at each level)
+        for i in range(r.result["waypoints"]):
+            assert p["hard"][i] <= r.result["ik_solutions"][i]
+    runs = Store(store).runs()
+    assert [e["event"] for e in runs] == ["start", "end"]
+
+    # started again: nothing to do, nothing duplicated
+    again = runner.invoke(app, ["bench", "all", "--quick", "--task", str(SCREW), "--out",
+                                str(store), "--json"])
+    assert again.exit_code == 0, again.output
+    assert json.loads(again.stdout)["ran_now"] == 0
+    assert len((store / "trials.jsonl").read_text().splitlines()) == len(records)
+
+    # replay one trial alone: the same record, times aside
+    trial = next(r for r in records if r.experiment == "grasps").id
+    rep = runner.invoke(app, ["bench", "replay", trial, "--out", str(store), "--json"])
+    assert rep.exit_code == 0, rep.output
+    assert json.loads(rep.stdout)["same"] is True
+
+
+def _cmd(store: Path, trials: int) -> list[str]:
+    return [str(Path(sys.executable).parent / "tooluse"), "bench", "all", "--experiment", "grasps",
+            "--task", str(WRENCH), "--trials", str(trials), "--out", str(store), "--json"]
+
+
+def test_a_run_killed_with_sigkill_resumes_to_the_same_records(tmp_path: Path) -> None:
+    trials = 8
+    ref = tmp_path / "ref"
+    subprocess.run(_cmd(ref, trials), check=True, capture_output=True, cwd=ROOT, timeout=600)
+    reference = _comparable(Store(ref).records())
+    assert len(reference) == trials
+
+    store = tmp_path / "killed"
+    proc = subprocess.Popen(_cmd(store, trials), cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    lines = store / "trials.jsonl"
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline:
+        if lines.exists() and len(lines.read_bytes().splitlines()) >= 3:
+            break
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = len(Store(store).records())
+    assert 3 <= before < trials, "the kill came too late to test a resume"
+    # a write cut short by a crash: a torn last line without its newline
+    with open(lines, "ab") as f:
+        f.write(b'{"schema": "tooluse.trial/1", "id": "s0/grasps/wrench_tu')
+    assert len(Store(store).records()) == before  # the torn line is not a record
+
+    subprocess.run(_cmd(store, trials), check=True, capture_output=True, cwd=ROOT, timeout=600)
+    text = lines.read_text()
+    assert text.endswith("\n") and "wrench_tu\n" not in text and "wrench_tu{" not in text
+    ids = [json.loads(line)["id"] for line in text.splitlines()]
+    assert len(ids) == len(set(ids)) == trials  # nothing redone, nothing lost
+    assert _comparable(Store(store).records()) == reference
+
+
+def test_two_workers_and_a_dask_cluster_give_the_records_of_one_process(
+        tmp_path: Path) -> None:
+    sel = Selection(tasks=(SCREW,), engines=("adaptive",), trials=3, quick=True)
+    specs = expand(["grasps", "layers"], sel)
+    run = new_run()
+    one = run_trials(specs, Store(tmp_path / "one"), run, workers=1)
+    two = run_trials(specs, Store(tmp_path / "two"), run, workers=2)
+    assert _comparable(one) == _comparable(two)
+    assert len(one) == len(specs)
+
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        on_dask = run_trials(specs[:3], Store(tmp_path / "dask"), run,
+                             dask=cluster.scheduler_address)
+    assert _comparable(on_dask) == {k: v for k, v in _comparable(one).items()
+                                    if k in {s.id for s in specs[:3]}}
+
+
+class _Faulty:
+    """Trials that fail, raise, or run past their limit; no PyBullet."""
+
+    name = "faulty_test"
+    description = "test double"
+    time_limit_s = 0.3
+
+    def drafts(self, sel: Selection) -> list[Draft]:
+        return [Draft("", kind, 0, {}) for kind in ("ok", "fail", "raise", "hang")]
+
+    def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
+        rng = np.random.default_rng(spec.seed)
+        if spec.variant == "fail":
+            return Outcome({"x": 1}, "failed", "nothing found", "C2")
+        if spec.variant == "raise":
+            raise ZeroDivisionError("division by zero")
+        if spec.variant == "hang":
+            while True:
+                time.sleep(0.01)
+        return Outcome({"draw": float(rng.random())})
+
+
+def test_a_trial_that_fails_raises_or_times_out_is_a_record_with_its_reason(
+        tmp_path: Path) -> None:
+    register(_Faulty())
+    try:
+        specs = expand(["faulty_test"], Selection(tasks=()))
+        store = Store(tmp_path)
+        recs = {r.variant: r for r in run_trials(specs, store, new_run())}
+        assert recs["ok"].status == "ok"
+        assert recs["fail"].status == "failed" and recs["fail"].failed_constraint == "C2"
+        assert recs["raise"].status == "error"
+        assert recs["raise"].reason.startswith("ZeroDivisionError: division by zero (at ")
+        assert recs["hang"].status == "timeout" and "0.3 s" in recs["hang"].reason
+        assert recs["hang"].wall_seconds < 5
+        assert len(store.records()) == 4
+        again = execute(specs[0], new_run(), Context())
+        assert again.result == recs["ok"].result
+    finally:
+        EXPERIMENTS.pop("faulty_test")
+
+
+def test_the_store_drops_a_torn_tail_and_names_the_line_of_a_corrupt_record(
+        tmp_path: Path) -> None:
+    register(_Faulty())
+    try:
+        specs = expand(["faulty_test"], Selection(tasks=()))[:1]
+        store = Store(tmp_path)
+        rec = execute(specs[0], new_run(), Context())
+        store.append(rec)
+        with open(store.trials_file, "a") as f:
+            f.write('{"id": "half')
+        assert [r.id for r in store.records()] == [rec.id]
+        store.append(rec)  # cuts the torn tail first; the duplicate id is read once
+        assert store.trials_file.read_text().count("\n") == 2
+        assert len(store.records()) == 1
+        with open(store.trials_file, "a") as f:
+            f.write('{"schema": "tooluse.trial/1", "id": 3}\n')
+        with pytest.raises(ToolUseError, match=r"trials.jsonl:3: "):
+            store.records()
+    finally:
+        EXPERIMENTS.pop("faulty_test")
+
+
+def test_bench_all_refuses_unknown_experiments_and_engines(tmp_path: Path) -> None:
+    bad = runner.invoke(app, ["bench", "all", "--experiment", "grasp", "--out", str(tmp_path)])
+    assert bad.exit_code == 2 and "valid: " in bad.output and "grasps" in bad.output
+    bad = runner.invoke(app, ["bench", "all", "--engine", "nope", "--out", str(tmp_path)])
+    assert bad.exit_code == 2
+    assert not (tmp_path / "trials.jsonl").exists()

@@ -1,0 +1,79 @@
+"""Experiment ``layers``: thesis Table 6.3, the IK solutions per layer of the path follower's
+layered graph that pass the torque check at each wrench level.
+
+One trial is one (G, T) pair with feasible IK along the tool path (drawn from the trial's seed
+until every waypoint has an IK solution passing the action's filters at the task's default
+level: :func:`tooluse.bench.follow.feasible_pair`, the pairs the path follower is given). The
+layered graph has up to ``ik_solutions_per_layer`` IK solutions per waypoint (thesis §6.2:
+ten); at each of the task's wrench levels (none, easy, hard), a solution passes when every
+joint's static torque ``|g(q) - J^T w| / tau_lim <= 1`` (the torque check of C2 and of the
+action's ``torque`` constraint, :meth:`Problem.torque_ratios`), the IK solutions being the same
+at every level (:meth:`WaypointTable.under`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tooluse.bench.experiment import (
+    Context,
+    Draft,
+    Outcome,
+    Selection,
+    Sized,
+    TrialFailed,
+    register,
+)
+from tooluse.bench.follow import feasible_pair
+from tooluse.bench.record import TrialSpec
+from tooluse.constraints.table import WaypointTable
+from tooluse.errors import ToolUseError
+from tooluse.model.action import ActionProblem
+from tooluse.model.seeds import content_seed
+from tooluse.spec.resolve import load_task
+
+__all__ = ["LayersExperiment"]
+
+
+class LayersExperiment:
+    name = "layers"
+    description = ("Table 6.3: per task, (G, T) pairs with feasible IK; IK solutions per layer "
+                   "passing the torque check at each wrench level")
+    time_limit_s = 120.0
+    size = Sized(full=10, quick=1)
+
+    def drafts(self, sel: Selection) -> list[Draft]:
+        n = self.size.count(sel)
+        out = []
+        for t in sel.tasks:
+            task = load_task(t).task
+            params = {"pairs": n, "ik_solutions_per_layer": task.planner.ik_solutions_per_layer,
+                      "levels": list(task.wrench.levels)}
+            out += [Draft(str(t), "", i, params) for i in range(n)]
+        return out
+
+    def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
+        compiled = ctx.compiled(spec.task_file)
+        problem = compiled.problem
+        loaded = problem.loaded
+        try:
+            a = feasible_pair(compiled, np.random.default_rng(spec.seed))
+        except ToolUseError as exc:
+            raise TrialFailed(str(exc), "C2") from None
+        G, T = a.grasp, a.tool_pose
+        k = int(spec.params.get("ik_solutions_per_layer", problem.params.ik_solutions_per_layer))
+        levels = list(spec.params.get("levels", loaded.task.wrench.levels))
+        base = WaypointTable(problem, G, ActionProblem(loaded, G.T_ee_tool, T.T_world_tool,
+                                                       levels[0]),
+                             content_seed("layers", G.key, T.key), max_solutions=k)
+        m = len(base)
+        found = [len(base.row(i).solutions) for i in range(m)]
+        passing = {}
+        for level in levels:
+            table = base.under(ActionProblem(loaded, G.T_ee_tool, T.T_world_tool, level))
+            passing[level] = [int(np.sum(table.row(i).ratio <= 1.0)) for i in range(m)]
+        return Outcome({"grasp": G.family, "tool_pose_index": T.candidate, "waypoints": m,
+                        "ik_solutions": found, "levels": levels, "passing": passing})
+
+
+register(LayersExperiment())

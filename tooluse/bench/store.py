@@ -1,0 +1,136 @@
+"""The results store: a directory with append-only JSON Lines.
+
+``trials.jsonl`` holds one :class:`~tooluse.bench.record.TrialRecord` per line; ``runs.jsonl``
+one line per ``bench all`` invocation (its command line, selection, code and machine). Each
+line is written with one ``write`` on a file opened for appending and then ``fsync``-ed, so a
+run killed at any moment (``kill -9``) leaves whole lines and at most one torn last line
+without its newline; :meth:`Store.records` ignores that tail and :meth:`Store.append` cuts it
+off before writing, so no torn line survives. A run started again skips the ids the store
+holds (:meth:`Store.done_ids`): nothing is redone or lost.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from tooluse.bench.record import TrialRecord
+from tooluse.errors import ToolUseError
+
+__all__ = ["RUNS_FILE", "TRIALS_FILE", "Store"]
+
+TRIALS_FILE = "trials.jsonl"
+RUNS_FILE = "runs.jsonl"
+
+
+def _append_line(path: Path, line: str) -> None:
+    data = line.encode("utf-8")
+    if not data.endswith(b"\n") or b"\n" in data[:-1]:
+        raise ValueError("a store line is one line ending in a newline")
+    _cut_torn_tail(path)
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        view = memoryview(data)
+        while view:
+            n = os.write(fd, view)
+            view = view[n:]
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _cut_torn_tail(path: Path) -> None:
+    """Truncate a last line that has no newline (a write cut short by a crash)."""
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        return
+    if size == 0:
+        return
+    with open(path, "rb+") as f:
+        f.seek(size - 1)
+        if f.read(1) == b"\n":
+            return
+        # find the last newline; everything after it is torn
+        block, pos = 4096, size
+        while pos > 0:
+            start = max(0, pos - block)
+            f.seek(start)
+            chunk = f.read(pos - start)
+            k = chunk.rfind(b"\n")
+            if k >= 0:
+                f.truncate(start + k + 1)
+                return
+            pos = start
+        f.truncate(0)
+
+
+class Store:
+    """The results store at ``root`` (a directory; created on the first append)."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root)
+        if self.root.exists() and not self.root.is_dir():
+            raise ToolUseError(f"{self.root}: the results store is a directory, this is a file")
+
+    @property
+    def trials_file(self) -> Path:
+        return self.root / TRIALS_FILE
+
+    @property
+    def runs_file(self) -> Path:
+        return self.root / RUNS_FILE
+
+    def _lines(self, path: Path) -> Iterator[tuple[int, str]]:
+        if not path.exists():
+            return
+        with open(path, encoding="utf-8") as f:
+            for n, line in enumerate(f, start=1):
+                if not line.endswith("\n"):
+                    return  # a torn last line (a crash mid-write): not a record
+                if line.strip():
+                    yield n, line
+
+    def records(self) -> list[TrialRecord]:
+        """Every whole record, in the order written; a later record of an id already seen is
+        dropped (it cannot be written by the runner, which skips done ids)."""
+        seen: set[str] = set()
+        out: list[TrialRecord] = []
+        for n, line in self._lines(self.trials_file):
+            try:
+                rec = TrialRecord.model_validate_json(line)
+            except ValidationError as exc:
+                first = exc.errors()[0]
+                where = ".".join(str(p) for p in first["loc"]) or "(record)"
+                raise ToolUseError(f"{self.trials_file}:{n}: {where}: {first['msg']}") from None
+            if rec.id not in seen:
+                seen.add(rec.id)
+                out.append(rec)
+        return out
+
+    def done_ids(self) -> set[str]:
+        """The ids of the trials the store holds."""
+        return {r.id for r in self.records()}
+
+    def find(self, trial_id: str) -> TrialRecord | None:
+        """The record of ``trial_id``, or None."""
+        return next((r for r in self.records() if r.id == trial_id), None)
+
+    def append(self, record: TrialRecord) -> None:
+        """Append one record durably (one write, fsync)."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        _append_line(self.trials_file, record.line())
+
+    def add_run(self, meta: dict[str, Any]) -> None:
+        """Append the description of one invocation to ``runs.jsonl``."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        _append_line(self.runs_file, json.dumps(meta, sort_keys=True) + "\n")
+
+    def runs(self) -> list[dict[str, Any]]:
+        """Every invocation recorded, in order."""
+        return [json.loads(line) for _, line in self._lines(self.runs_file)]

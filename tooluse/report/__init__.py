@@ -1,0 +1,1 @@
+"""``tooluse report``: the thesis's tables and figures from a results store alone."""
