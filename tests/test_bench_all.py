@@ -232,3 +232,15 @@ def test_bench_all_refuses_unknown_experiments_and_engines(tmp_path: Path) -> No
     bad = runner.invoke(app, ["bench", "all", "--engine", "nope", "--out", str(tmp_path)])
     assert bad.exit_code == 2
     assert not (tmp_path / "trials.jsonl").exists()
+
+
+def test_report_refuses_an_output_it_cannot_write(tmp_path: Path) -> None:
+    store = ROOT / "results"
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    bad = runner.invoke(app, ["report", str(store), "--out", str(blocker)])
+    assert bad.exit_code == 2 and "cannot write the report there" in bad.output
+    bad = runner.invoke(app, ["report", str(store), "--out", str(tmp_path / "rep"),
+                              "--ompl-db", str(blocker / "x.db")])
+    assert bad.exit_code == 2 and "cannot write the database there" in bad.output
+    assert blocker.read_text() == "not a directory"  # nothing already written is lost

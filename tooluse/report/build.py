@@ -110,7 +110,16 @@ def build_report(store_root: Path, out_dir: Path | None = None,
     if compare_root is not None:
         other = aggregate(load_records(Path(compare_root))[0])
     out = Path(out_dir) if out_dir is not None else store_root / "report"
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        return _write(store_root, out, compare_root, records, runs, other, t0)
+    except OSError as exc:  # a file in the way, no permission, a full disk
+        raise ToolUseError(f"{out}: cannot write the report there ({exc.strerror or exc})"
+                           ) from None
+
+
+def _write(store_root: Path, out: Path, compare_root: Path | None, records: list[TrialRecord],
+           runs: list[dict[str, Any]], other: Aggregates | None, t0: float) -> dict[str, Any]:
 
     agg = aggregate(records)
     prov = provenance(records, runs)

@@ -430,19 +430,23 @@ def export_ompl_db(records: list[TrialRecord], path: Path) -> dict[str, Any]:
         raise ToolUseError(
             f"no motion-planning trials to export to OMPL: the records hold {held} "
             f"(exported: {', '.join(MOTION_EXPERIMENTS)} trials; run those benchmarks first)")
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.unlink(missing_ok=True)
     try:
-        conn = sqlite3.connect(tmp)
-        try:
-            summary = _write(conn, experiments)
-        finally:
-            conn.close()
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
+        path.parent.mkdir(parents=True, exist_ok=True)
         tmp.unlink(missing_ok=True)
-        raise
+        try:
+            conn = sqlite3.connect(tmp)
+            try:
+                summary = _write(conn, experiments)
+            finally:
+                conn.close()
+            with open(tmp, "rb+") as f:
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+    except (OSError, sqlite3.Error) as exc:  # a file in the way, no permission, a full disk
+        raise ToolUseError(f"--ompl-db {path}: cannot write the database there ({exc})"
+                           ) from None
     return {"path": str(path), **summary, "skipped": skipped}
