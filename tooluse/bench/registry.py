@@ -8,7 +8,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tooluse.bench import birrt, follow, grasps, ik, layers, solve, transit  # noqa: F401
+from tooluse.bench import (  # noqa: F401
+    birrt,
+    follow,
+    grasps,
+    ik,
+    layers,
+    solve,
+    transit,
+    validate,
+)
 from tooluse.bench.experiment import ALIASES, EXPERIMENTS, Selection
 from tooluse.bench.record import TrialSpec, trial_id, trial_seed
 from tooluse.errors import ToolUseError

@@ -3,7 +3,8 @@ render with rich and map errors to exit codes (0 ok, 1 no result, 2 bad input).
 
 One module per group of commands: :mod:`~tooluse.cli.spec` (validate, schema, tools build),
 :mod:`~tooluse.cli.plan` (plan), :mod:`~tooluse.cli.bench` (bench ik, birrt, follow, solve,
-work), :mod:`~tooluse.cli.results` (bench all, bench replay, report); what they share is in
+work), :mod:`~tooluse.cli.results` (bench all, bench replay, report), :mod:`~tooluse.cli.sim`
+(simulate); what they share is in
 :mod:`~tooluse.cli.common`.
 """
 
@@ -14,7 +15,7 @@ from typing import Annotated
 import typer
 
 from tooluse import __version__
-from tooluse.cli import bench, plan, results, spec  # noqa: F401  (register the commands)
+from tooluse.cli import bench, plan, results, sim, spec  # noqa: F401  (register the commands)
 from tooluse.cli.common import app
 
 __all__ = ["app"]

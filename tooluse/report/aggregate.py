@@ -65,7 +65,7 @@ __all__ = [
     "transit",
 ]
 
-EXPERIMENTS = ("grasps", "layers", "transit", "solve", "ik", "birrt", "follow")
+EXPERIMENTS = ("grasps", "layers", "transit", "solve", "ik", "birrt", "follow", "validate")
 CONSTRAINTS = ("C0", "C1", "C2", "C3", "Kin", "Force", "All")
 TIMED = ("C0", "C1C2", "C3")
 CATEGORIES = ("sampling", "action", "paths")
@@ -314,6 +314,22 @@ class FollowRow(Counted):
     kept_per_layer: MeanStd
 
 
+@dataclass(frozen=True, kw_only=True)
+class ValidateRow(Counted):
+    """Plans of one task and variant (``torque_on``/``torque_off``) executed in dynamics:
+    plans made of all trials, torque faults of the plans executed, and (``torque_on``) per
+    joint the largest error of the predicted torques against quasi-static holds at the
+    action's waypoints, as a fraction of the joint's limit, over all plans."""
+
+    variant: str
+    load_scale: float | None
+    planned: Rate
+    faults: Rate
+    fault_joints: dict[int, int]
+    torque_error: list[float]
+    waypoints_held: int
+
+
 @dataclass(frozen=True)
 class Aggregates:
     """Every aggregate of a store's records."""
@@ -328,6 +344,7 @@ class Aggregates:
     ik: list[IkRow]
     birrt: list[BirrtRow]
     follow: list[FollowRow]
+    validate: list[ValidateRow] = field(default_factory=list)
 
     def tally(self) -> Tally:
         """All trials of the store by status."""
@@ -677,6 +694,33 @@ def follow(records: Iterable[TrialRecord]) -> list[FollowRow]:
     return out
 
 
+def validate(records: Iterable[TrialRecord]) -> list[ValidateRow]:
+    """Execution in dynamics per task and variant from the ``validate`` records."""
+    groups = _by((r for r in records if r.experiment == "validate"), lambda r: r.task,
+                 lambda r: r.variant)
+    out = []
+    for key in _sorted_keys(groups):
+        task, variant = key[0], key[1]
+        recs = groups[key]
+        run = [r for r in recs if r.status == "ok" and isinstance(r.result.get("torque_fault"),
+                                                                  bool)]
+        faulted = [r for r in run if r.result["torque_fault"]]
+        joints = Counter(int(r.result["fault_joint"]) for r in faulted
+                         if isinstance(r.result.get("fault_joint"), int))
+        errs = [r.result["torque_error"] for r in run
+                if isinstance(r.result.get("torque_error"), dict)]
+        worst = [max(col) for col in zip(*(e["max_error_over_limit"] for e in errs),
+                                         strict=True)] if errs else []
+        scales = [_number(r.params.get("load_scale")) for r in recs]
+        out.append(ValidateRow(
+            task=task, tally=Tally.of(recs), variant=variant,
+            load_scale=next((x for x in scales if x is not None), None),
+            planned=Rate(len(run), len(recs)), faults=Rate(len(faulted), len(run)),
+            fault_joints=dict(sorted(joints.items())), torque_error=worst,
+            waypoints_held=sum(int(e.get("waypoints", 0)) for e in errs)))
+    return out
+
+
 def aggregate(records: Sequence[TrialRecord]) -> Aggregates:
     """Every aggregate of ``records`` (one pass per experiment)."""
     groups = by_experiment(records)
@@ -689,7 +733,7 @@ def aggregate(records: Sequence[TrialRecord]) -> Aggregates:
                       table_6_3=table_6_3(of("layers")), table_6_6=table_6_6(grasps),
                       transit=transit(of("transit")), binding=binding(grasps),
                       solve=solve(of("solve")), ik=ik(of("ik")), birrt=birrt(of("birrt")),
-                      follow=follow(of("follow")))
+                      follow=follow(of("follow")), validate=validate(of("validate")))
 
 
 def _canon(d: Any) -> str:

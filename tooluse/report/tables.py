@@ -45,6 +45,7 @@ __all__ = [
     "table_6_6",
     "transit_table",
     "trials_table",
+    "validate_table",
 ]
 
 DASH = "—"
@@ -445,6 +446,35 @@ def follow_table(agg: Aggregates) -> Table:
                   "Kept IK solutions per layer", "Trials"], rows, notes, raw)
 
 
+def validate_table(agg: Aggregates) -> Table:
+    """Plans executed in PyBullet's dynamics: torque faults with and without the torque
+    checks (thesis Fig. 4.2), and the torque model against quasi-static holds."""
+    rows, raw = [], []
+    for v in agg.validate:
+        load = f"{v.load_scale:g} × hard" if v.load_scale is not None else DASH
+        joints = ", ".join(f"joint {j + 1}: {k}" for j, k in v.fault_joints.items()) or DASH
+        worst = max(range(len(v.torque_error)), key=v.torque_error.__getitem__, default=0)
+        err = (f"{max(v.torque_error) * 100:.4f} % (worst joint {worst + 1}; "
+               f"{v.waypoints_held} waypoints)" if v.torque_error else DASH)
+        rows.append([v.task, v.variant, load, fmt_rate(v.planned), fmt_rate(v.faults), joints,
+                     err, _tally_cell(v.tally)])
+        raw.append({"task": v.task, "variant": v.variant, "load_scale": v.load_scale,
+                    **_rate_raw("planned", v.planned), **_rate_raw("faults", v.faults),
+                    "fault_joints": json.dumps(v.fault_joints),
+                    "max_torque_error_over_limit": max(v.torque_error) if v.torque_error
+                    else None, **_tally_raw(v.tally)})
+    notes = ["Each trial: a plan for the load (torque_on: the skeleton as written; torque_off: "
+             "torque and C2 taken out), executed in PyBullet's dynamics with the joint motors "
+             "capped at their limits; a fault is a motor saturating. Faults are out of the plans "
+             "executed. Torque error: the largest |τ_held − τ_predicted| / τ_lim over the "
+             "action's waypoints held still under their wrench, over all plans and joints."]
+    if not agg.validate:
+        notes.insert(0, _empty_note("validate"))
+    return Table("validate", "Execution in dynamics: torque faults and the torque model",
+                 ["Task", "Variant", "Load", "Planned", "Torque faults", "Fault joints",
+                  "Torque model error", "Trials"], rows, notes, raw)
+
+
 def _brief(d: Any, limit: int = 160) -> str:
     if isinstance(d, dict):
         text = ", ".join(f"{k}={_brief(v, 60)}" for k, v in d.items()
@@ -491,7 +521,7 @@ def all_tables(agg: Aggregates, prov: dict[str, Any] | None = None) -> list[Tabl
     the trials by status and (given ``prov``) provenance."""
     out = [trials_table(agg), table_6_1(agg), *table_6_3(agg), table_6_6(agg),
            transit_table(agg), binding_table(agg), fig_6_7_table(agg), ik_table(agg),
-           birrt_table(agg), follow_table(agg)]
+           birrt_table(agg), follow_table(agg), validate_table(agg)]
     if prov is not None:
         out.append(provenance_table(prov))
     return out

@@ -1,0 +1,132 @@
+"""Executing plans in PyBullet's dynamics: torques against the statics worked by hand, a plan
+that executes cleanly at its load and faults under a deeper cut (thesis §6.4), the command."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tooluse.cli import app
+from tooluse.engine.solve import solve_task
+from tooluse.geometry.se3 import invert
+from tooluse.sim.execute import read_plan, simulate_plan, simulated_hold
+from tooluse.spec.resolve import load_task
+from tooluse.world.world import World
+
+ROOT = Path(__file__).resolve().parents[1]
+KNIFE = ROOT / "specs" / "knife_cutting.yaml"
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def knife_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    outcome = solve_task(KNIFE, seed=0)
+    assert outcome.plan.status == "solved"
+    path = tmp_path_factory.mktemp("plan") / "plan.json"
+    path.write_text(json.dumps(outcome.record))
+    return path
+
+
+def _fd_jacobian(world: World, q: np.ndarray, T_ee_point: np.ndarray) -> np.ndarray:
+    """(6, n) world-frame Jacobian of a point fixed in the hand, by central differences of FK
+    (the point's velocity rows, then the hand's angular velocity rows)."""
+    h = 1e-6
+    J = np.zeros((6, len(q)))
+    for i in range(len(q)):
+        dq = np.zeros(len(q))
+        dq[i] = h
+        Tp, Tm = world.fk(q + dq), world.fk(q - dq)
+        J[:3, i] = ((Tp @ T_ee_point)[:3, 3] - (Tm @ T_ee_point)[:3, 3]) / (2 * h)
+        dR = Tp[:3, :3] @ Tm[:3, :3].T  # ~ I + [w]x (2h)
+        J[3:, i] = np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0],
+                             dR[1, 0] - dR[0, 1]]) / (4 * h)
+    return J
+
+
+def test_a_simulated_hold_matches_the_statics_worked_by_hand(knife_plan: Path) -> None:
+    """Holding a configuration still, the motors' torques in PyBullet's dynamics are gravity's
+    (the numpy model's, from the URDF inertials) minus J^T w for the wrench on the tool, with
+    J from finite differences of FK: within 0.5 % of each joint's limit."""
+    plan = json.loads(knife_plan.read_text())
+    loaded = load_task(KNIFE)
+    T_ee_tool = invert(np.array(plan["values"]["G"]["T_tool_ee"]))
+    q = np.array(plan["values"]["xi_a"]["joint_path"][4])
+    point_tool = np.array([0.01, -0.005, 0.08])
+    w = np.array([6.0, -4.0, 15.0, 0.3, -0.5, 0.2])  # N, N·m, world axes
+    loaded_tau = simulated_hold(loaded, q, T_ee_tool, point_tool, w)
+    free_tau = simulated_hold(loaded, q, T_ee_tool, point_tool, np.zeros(6))
+    with World(loaded) as world:
+        world.set_configuration(q)
+        world.attach_tool(T_ee_tool)
+        limits = np.asarray(world.torque_limits, dtype=float)
+        gravity = world.gravity_torques(q)
+        T_ee_point = T_ee_tool @ np.array([[1, 0, 0, point_tool[0]], [0, 1, 0, point_tool[1]],
+                                           [0, 0, 1, point_tool[2]], [0, 0, 0, 1.0]])
+        J = _fd_jacobian(world, q, T_ee_point)
+    assert np.max(np.abs(free_tau - gravity) / limits) < 0.005
+    assert np.max(np.abs((loaded_tau - free_tau) - (-J.T @ w)) / limits) < 0.005
+    assert np.max(np.abs(loaded_tau - free_tau) / limits) > 0.02  # the wrench mattered
+
+
+def test_a_plan_executes_at_its_load_and_faults_under_a_deeper_cut(knife_plan: Path) -> None:
+    """Thesis §6.4 (Fig. 6.5): knife_cutting planned for `hard` completes at that load; the
+    same plan with 4 x the cutting wrench (a deeper cut) saturates a joint during the cut."""
+    plan = read_plan(knife_plan)
+    ok = simulate_plan(plan, wrench_scale=1.0)
+    assert ok.completed and not ok.torque_fault and ok.ok
+    assert max(ok.max_torque_ratio) < FAULT_LIMIT
+    assert ok.max_tracking_error_rad < 0.01
+    assert ok.max_slip_mm < 0.5  # the fixed grasp's compliance
+    assert len(ok.trace["t"]) == len(ok.trace["tau"]) > 100
+    deep = simulate_plan(plan, wrench_scale=4.0)
+    assert deep.torque_fault and not deep.completed
+    assert deep.fault_path == "xi_a"
+    assert deep.fault_time is not None and abs(deep.fault_time - deep.trace["t"][-1]) < 1e-5
+    assert deep.max_torque_ratio[deep.fault_joint] >= 0.999  # type: ignore[index]
+
+
+FAULT_LIMIT = 0.999
+
+
+def test_simulate_command_exit_codes_json_and_figure(knife_plan: Path, tmp_path: Path) -> None:
+    fig = tmp_path / "fig.png"
+    res = runner.invoke(app, ["simulate", str(knife_plan), "--wrench-scale", "1",
+                              "--wrench-scale", "4", "--figure", str(fig), "--json"])
+    assert res.exit_code == 1, res.output  # the deeper cut faults
+    summary = json.loads(res.stdout)
+    assert [r["torque_fault"] for r in summary["runs"]] == [False, True]
+    for key in ("torque_fault", "fault_time", "max_torque_ratio", "slip", "max_slip_mm"):
+        assert key in summary["runs"][0]
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "tooluse.plan/1"}')
+    res = runner.invoke(app, ["simulate", str(bad)])
+    assert res.exit_code == 2 and "not a tooluse.plan/2 file" in res.output
+    res = runner.invoke(app, ["simulate", str(knife_plan), "--contact", "friction"])
+    assert res.exit_code == 2 and "only 'fixed'" in res.output
+
+
+def test_validate_trials_show_the_torque_model_and_the_ablation(tmp_path: Path) -> None:
+    """The `validate` experiment on knife_cutting at 4 x hard: the plan made with the torque
+    checks executes without a fault and its predicted torques match the held ones within
+    0.1 % of the limits; the plan made without them faults during the cut (Fig. 4.2)."""
+    store = tmp_path / "store"
+    res = runner.invoke(app, ["bench", "all", "--experiment", "validate", "--quick", "--task",
+                              str(KNIFE), "--out", str(store), "--json"])
+    assert res.exit_code == 0, res.output
+    from tooluse.bench.store import Store
+
+    recs = {r.variant: r for r in Store(store).records()}
+    on, off = recs["torque_on"], recs["torque_off"]
+    assert on.status == off.status == "ok"
+    assert on.result["torque_fault"] is False
+    assert max(on.result["torque_error"]["max_error_over_limit"]) < 0.001
+    assert off.result["torque_fault"] is True and off.result["fault_path"] == "xi_a"
+    report = runner.invoke(app, ["report", str(store), "--out", str(tmp_path / "rep")])
+    assert report.exit_code == 0, report.output
+    text = (tmp_path / "rep" / "validate.md").read_text()
+    assert "| knife_cutting | torque_off | 4 × hard |" in text and "joint 6: 1" in text

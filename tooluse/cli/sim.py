@@ -1,0 +1,85 @@
+"""``tooluse simulate``: execute a plan in PyBullet's dynamics."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from tooluse.cli.common import JsonOption, app, out, user_errors, write_text
+
+
+@app.command()
+@user_errors
+def simulate(
+    plan_file: Annotated[Path, typer.Argument(help="a plan.json written by tooluse plan")],
+    wrench_scale: Annotated[list[float] | None, typer.Option(
+        "--wrench-scale", help="the task wrench of the plan's level times this, applied at the "
+        "tool's action frame along the action (repeat to run the plan once per value, e.g. "
+        "1 and 4: thesis Fig. 6.5's reference load and deeper cut)")] = None,
+    speed: Annotated[float, typer.Option(
+        help="peak speed of the fastest joint, rad/s")] = 0.5,
+    contact: Annotated[str, typer.Option(
+        help="how the hand holds the tool: fixed (a fixed constraint)")] = "fixed",
+    trace: Annotated[Path | None, typer.Option(
+        help="write the traces (time, joint positions, commanded positions, torques, torque "
+        "ratios, wrench, slip) and the verdict of every run to this JSON file")] = None,
+    figure: Annotated[Path | None, typer.Option(
+        help="draw the wrench at the tool and the joint torque ratios over time, one column "
+        "per run, with the fault marked, to this PNG file")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Execute a plan in PyBullet's dynamics: the arm's position motors, capped at the joint
+    torque limits, track each path; the tool held at the plan's grasp; the task wrench applied
+    at the action frame during the action. A torque fault is a joint whose motor saturates at
+    its limit; the robot stops there. Exit code 0 when the plan executes cleanly, 1 on a
+    fault, 2 for bad input.
+
+    Example: tooluse simulate plan.json --wrench-scale 1 --wrench-scale 4 --figure fig.png
+    """
+    from tooluse.sim.execute import read_plan, simulate_plan
+
+    plan = read_plan(plan_file)
+    scales = wrench_scale or [1.0]
+    results = [simulate_plan(plan, wrench_scale=sc, speed_rad_s=speed, contact=contact)
+               for sc in scales]
+    summaries = [{"plan": str(plan_file), "task": plan.task, **r.summary()} for r in results]
+    if trace is not None:
+        write_text(trace, json.dumps({"runs": [{**s, "trace": r.trace} for s, r in
+                                               zip(summaries, results, strict=True)]}) + "\n")
+    if figure is not None:
+        from tooluse.sim.figures import trace_figure
+
+        trace_figure([(f"wrench x {r.wrench_scale:g} ({plan.wrench_level})", r)
+                      for r in results], figure,
+                     f"{plan.task}: execution in dynamics ({plan_file.name})")
+    ok = all(r.ok for r in results)
+    if as_json:
+        print(json.dumps(summaries[0] if len(summaries) == 1 else
+                         {"plan": str(plan_file), "ok": ok, "runs": summaries}))
+        raise typer.Exit(0 if ok else 1)
+    for result in results:
+        table = Table("joint", "peak |τ| / τ_lim", title=f"{plan.task}: peak torque ratio per "
+                      f"joint over the execution (wrench × {result.wrench_scale:g})")
+        for k, (name, r) in enumerate(zip(plan.arm_joints, result.max_torque_ratio,
+                                          strict=True)):
+            mark = " ← fault" if result.fault_joint == k else ""
+            table.add_row(f"{k + 1} {name}", f"{r:.3f}{mark}")
+        out.print(table)
+        if result.torque_fault and result.fault_joint is not None:
+            out.print(f"✗ torque fault at t = {result.fault_time:.2f} s in "
+                      f"{result.fault_path}: joint {result.fault_joint + 1} saturated at its "
+                      f"limit; the robot stops ({result.wall_seconds:.1f} s wall)",
+                      highlight=False)
+        else:
+            out.print(f"✓ executed cleanly: {result.sim_seconds:.1f} s simulated, tracking "
+                      f"error ≤ {result.max_tracking_error_rad * 1e3:.2f} mrad, grasp "
+                      f"constraint error ≤ {result.max_slip_mm:.2f} mm "
+                      f"({result.wall_seconds:.1f} s wall)", highlight=False)
+    for f in (trace, figure):
+        if f is not None:
+            out.print(f"wrote {f}")
+    raise typer.Exit(0 if ok else 1)

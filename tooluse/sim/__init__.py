@@ -1,0 +1,1 @@
+"""Executing plans in PyBullet's dynamics (``tooluse simulate``)."""

@@ -1,0 +1,529 @@
+"""Executing a plan in PyBullet's dynamics: stepping, not kinematic resets.
+
+The plan's World (its own PyBullet client, loaded from the plan's task) runs with gravity at
+``DT`` = 1/240 s per step. The arm's joints are driven by PyBullet's position motors (the
+joint's commanded position and velocity along the path, each motor's force capped at the
+joint's torque limit, from the URDF effort unless the robot spec overrides), so a joint that
+needs more than its limit saturates: a **torque fault** is a step where some joint's applied
+torque reaches ``FAULT_RATIO`` of its limit. Each path of the plan's execution order is timed
+by a trapezoidal profile of its arc length between the points where it turns (where it
+stops), the fastest joint at most ``speed_rad_s`` and ``ACCEL_RAD_S2`` (so the motion is
+close to quasi-static, where C2's model applies). During the action the task wrench ramps up
+over its first ``RAMP_S`` (the tool meets the part) and then holds at the level planned for,
+times ``wrench_scale``.
+
+The tool is a second body built here with the spec's mass, centre of mass and principal
+inertia (the World's own tool body carries its collision parts with the COM at the tool
+frame; PyBullet's base frame is the inertial frame). Held (``contact="fixed"``, the default and
+for now the only mode): a fixed constraint from the hand at the plan's grasp, so the grasp
+cannot slip and ``slip`` measures only the constraint's compliance; resting: a fixed
+constraint to the world at its rest pose. The plan was certified collision-free kinematically
+and its contacts with the part stand for the task wrench, so contacts are switched off here and
+the task wrench of the plan's level (times ``wrench_scale``) is applied at the tool's action
+frame on every step of the action, as the part would (thesis §4.3: ``w_ext`` at the end
+effector through the grasp); with the fixed grasp it is applied to the hand's link, which
+holds the tool rigidly (see ``_Runner._apply``).
+
+Units: s, rad, N·m, N; poses 4x4 in the world frame.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tooluse.engine.plan_file import PlanFile
+from tooluse.errors import ToolUseError
+from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
+from tooluse.model.action import ActionProblem, task_wrench_world
+from tooluse.spec.resolve import LoadedTask, load_task
+from tooluse.world.world import World
+
+__all__ = ["DT", "FAULT_RATIO", "SimResult", "SimTool", "read_plan", "simulate_plan",
+           "simulated_hold", "simulated_holds"]
+
+Array = NDArray[np.float64]
+
+DT = 1.0 / 240.0
+"""Simulation step, s (PyBullet's default)."""
+FAULT_RATIO = 0.999
+"""A joint whose applied torque reaches this fraction of its limit is saturated: its motor
+cannot give what the motion asks (a torque fault)."""
+SLIP_MM, SLIP_DEG = 2.0, 2.0
+"""Grasp slip: the tool's pose in the hand more than this far from the grasp (position mm,
+angle degrees)."""
+POSITION_GAIN, VELOCITY_GAIN = 0.3, 1.0
+"""PyBullet position-motor gains (its ``positionGain``, ``velocityGain``): stiff enough that
+the tracking error of a quasi-static path stays under a milliradian on the built-in tasks."""
+RAMP_S = 0.5
+"""Time over which the task wrench rises from 0 to its full value at the start of the
+action, s."""
+COUPLE_ARM_M = 0.05
+"""Half the distance between the two forces that apply a moment as a couple, m."""
+SETTLE_S = 0.3
+"""Time held still at the start, after each gripper change and at the end, s."""
+ACCEL_RAD_S2 = 1.5
+"""Peak joint acceleration, rad/s^2: the inertial torques it asks stay a few per cent of the
+Panda's limits, so the execution is close to quasi-static."""
+
+
+def read_plan(path: Path) -> PlanFile:
+    """The plan file at ``path`` (tooluse.plan/2), or a ToolUseError saying what is wrong."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ToolUseError(f"{path}: cannot read the plan ({exc})") from None
+    from pydantic import ValidationError
+
+    try:
+        return PlanFile.model_validate_json(text)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = ".".join(str(p) for p in first["loc"]) or "(file)"
+        raise ToolUseError(f"{path}: not a tooluse.plan/2 file: {where}: {first['msg']}"
+                           ) from None
+
+
+def _pose(T: Array) -> tuple[list[float], list[float]]:
+    return T[:3, 3].tolist(), matrix_to_quat_xyzw(T[:3, :3]).tolist()
+
+
+def _matrix(pos: Any, orn: Any) -> Array:
+    T = np.eye(4)
+    T[:3, :3] = quat_xyzw_to_matrix(orn)
+    T[:3, 3] = pos
+    return T
+
+
+class SimTool:
+    """The tool as a dynamic body of ``world``'s client: the spec's mass, COM and principal
+    inertia, no collision shape; held by fixed constraints (to the hand or to the world)."""
+
+    def __init__(self, world: World, T_world_tool: Array) -> None:
+        c, mass = world.client, world.loaded.tool.mass
+        self.world = world
+        I = np.asarray(mass.inertia_kg_m2, dtype=float)  # noqa: E741 - about the COM
+        eig, axes = np.linalg.eigh(I)
+        if np.linalg.det(axes) < 0:
+            axes[:, 0] = -axes[:, 0]
+        self.T_tool_com = np.eye(4)
+        self.T_tool_com[:3, :3] = axes
+        self.T_tool_com[:3, 3] = mass.com_m
+        pos, orn = _pose(T_world_tool @ self.T_tool_com)
+        self.id = c.createMultiBody(baseMass=mass.mass_kg, baseCollisionShapeIndex=-1,
+                                    baseVisualShapeIndex=-1, basePosition=pos,
+                                    baseOrientation=orn)
+        c.changeDynamics(self.id, -1, localInertiaDiagonal=np.maximum(eig, 1e-9).tolist(),
+                         linearDamping=0.0, angularDamping=0.0)
+        self.constraint: int | None = None
+        self.fix_to_world(T_world_tool)
+
+    def pose(self) -> Array:
+        """The tool frame in the world (4x4)."""
+        pos, orn = self.world.client.getBasePositionAndOrientation(self.id)
+        return _matrix(pos, orn) @ invert(self.T_tool_com)
+
+    def _release(self) -> None:
+        if self.constraint is not None:
+            self.world.client.removeConstraint(self.constraint)
+            self.constraint = None
+
+    def fix_to_world(self, T_world_tool: Array) -> None:
+        """Hold the tool still at ``T_world_tool`` (resting)."""
+        c = self.world.client
+        self._release()
+        pos, orn = _pose(T_world_tool @ self.T_tool_com)
+        c.resetBasePositionAndOrientation(self.id, pos, orn)
+        c.resetBaseVelocity(self.id, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        self.constraint = c.createConstraint(self.id, -1, -1, -1, c.JOINT_FIXED, [0, 0, 0],
+                                             [0, 0, 0], pos, [0, 0, 0, 1], orn)
+        c.changeConstraint(self.constraint, maxForce=1e5)
+
+    def grasp(self, robot_id: int, ee_index: int, T_ee_com: Array, T_ee_tool: Array) -> None:
+        """Hold the tool in the hand at ``T_ee_tool`` (fixed constraint from the hand's
+        inertial frame, whose pose in the hand frame is ``T_ee_com``)."""
+        c = self.world.client
+        self._release()
+        parent = invert(T_ee_com) @ T_ee_tool @ self.T_tool_com
+        ppos, porn = _pose(parent)
+        self.constraint = c.createConstraint(robot_id, ee_index, self.id, -1, c.JOINT_FIXED,
+                                             [0, 0, 0], ppos, [0, 0, 0], porn, [0, 0, 0, 1])
+        c.changeConstraint(self.constraint, maxForce=1e5)
+
+
+@dataclass
+class SimResult:
+    """What the execution measured; traces sampled every ``record_every`` steps."""
+
+    completed: bool
+    torque_fault: bool
+    fault_time: float | None
+    fault_joint: int | None
+    fault_path: str | None
+    max_torque_ratio: list[float]
+    slip: bool
+    max_slip_mm: float
+    max_slip_deg: float
+    max_tracking_error_rad: float
+    sim_seconds: float
+    wall_seconds: float
+    wrench_scale: float
+    contact: str
+    trace: dict[str, list[Any]] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.completed and not self.torque_fault and not self.slip
+
+    def summary(self) -> dict[str, Any]:
+        """Everything but the traces (what ``simulate --json`` prints)."""
+        d = {k: v for k, v in self.__dict__.items() if k != "trace"}
+        d["ok"] = self.ok
+        return d
+
+
+CORNER_COS = math.cos(math.radians(3.0))
+"""Where a path turns by more than 3 degrees (in joint space) at a waypoint, it stops there;
+through straighter waypoints (a straight motion's many short edges) it flows at speed."""
+
+
+def _trapezoid(L: float, v: float, a: float) -> tuple[float, Any]:
+    """Duration and ``s(t) -> (s, sdot)`` of a rest-to-rest trapezoidal profile over ``L``."""
+    if v * v / a >= L:  # triangular
+        tp = math.sqrt(L / a)
+        T = 2 * tp
+
+        def tri(t: float) -> tuple[float, float]:
+            if t < tp:
+                return 0.5 * a * t * t, a * t
+            r = max(T - t, 0.0)
+            return L - 0.5 * a * r * r, a * r
+
+        return T, tri
+    ta = v / a
+    T = L / v + ta
+
+    def trap(t: float) -> tuple[float, float]:
+        if t < ta:
+            return 0.5 * a * t * t, a * t
+        if t < T - ta:
+            return 0.5 * a * ta * ta + v * (t - ta), v
+        r = max(T - t, 0.0)
+        return L - 0.5 * a * r * r, a * r
+
+    return T, trap
+
+
+def _timed(Q: Array, speed: float) -> tuple[float, Any]:
+    """Duration (s) and ``at(t) -> (q, qd)`` of polyline ``Q`` (k, n): the path parameter
+    (max-norm arc length, rad) follows a trapezoidal profile between stops (the ends, and
+    waypoints where the path turns: ``CORNER_COS``), at most ``speed`` and ``ACCEL_RAD_S2``,
+    so every joint stays within them."""
+    if len(Q) < 2:
+        return 0.0, lambda t: (Q[-1], np.zeros(Q.shape[1]))
+    D = np.diff(Q, axis=0)
+    seg = np.max(np.abs(D), axis=1)
+    keep = seg > 1e-12
+    Q = np.vstack([Q[0], Q[1:][keep]])
+    D, seg = D[keep], seg[keep]
+    if not len(seg):
+        return 0.0, lambda t: (Q[-1], np.zeros(Q.shape[1]))
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    u = D / np.linalg.norm(D, axis=1)[:, None]
+    turns = np.flatnonzero(np.einsum("ij,ij->i", u[:-1], u[1:]) < CORNER_COS) + 1
+    stops = [0, *turns.tolist(), len(seg)]
+    sections = []  # (t_start, s_start, duration, profile)
+    t = 0.0
+    for a, b in itertools.pairwise(stops):
+        T, prof = _trapezoid(float(cum[b] - cum[a]), speed, ACCEL_RAD_S2)
+        sections.append((t, float(cum[a]), T, prof))
+        t += T
+    total = t
+    starts = np.array([x[0] for x in sections])
+
+    def at(t: float) -> tuple[Array, Array]:
+        if t >= total:
+            return Q[-1], np.zeros(Q.shape[1])
+        t0, s0, _, prof = sections[int(np.searchsorted(starts, t, side="right")) - 1]
+        sl, sd = prof(t - t0)
+        x = s0 + sl
+        k = int(np.clip(np.searchsorted(cum, x, side="right") - 1, 0, len(seg) - 1))
+        return Q[k] + (x - cum[k]) / seg[k] * D[k], sd * D[k] / seg[k]
+
+    return total, at
+
+
+class _Runner:
+    def __init__(self, world: World, plan: PlanFile | None, wrench_scale: float, speed: float,
+                 record_every: int) -> None:
+        self.w, self.plan = world, plan
+        self.c = world.client
+        self.loaded: LoadedTask = world.loaded
+        self.scale, self.speed, self.every = wrench_scale, speed, record_every
+        self.arm = list(world._arm)
+        self.fingers = list(world._fingers)
+        self.limits = np.asarray(world.torque_limits, dtype=float)
+        self.t = 0.0
+        self.steps = 0
+        self.q_cmd = np.asarray(self.loaded.robot.start_configuration, dtype=float)
+        self.qd_cmd = np.zeros(len(self.arm))
+        self.finger_targets = list(world.finger_positions)
+        self.max_ratio = np.zeros(len(self.arm))
+        self.max_track = 0.0
+        self.max_slip = (0.0, 0.0)
+        self.fault: tuple[float, int, str] | None = None
+        self.path_name: str | None = None
+        self.action: ActionProblem | None = None
+        self.T_tool_action = self.loaded.tool.action_frames[
+            self.loaded.task.tool_start.action_frame].pose.matrix()
+        self.held: Array | None = None
+        self.extra: tuple[Array, Array] | None = None
+        self.action_t0 = 0.0
+        self.trace: dict[str, list[Any]] = {k: [] for k in (
+            "t", "path", "q", "q_cmd", "tau", "torque_ratio", "wrench_world", "slip_mm",
+            "slip_deg")}
+        self.T_ee_com = invert(world._ee_com_inv)
+        self.tool = SimTool(world, world.T_world_tool_rest)
+
+    def setup(self) -> None:
+        c, w = self.c, self.w
+        bodies = [w.robot_id, w.tool_id, self.tool.id, *w.fixture_ids.values()]
+        for b in bodies:  # the plan's contacts stand for the task wrench: no contacts here
+            for link in range(-1, c.getNumJoints(b)):
+                c.setCollisionFilterGroupMask(b, link, 0, 0)
+        c.changeDynamics(w.tool_id, -1, mass=0.0)  # the World's own tool body: static
+        c.setGravity(0.0, 0.0, -9.81)
+        c.setTimeStep(DT)
+        for j, v in zip(self.arm, self.q_cmd, strict=True):
+            c.resetJointState(w.robot_id, j, float(v), 0.0)
+        for j, v in zip(self.fingers, self.finger_targets, strict=True):
+            c.resetJointState(w.robot_id, j, float(v), 0.0)
+
+    def ee_pose(self) -> Array:
+        s = self.c.getLinkState(self.w.robot_id, self.w._ee_index, computeForwardKinematics=1)
+        return _matrix(s[4], s[5])
+
+    def step(self) -> None:
+        c, w = self.c, self.w
+        c.setJointMotorControlArray(w.robot_id, self.arm, c.POSITION_CONTROL,
+                                    targetPositions=self.q_cmd.tolist(),
+                                    targetVelocities=self.qd_cmd.tolist(),
+                                    forces=self.limits.tolist(),
+                                    positionGains=[POSITION_GAIN] * len(self.arm),
+                                    velocityGains=[VELOCITY_GAIN] * len(self.arm))
+        c.setJointMotorControlArray(w.robot_id, self.fingers, c.POSITION_CONTROL,
+                                    targetPositions=self.finger_targets,
+                                    forces=[float(self.loaded.robot.gripper.max_grip_force_n)]
+                                    * len(self.fingers))
+        wrench = np.zeros(6)
+        if self.extra is not None:  # a constant wrench at a point of the tool (a hold)
+            point_tool, wrench = self.extra
+            point = (self.tool.pose() @ np.append(point_tool, 1.0))[:3]
+            self._apply(wrench, point)
+        elif self.action is not None:
+            T_action = self.tool.pose() @ self.T_tool_action
+            ramp = min(1.0, (self.t - self.action_t0) / RAMP_S)
+            wrench = ramp * self.scale * task_wrench_world(
+                self.loaded, self.action.level, self.action.T_world_start, T_action)
+            self._apply(wrench, T_action[:3, 3])
+        c.stepSimulation()
+        self.t += DT
+        self.steps += 1
+        states = c.getJointStates(w.robot_id, self.arm)
+        q = np.array([s[0] for s in states])
+        tau = np.array([s[3] for s in states])
+        ratio = np.abs(tau) / self.limits
+        self.max_ratio = np.maximum(self.max_ratio, ratio)
+        self.max_track = max(self.max_track, float(np.max(np.abs(q - self.q_cmd))))
+        faulted = self.fault is None and bool(np.any(ratio >= FAULT_RATIO))
+        if faulted:
+            self.fault = (self.t, int(np.argmax(ratio)), self.path_name or "")
+        slip = (0.0, 0.0)
+        if self.held is not None:
+            E = invert(self.held) @ invert(self.ee_pose()) @ self.tool.pose()
+            ang = math.degrees(math.acos(float(np.clip((np.trace(E[:3, :3]) - 1) / 2,
+                                                       -1.0, 1.0))))
+            slip = (float(np.linalg.norm(E[:3, 3])) * 1e3, ang)
+            self.max_slip = (max(self.max_slip[0], slip[0]), max(self.max_slip[1], slip[1]))
+        if self.steps % self.every == 0 or faulted:
+            tr = self.trace
+            tr["t"].append(round(self.t, 6))
+            tr["path"].append(self.path_name)
+            tr["q"].append(q.tolist())
+            tr["q_cmd"].append(self.q_cmd.tolist())
+            tr["tau"].append(tau.tolist())
+            tr["torque_ratio"].append(ratio.tolist())
+            tr["wrench_world"].append(wrench.tolist())
+            tr["slip_mm"].append(slip[0])
+            tr["slip_deg"].append(slip[1])
+
+    def _apply(self, wrench: Array, point: Array) -> None:
+        """Apply ``wrench`` ([f, m], world axes) at ``point`` (world) to the hand, which holds
+        the tool rigidly (the same statics as on the tool): the force at the point, the moment
+        as a couple of forces at ``point +- a`` (a perpendicular to m). Not on the tool body:
+        through PyBullet's fixed constraint a moment on the tool reaches the arm wrong (in a
+        test it loaded joint 7 with 0.65 N·m where J^T m gives 0.04 N·m), while a moment on
+        the hand's link gives J^T m exactly (and ``applyExternalTorque`` swaps its frames on
+        a body's base in some releases: bullet3 issues 1949, 3950)."""
+        c, body, link = self.c, self.w.robot_id, self.w._ee_index
+        c.applyExternalForce(body, link, wrench[:3].tolist(), point.tolist(), c.WORLD_FRAME)
+        m = wrench[3:]
+        norm = float(np.linalg.norm(m))
+        if norm == 0.0:
+            return
+        e = np.cross(m, [1.0, 0.0, 0.0] if abs(m[0]) < 0.9 * norm else [0.0, 1.0, 0.0])
+        a = COUPLE_ARM_M * e / np.linalg.norm(e)
+        f = np.cross(m, a) / (2.0 * COUPLE_ARM_M**2)  # 2 a x f = m
+        c.applyExternalForce(body, link, f.tolist(), (point + a).tolist(), c.WORLD_FRAME)
+        c.applyExternalForce(body, link, (-f).tolist(), (point - a).tolist(), c.WORLD_FRAME)
+
+    def hold(self, seconds: float) -> None:
+        self.qd_cmd = np.zeros(len(self.arm))
+        for _ in range(round(seconds / DT)):
+            self.step()
+
+    def run_path(self, name: str, Q: Array, kind: str) -> None:
+        self.path_name = name
+        if kind == "action":
+            assert self.plan is not None
+            g = self.plan.values[self._grasp_name()]
+            t = self.plan.values[self._tool_pose_name()]
+            T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))  # type: ignore[union-attr]
+            self.action = ActionProblem(self.loaded, T_ee_tool,
+                                        np.asarray(t.T_world_tool, dtype=float),  # type: ignore[union-attr]
+                                        self.plan.wrench_level)
+            self.action_t0 = self.t
+        duration, at = _timed(Q, self.speed)
+        for k in range(math.ceil(duration / DT)):
+            self.q_cmd, self.qd_cmd = at((k + 1) * DT)
+            self.step()
+            if self.fault is not None:  # a torque fault stops the robot (as the Panda's
+                break  # reflex does): the trace ends at the fault
+        else:
+            self.q_cmd, self.qd_cmd = Q[-1], np.zeros(Q.shape[1])
+        self.action = None
+
+    def _grasp_name(self) -> str:
+        assert self.plan is not None
+        return next(n for n, v in self.plan.values.items() if v.kind == "grasp")
+
+    def _tool_pose_name(self) -> str:
+        assert self.plan is not None
+        return next(n for n, v in self.plan.values.items() if v.kind == "tool_pose")
+
+    def close_gripper(self, grasp: str, opening: float | None) -> None:
+        assert self.plan is not None
+        g = self.plan.values[grasp]
+        self.close_grasp(invert(np.asarray(g.T_tool_ee, dtype=float)),  # type: ignore[union-attr]
+                         opening)
+
+    def close_grasp(self, T_ee_tool: Array, opening: float | None) -> None:
+        """Close the pads on the handle and hold the tool at ``T_ee_tool``."""
+        T_ee_tool = np.asarray(T_ee_tool, dtype=float)
+        self.tool.fix_to_world(self.ee_pose() @ T_ee_tool)
+        self.finger_targets = self.w._finger_values(
+            opening if opening is not None else self.w.grip_width(T_ee_tool))
+        self.tool.grasp(self.w.robot_id, self.w._ee_index, self.T_ee_com, T_ee_tool)
+        self.held = T_ee_tool
+        self.hold(SETTLE_S)
+
+    def open_gripper(self) -> None:
+        self.tool.fix_to_world(self.tool.pose())
+        self.held = None
+        self.finger_targets = self.w._finger_values(self.loaded.robot.gripper.max_opening_m)
+        self.hold(SETTLE_S)
+
+
+def simulated_holds(loaded: LoadedTask, Q: Array, T_ee_tool: Array, points_tool: Array,
+                    wrenches_world: Array, seconds: float = 0.5) -> Array:
+    """The joint torques (k, n) N·m the position motors apply after ``seconds`` of holding
+    each configuration of ``Q`` (k, n) still, the tool held at ``T_ee_tool``, under constant
+    ``wrenches_world`` (k, 6) ([f, m], N and N·m, world axes) at ``points_tool`` ((k, 3) or
+    (3,), tool frame, m): the dynamics' answer to what :meth:`World.static_torques`
+    predicts. One World; each hold starts at rest at its configuration."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    W = np.atleast_2d(np.asarray(wrenches_world, dtype=float))
+    P = np.broadcast_to(np.asarray(points_tool, dtype=float), (len(Q), 3))
+    out = np.zeros_like(Q)
+    with World(loaded) as world:
+        r = _Runner(world, None, 1.0, 0.5, 1)
+        r.q_cmd = Q[0].copy()
+        r.setup()
+        r.close_grasp(T_ee_tool, None)
+        c = world.client
+        for i, (q, w, p) in enumerate(zip(Q, W, P, strict=True)):
+            for j, v in zip(r.arm, q, strict=True):
+                c.resetJointState(world.robot_id, j, float(v), 0.0)
+            r.q_cmd = q.copy()
+            r.tool.fix_to_world(r.ee_pose() @ np.asarray(T_ee_tool, dtype=float))
+            r.tool.grasp(world.robot_id, world._ee_index, r.T_ee_com,
+                         np.asarray(T_ee_tool, dtype=float))
+            r.extra = (np.asarray(p, dtype=float), np.asarray(w, dtype=float))
+            r.hold(seconds)
+            out[i] = [s[3] for s in c.getJointStates(world.robot_id, r.arm)]
+    return out
+
+
+def simulated_hold(loaded: LoadedTask, q: Array, T_ee_tool: Array, point_tool: Array,
+                   wrench_world: Array, seconds: float = 1.0) -> Array:
+    """:func:`simulated_holds` of one configuration: the torques (n,) N·m."""
+    return simulated_holds(loaded, np.asarray(q)[None], T_ee_tool, point_tool,
+                           np.asarray(wrench_world)[None], seconds)[0]
+
+
+def simulate_plan(plan: PlanFile, *, wrench_scale: float = 1.0, speed_rad_s: float = 0.5,
+                  record_every: int = 4, contact: str = "fixed",
+                  loaded: LoadedTask | None = None) -> SimResult:
+    """Execute ``plan`` in dynamics (see the module docstring); stops at the first torque
+    fault. With the fixed grasp ``slip`` is never set (``max_slip_mm``, ``max_slip_deg``
+    measure the constraint's compliance). ``speed_rad_s``: the fastest joint's peak speed;
+    ``record_every``: steps between trace samples; ``loaded``: the task as planned when it is
+    not the plan's task file as it stands (e.g. with a wrench level added)."""
+    if contact != "fixed":
+        raise ToolUseError(f"--contact {contact!r}: only 'fixed' is implemented (a fixed "
+                           "constraint holds the tool in the hand)")
+    if not (math.isfinite(wrench_scale) and wrench_scale >= 0):
+        raise ToolUseError(f"--wrench-scale: expected a finite number >= 0, got {wrench_scale}")
+    if not (math.isfinite(speed_rad_s) and 0 < speed_rad_s <= 5):
+        raise ToolUseError(f"--speed: expected a number in (0, 5] rad/s, got {speed_rad_s}")
+    loaded = loaded or load_task(Path(plan.task_file))
+    t0 = time.perf_counter()
+    with World(loaded) as world:
+        r = _Runner(world, plan, wrench_scale, speed_rad_s, max(1, record_every))
+        r.setup()
+        r.hold(SETTLE_S)
+        completed = True
+        for step in plan.execution:
+            if step.step == "path":
+                assert step.variable is not None
+                v = plan.values[step.variable]
+                r.run_path(step.variable, np.asarray(v.joint_path, dtype=float),  # type: ignore[union-attr]
+                           v.kind)
+            elif step.step == "close_gripper":
+                assert step.variable is not None
+                r.close_gripper(step.variable, step.opening_m)
+            else:
+                r.open_gripper()
+            if r.fault is not None:
+                completed = False
+                break
+        if completed:
+            r.hold(SETTLE_S)
+        fault = r.fault
+        return SimResult(
+            completed=completed and fault is None, torque_fault=fault is not None,
+            fault_time=fault[0] if fault else None, fault_joint=fault[1] if fault else None,
+            fault_path=fault[2] if fault else None,
+            max_torque_ratio=r.max_ratio.round(4).tolist(),
+            slip=contact != "fixed" and (r.max_slip[0] > SLIP_MM or r.max_slip[1] > SLIP_DEG),
+            max_slip_mm=r.max_slip[0], max_slip_deg=r.max_slip[1],
+            max_tracking_error_rad=r.max_track, sim_seconds=r.t,
+            wall_seconds=time.perf_counter() - t0, wrench_scale=wrench_scale, contact=contact,
+            trace=r.trace)
