@@ -130,3 +130,27 @@ def test_validate_trials_show_the_torque_model_and_the_ablation(tmp_path: Path) 
     assert report.exit_code == 0, report.output
     text = (tmp_path / "rep" / "validate.md").read_text()
     assert "| knife_cutting | torque_off | 4 × hard |" in text and "joint 6: 1" in text
+
+
+def test_render_draws_the_plan(knife_plan: Path, tmp_path: Path) -> None:
+    """`tooluse render`: key frames and the torque picture are PNGs that are not all
+    background, the GIF has the frames asked for (distinct ones: the arm moves)."""
+    from PIL import Image
+
+    res = runner.invoke(app, ["render", str(knife_plan), "--out", str(tmp_path), "--frames",
+                              "12", "--json"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.stdout)
+    for name in ("keyframes", "torque"):
+        img = np.asarray(Image.open(summary["files"][name]).convert("RGB"))
+        background = np.median(img.reshape(-1, 3), axis=0)
+        differs = np.any(np.abs(img.astype(int) - background) > 30, axis=2)
+        assert differs.mean() > 0.05, name  # the robot and the scene are drawn
+        assert len(np.unique(img.reshape(-1, 3), axis=0)) > 200
+    gif = Image.open(summary["files"]["gif"])
+    assert gif.n_frames == summary["frames"] == 12
+    first = np.asarray(gif.convert("RGB"))
+    gif.seek(gif.n_frames // 2)
+    middle = np.asarray(gif.convert("RGB"))
+    assert np.mean(np.any(first != middle, axis=2)) > 0.01
+    assert len(summary["worst_ratio"]) == 7

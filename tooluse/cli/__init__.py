@@ -4,7 +4,7 @@ render with rich and map errors to exit codes (0 ok, 1 no result, 2 bad input).
 One module per group of commands: :mod:`~tooluse.cli.spec` (validate, schema, tools build),
 :mod:`~tooluse.cli.plan` (plan), :mod:`~tooluse.cli.bench` (bench ik, birrt, follow, solve,
 work), :mod:`~tooluse.cli.results` (bench all, bench replay, report), :mod:`~tooluse.cli.sim`
-(simulate); what they share is in
+(simulate, render); what they share is in
 :mod:`~tooluse.cli.common`.
 """
 

@@ -83,3 +83,38 @@ def simulate(
         if f is not None:
             out.print(f"wrote {f}")
     raise typer.Exit(0 if ok else 1)
+
+
+@app.command()
+@user_errors
+def render(
+    plan_file: Annotated[Path, typer.Argument(help="a plan.json written by tooluse plan")],
+    out_dir: Annotated[Path, typer.Option("--out", help="directory for the images")] = Path(
+        "render"),
+    frames: Annotated[int, typer.Option(min=2, max=400, help="frames of the GIF")] = 40,
+    as_json: JsonOption = False,
+) -> None:
+    """Draw a plan with PyBullet's TinyRenderer (headless): keyframes.png (start, at the
+    grasp, tool lifted, action start and end, tool placed), plan.gif (the whole execution)
+    and torque.png (the robot at the action's worst waypoint, each link coloured by its
+    joint's torque ratio, green to red, thesis Fig. 4.2).
+
+    Example: tooluse render plan.json --out render/
+    """
+    from tooluse.sim.execute import read_plan
+    from tooluse.sim.render import render_plan
+
+    try:
+        result = render_plan(read_plan(plan_file), out_dir, frames=frames)
+    except OSError as exc:
+        from tooluse.errors import ToolUseError
+
+        raise ToolUseError(f"{out_dir}: cannot write the images there ({exc})") from None
+    if as_json:
+        print(json.dumps({"plan": str(plan_file), **result.summary()}))
+        return
+    for name, path in result.files.items():
+        out.print(f"wrote {path} ({name})", highlight=False)
+    ratios = " ".join(f"{r:.2f}" for r in result.worst_ratio)
+    out.print(f"the action's worst waypoint is {result.worst_waypoint}: |τ| / τ_lim per joint "
+              f"{ratios}", highlight=False)

@@ -3,7 +3,8 @@
 One column per execution (e.g. the plan at its reference load and at a deeper cut): on top the
 task wrench applied at the tool's action frame (force components in N, and the moment's
 norm in N·m), below every joint's ``|tau| / tau_lim`` with the limit at 1 and the fault, if
-any, marked. Time in s from the start of the execution; the action's span is shaded.
+any, marked. Time in s from the start of the execution, shown from 1.5 s before the action
+(shaded) to 1.5 s after it.
 """
 
 from __future__ import annotations
@@ -61,6 +62,10 @@ def trace_figure(runs: Sequence[tuple[str, SimResult]], path: Path, title: str) 
                    if r.fault_time is not None and r.fault_joint is not None
                    else "executed cleanly")
         bottom.set_title(verdict, fontsize=8, color="#c0392b" if r.torque_fault else "#27632a")
+        if acting.any():  # around the action, where the load is (the paths before and after
+            # it are in the trace file)
+            lo, hi = t[acting][0] - 1.5, t[acting][-1] + 1.5
+            top.set_xlim(lo, hi)
     fig.suptitle(title, fontsize=10)
     fig.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.08, hspace=0.3, wspace=0.25)
     path = Path(path)

@@ -1,0 +1,263 @@
+"""Drawing a plan with PyBullet's TinyRenderer (headless): key frames, an animation, and the
+robot coloured by its joints' torque ratios at the action's worst waypoint (thesis Fig. 4.2).
+
+The plan's World is loaded from its task; every configuration of the plan is put with
+kinematic resets, the tool where plan.json says it is at that configuration (``tool_xyz_qxyzw``)
+and the pads at each segment's gripper opening. Fixtures whose collision shape is a mesh get
+a visual copy (TinyRenderer draws visual shapes only). The camera looks at the middle of the
+robot's base, the tool's rest pose and the action's start from a fixed yaw and pitch.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tooluse.engine.plan_file import PathValue, PlanFile
+from tooluse.geometry.se3 import invert
+from tooluse.model.action import ActionProblem
+from tooluse.spec.resolve import load_task
+from tooluse.spec.scene import MeshShape
+from tooluse.world.world import World
+
+__all__ = ["Frame", "RenderResult", "render_plan"]
+
+Array = NDArray[np.float64]
+
+FIXTURE_RGBA = (0.80, 0.66, 0.45, 1.0)
+TOOL_RGBA = (0.20, 0.40, 0.85, 1.0)
+KEY_FRAMES = ("start", "at the grasp", "tool lifted", "action starts", "action ends",
+              "tool placed")
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One configuration of the execution: arm joints, tool pose, pad opening, label."""
+
+    q: Array
+    tool_xyz_qxyzw: Array
+    opening_m: float
+    path: str
+    label: str
+
+
+@dataclass
+class RenderResult:
+    files: dict[str, str]
+    frames: int
+    worst_waypoint: int
+    worst_ratio: list[float]
+
+    def summary(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def _frames(plan: PlanFile) -> tuple[list[Frame], dict[str, int]]:
+    """Every configuration in execution order, and the index of each key frame."""
+    out: list[Frame] = []
+    keys: dict[str, int] = {}
+    for step in plan.execution:
+        if step.step != "path" or step.variable is None:
+            continue
+        v = plan.values[step.variable]
+        assert isinstance(v, PathValue)
+        Q = np.asarray(v.joint_path, dtype=float)
+        poses = np.asarray(v.tool_xyz_qxyzw, dtype=float)
+        first = len(out)
+        for i in range(len(Q)):  # segments share their end configurations: the later one
+            seg = [s for s in v.segments if s.start <= i][-1]
+            out.append(Frame(Q[i], poses[i], seg.gripper.opening_m, step.variable, seg.label))
+        if v.kind == "action":
+            keys.setdefault("action starts", first)
+            keys["action ends"] = len(out) - 1
+        elif v.kind == "transit" and "at the grasp" not in keys:
+            keys["start"] = first
+            keys["at the grasp"] = len(out) - 1
+        elif v.kind == "transfer" and "tool lifted" not in keys:
+            lift = v.segments[0]
+            keys["tool lifted"] = first + (lift.end - lift.start)
+        if v.kind == "transfer":
+            keys["tool placed"] = len(out) - 1
+    return out, keys
+
+
+class _Scene:
+    def __init__(self, plan: PlanFile, size: tuple[int, int]) -> None:
+        self.plan = plan
+        self.loaded = load_task(Path(plan.task_file))
+        self.world = World(self.loaded)
+        self.size = size
+        w, c = self.world, self.world.client
+        for f in self.loaded.scene.fixtures:
+            body = w.fixture_ids[f.name]
+            if isinstance(f.shape, MeshShape):
+                vis = c.createVisualShape(c.GEOM_MESH,
+                                          fileName=str(self.loaded.fixture_mesh_files[f.name]),
+                                          meshScale=[f.shape.scale] * 3, rgbaColor=FIXTURE_RGBA)
+                pos, orn = c.getBasePositionAndOrientation(body)
+                c.createMultiBody(0.0, -1, vis, basePosition=pos, baseOrientation=orn)
+            else:
+                c.changeVisualShape(body, -1, rgbaColor=(0.75, 0.75, 0.75, 1.0))
+        tool = self.loaded.tool
+        self.tool_vis = c.createMultiBody(0.0, -1, c.createVisualShape(
+            c.GEOM_MESH, fileName=str(self.loaded.tool_mesh_file),
+            meshScale=[tool.mesh_scale] * 3, rgbaColor=TOOL_RGBA))
+        c.resetBasePositionAndOrientation(w.tool_id, [0, 0, -10], [0, 0, 0, 1])  # hidden
+        base = self.loaded.robot.base_pose.matrix()[:3, 3]
+        rest = w.T_world_tool_rest[:3, 3]
+        action = next((np.asarray(v.tool_xyz_qxyzw, dtype=float)[0, :3]
+                       for v in plan.values.values() if v.kind == "action"), rest)
+        pts = np.stack([base, rest, action])
+        target = pts.mean(axis=0) + np.array([0.0, 0.0, 0.15])
+        dist = 1.0 + 1.2 * float(np.max(np.linalg.norm(pts - target, axis=1)))
+        self.view = c.computeViewMatrixFromYawPitchRoll(target.tolist(), dist, 35.0, -25.0,
+                                                        0.0, 2)
+        self.proj = c.computeProjectionMatrixFOV(45.0, size[0] / size[1], 0.05, 10.0)
+
+    def put(self, f: Frame) -> None:
+        w, c = self.world, self.world.client
+        w.set_finger_opening(f.opening_m)
+        w.set_configuration(f.q)
+        c.resetBasePositionAndOrientation(w.tool_id, [0, 0, -10], [0, 0, 0, 1])  # hidden
+        c.resetBasePositionAndOrientation(self.tool_vis, f.tool_xyz_qxyzw[:3].tolist(),
+                                          f.tool_xyz_qxyzw[3:].tolist())
+
+    def image(self, size: tuple[int, int] | None = None) -> NDArray[np.uint8]:
+        c = self.world.client
+        W, H = size or self.size
+        _, _, rgb, _, _ = c.getCameraImage(W, H, self.view, self.proj,
+                                           renderer=c.ER_TINY_RENDERER,
+                                           lightDirection=[1.0, -1.0, 2.0], shadow=1)
+        return np.reshape(np.asarray(rgb, dtype=np.uint8), (H, W, 4))[:, :, :3].copy()
+
+    def close(self) -> None:
+        self.world.close()
+
+
+def _torque_ratios(scene: _Scene) -> tuple[int, Array, Array]:
+    """The action's worst waypoint (index, configuration) and its joints' |tau| / tau_lim."""
+    plan, w, loaded = scene.plan, scene.world, scene.loaded
+    g = next(v for v in plan.values.values() if v.kind == "grasp")
+    t = next(v for v in plan.values.values() if v.kind == "tool_pose")
+    a = next(v for v in plan.values.values() if v.kind == "action")
+    T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))  # type: ignore[union-attr]
+    action = ActionProblem(loaded, T_ee_tool, np.asarray(t.T_world_tool, dtype=float),  # type: ignore[union-attr]
+                           plan.wrench_level)
+    Q = np.asarray(a.joint_path, dtype=float)  # type: ignore[union-attr]
+    with w.holding(T_ee_tool):
+        tau = w.static_torques(Q, action.actions[:, :3, 3], action.wrenches,
+                               arm_gravity=loaded.task.planner.include_arm_gravity)
+    ratio = np.abs(tau) / np.asarray(w.torque_limits, dtype=float)
+    k = int(np.argmax(ratio.max(axis=1)))
+    return k, Q[k], ratio[k]
+
+
+def _grid(images: list[NDArray[np.uint8]], titles: list[str], path: Path, title: str) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    cols = 3
+    rows = (len(images) + cols - 1) // cols
+    h, w = images[0].shape[:2]
+    fig = Figure(figsize=(cols * w / 100, rows * h / 100 + 0.5), dpi=100)
+    FigureCanvasAgg(fig)
+    for i, (img, t) in enumerate(zip(images, titles, strict=True)):
+        ax = fig.add_subplot(rows, cols, i + 1)
+        ax.imshow(img)
+        ax.set_title(t, fontsize=9)
+        ax.axis("off")
+    fig.suptitle(title, fontsize=10)
+    fig.subplots_adjust(left=0.01, right=0.99, top=0.92, bottom=0.01, wspace=0.02, hspace=0.1)
+    _save(fig, path)
+
+
+def _save(fig: Any, path: Path) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    fig.savefig(tmp, format="png")
+    tmp.replace(path)
+
+
+def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
+                size: tuple[int, int] = (480, 360)) -> RenderResult:
+    """Write ``keyframes.png`` (six key frames of the execution), ``plan.gif`` (``frames``
+    configurations evenly spread over the execution) and ``torque.png`` (the robot at the
+    action's worst waypoint, each link coloured by its joint's torque ratio, green 0 to red
+    1) into ``out_dir``."""
+    from PIL import Image
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    scene = _Scene(plan, size)
+    try:
+        seq, keys = _frames(plan)
+        shots, titles = [], []
+        for name in KEY_FRAMES:
+            if name in keys:
+                scene.put(seq[keys[name]])
+                shots.append(scene.image())
+                titles.append(name)
+        keyframes = out_dir / "keyframes.png"
+        _grid(shots, titles, keyframes, f"{plan.task}: key frames of the plan")
+
+        pick = np.unique(np.linspace(0, len(seq) - 1, max(2, frames)).round().astype(int))
+        small = (size[0] * 2 // 3, size[1] * 2 // 3)
+        gif_frames = []
+        for i in pick:
+            scene.put(seq[i])
+            gif_frames.append(Image.fromarray(scene.image(small)))
+        gif = out_dir / "plan.gif"
+        tmp = gif.with_name(gif.name + ".tmp")
+        buf = io.BytesIO()
+        gif_frames[0].save(buf, format="GIF", save_all=True, append_images=gif_frames[1:],
+                           duration=100, loop=0)
+        tmp.write_bytes(buf.getvalue())
+        tmp.replace(gif)
+
+        k, _, ratio = _torque_ratios(scene)
+        action_frames = [f for f in seq if plan.values[f.path].kind == "action"]
+        scene.put(action_frames[min(k, len(action_frames) - 1)])
+        w, c = scene.world, scene.world.client
+        for j, r in enumerate(ratio):
+            link = w._arm[j]  # the link a joint moves is the joint's child link
+            rgb = (min(1.0, 2 * r), min(1.0, 2 * (1 - r)), 0.1) if r <= 1 else (1.0, 0.0, 0.0)
+            c.changeVisualShape(w.robot_id, link, rgbaColor=(*rgb, 1.0))
+        torque = out_dir / "torque.png"
+        _torque_figure(scene.image(), ratio, k, torque, plan)
+        return RenderResult({"keyframes": str(keyframes), "gif": str(gif),
+                             "torque": str(torque)}, len(pick), k,
+                            ratio.round(4).tolist())
+    finally:
+        scene.close()
+
+
+def _torque_figure(img: NDArray[np.uint8], ratio: Array, k: int, path: Path,
+                   plan: PlanFile) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import LinearSegmentedColormap
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8.0, 4.2), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.0, 0.0, 0.62, 0.92))
+    ax.imshow(img)
+    ax.axis("off")
+    bar = fig.add_axes((0.68, 0.12, 0.3, 0.75))
+    cmap = LinearSegmentedColormap.from_list("gr", [(0.0, 1.0, 0.1), (1.0, 1.0, 0.1),
+                                                    (1.0, 0.0, 0.1)])
+    joints = np.arange(1, len(ratio) + 1)
+    bar.barh(joints, ratio, color=[cmap(min(r, 1.0)) for r in ratio], edgecolor="black",
+             linewidth=0.5)
+    bar.axvline(1.0, color="black", lw=0.8)
+    bar.set_xlim(0, max(1.05, float(ratio.max()) * 1.05))
+    bar.set_yticks(joints, [f"joint {j}" for j in joints], fontsize=8)
+    bar.invert_yaxis()
+    bar.set_xlabel("|τ| / τ_lim", fontsize=8)
+    fig.suptitle(f"{plan.task}: torque ratio per joint at the action's worst waypoint ({k}), "
+                 f"wrench level {plan.wrench_level}", fontsize=9)
+    _save(fig, path)
+
