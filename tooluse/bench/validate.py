@@ -121,8 +121,7 @@ class ValidateExperiment:
                                plan.wrench_level)
         Q = np.asarray(a.joint_path, dtype=float)  # type: ignore[union-attr]
         points_tool = (invert(T_ee_tool) @ action.T_ee_action)[:3, 3]
-        with World(loaded) as world:
-            world.attach_tool(T_ee_tool)
+        with World(loaded) as world, world.holding(T_ee_tool):
             limits = np.asarray(world.torque_limits, dtype=float)
             pred = world.static_torques(Q, action.actions[:, :3, 3], action.wrenches,
                                         arm_gravity=loaded.task.planner.include_arm_gravity)
