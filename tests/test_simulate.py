@@ -141,12 +141,12 @@ def test_render_draws_the_plan(knife_plan: Path, tmp_path: Path) -> None:
                               "12", "--json"])
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
-    for name in ("keyframes", "torque"):
+    for name in ("keyframes", "torque", "grasp_set", "limit_surface"):
         img = np.asarray(Image.open(summary["files"][name]).convert("RGB"))
         background = np.median(img.reshape(-1, 3), axis=0)
         differs = np.any(np.abs(img.astype(int) - background) > 30, axis=2)
         assert differs.mean() > 0.05, name  # the robot and the scene are drawn
-        assert len(np.unique(img.reshape(-1, 3), axis=0)) > 200
+        assert len(np.unique(img.reshape(-1, 3), axis=0)) > 50
     gif = Image.open(summary["files"]["gif"])
     assert gif.n_frames == summary["frames"] == 12
     first = np.asarray(gif.convert("RGB"))

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from tooluse.engine.plan_file import PathValue, PlanFile
 from tooluse.geometry.se3 import invert
 from tooluse.model.action import ActionProblem
+from tooluse.sim.diagrams import grasp_set_figure, limit_surface_figure
 from tooluse.spec.resolve import load_task
 from tooluse.spec.scene import MeshShape
 from tooluse.world.world import World
@@ -185,9 +186,10 @@ def _save(fig: Any, path: Path) -> None:
 def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
                 size: tuple[int, int] = (480, 360)) -> RenderResult:
     """Write ``keyframes.png`` (six key frames of the execution), ``plan.gif`` (``frames``
-    configurations evenly spread over the execution) and ``torque.png`` (the robot at the
+    configurations evenly spread over the execution), ``torque.png`` (the robot at the
     action's worst waypoint, each link coloured by its joint's torque ratio, green 0 to red
-    1) into ``out_dir``."""
+    1), ``grasp_set.png`` (Fig. 3.3) and ``limit_surface.png`` (Fig. 4.1, the plan's action
+    wrenches) into ``out_dir``."""
     from PIL import Image
 
     out_dir = Path(out_dir)
@@ -228,8 +230,11 @@ def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
             c.changeVisualShape(w.robot_id, link, rgbaColor=(*rgb, 1.0))
         torque = out_dir / "torque.png"
         _torque_figure(scene.image(), ratio, k, torque, plan)
+        grasps = grasp_set_figure(scene.loaded, out_dir / "grasp_set.png")
+        surface = limit_surface_figure(scene.loaded, plan, out_dir / "limit_surface.png")
         return RenderResult({"keyframes": str(keyframes), "gif": str(gif),
-                             "torque": str(torque)}, len(pick), k,
+                             "torque": str(torque), "grasp_set": str(grasps),
+                             "limit_surface": str(surface)}, len(pick), k,
                             ratio.round(4).tolist())
     finally:
         scene.close()

@@ -1,0 +1,133 @@
+"""Two matplotlib diagrams of a task: the grasp set on the handle (thesis Fig. 3.3) and the
+limit surface of eq. 4.1 with a plan's wrenches (Fig. 4.1).
+
+Grasp set: ``n`` grasps drawn from the task's grasp set (the samplers the engines use, seeded),
+shown in the handle frame (mm) around the handle box: each grasp's two pad centres (the end
+effector's origin ± half the grip width along its y, the closing direction) joined by a line,
+and its approach direction (the end effector's z) as a short arrow, coloured by family.
+
+Limit surface: the eq. 4.1 ellipsoid in normalised contact-frame coordinates
+``(f_x / mu N', f_z / mu N', m_y / (k mu N'))`` — the unit sphere — with the external wrench
+on the tool at every waypoint of the plan's action (:func:`grasp_wrenches`, the tool's weight
+and the task wrench at its level, as C0 judges them) as points; a point inside is a grasp that
+holds. The moments ``m_x, m_z`` the model ignores are printed beside (thesis §4.1 and the
+stability issue this project found: a grasp can pass with a large moment on those axes).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from tooluse.constraints.stability import grasp_wrenches
+from tooluse.engine.plan_file import PlanFile
+from tooluse.geometry.se3 import invert
+from tooluse.model.action import ActionProblem
+from tooluse.model.samplers import sample_grasp
+from tooluse.spec.resolve import LoadedTask
+
+__all__ = ["grasp_set_figure", "limit_surface_figure"]
+
+
+def _save(fig: object, path: Path) -> Path:
+    tmp = path.with_name(path.name + ".tmp")
+    fig.savefig(tmp, format="png")  # type: ignore[attr-defined]
+    tmp.replace(path)
+    return path
+
+
+def _grip_width(loaded: LoadedTask, T_tool_ee: np.ndarray) -> float:
+    T_handle_ee = invert(loaded.tool.handle.pose.matrix()) @ T_tool_ee
+    return float(np.abs(T_handle_ee[:3, 1]) @ np.asarray(loaded.tool.handle.size_m))
+
+
+def grasp_set_figure(loaded: LoadedTask, path: Path, n: int = 60, seed: int = 0) -> Path:
+    """Draw ``n`` grasps of the grasp set around the handle into ``path`` (PNG)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    rng = np.random.default_rng(seed)
+    T_tool_handle = loaded.tool.handle.pose.matrix()
+    hx, hy, hz = (np.asarray(loaded.tool.handle.size_m) * 1e3 / 2).tolist()
+    fig = Figure(figsize=(7.0, 6.0), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(projection="3d")
+    corners = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1)
+                        for sz in (-1, 1)])
+    for i in range(8):
+        for j in range(i + 1, 8):
+            if np.sum(corners[i] != corners[j]) == 1:
+                ax.plot(*zip(corners[i], corners[j], strict=True), color="#888888", lw=0.8)
+    families = [g.name for g in loaded.task.grasp_set]
+    colours = {f: c for f, c in zip(families, ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728",
+                                               "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+                                               "#bcbd22", "#17becf"] * 4, strict=False)}
+    seen: set[str] = set()
+    for _ in range(n):
+        g = sample_grasp(loaded, rng)
+        T = invert(T_tool_handle) @ g.T_tool_ee  # the hand in the handle frame
+        half = _grip_width(loaded, g.T_tool_ee) / 2
+        o, y, z = T[:3, 3], T[:3, 1], T[:3, 2]
+        pads = np.stack([o - half * y, o + half * y]) * 1e3
+        label = g.family if g.family not in seen else None
+        seen.add(g.family)
+        ax.plot(*pads.T, color=colours[g.family], lw=1.4, label=label)
+        ax.scatter(*pads.T, color=colours[g.family], s=8)
+        tail = (o - 0.03 * z) * 1e3
+        ax.quiver(*tail, *(0.02 * z * 1e3), color=colours[g.family], lw=0.8,
+                  arrow_length_ratio=0.3)
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_zlabel("z (mm)")
+    side, tall = max(hx, hy) + 35, hz + 15
+    ax.set_xlim(-side, side)
+    ax.set_ylim(-side, side)
+    ax.set_zlim(-tall, tall)
+    ax.set_box_aspect((side, side, tall))  # millimetres alike on every axis
+    ax.legend(fontsize=6, loc="upper left", ncols=2)
+    ax.set_title(f"{loaded.task.name}: {n} grasps of the grasp set on the handle "
+                 "(pads and approach)", fontsize=9)
+    return _save(fig, Path(path))
+
+
+def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path:
+    """Draw eq. 4.1's limit surface and the plan's action wrenches into ``path`` (PNG)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    g = next(v for v in plan.values.values() if v.kind == "grasp")
+    t = next(v for v in plan.values.values() if v.kind == "tool_pose")
+    T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))  # type: ignore[union-attr]
+    action = ActionProblem(loaded, T_ee_tool, np.asarray(t.T_world_tool, dtype=float),  # type: ignore[union-attr]
+                           plan.wrench_level)
+    w = grasp_wrenches(loaded, action, action.reference)  # (m, 6) contact axes
+    grip = loaded.robot.gripper
+    mu = loaded.friction_coefficient()
+    n_eff = grip.grip_force_n * (2.0 if grip.friction_model == "two_pads" else 1.0)
+    cap_f, cap_m = mu * n_eff, 0.6 * grip.pad_radius_m * mu * n_eff
+    pts = np.column_stack([w[:, 0] / cap_f, w[:, 2] / cap_f, w[:, 4] / cap_m])
+    fig = Figure(figsize=(7.5, 5.5), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(projection="3d")
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 40), np.linspace(0, np.pi, 20))
+    ax.plot_wireframe(np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v),
+                      color="#9999cc", lw=0.4)
+    inside = np.sum(pts**2, axis=1) < 1.0
+    ax.scatter(*pts[inside].T, color="#2ca02c", s=18, label="waypoints inside (holds)")
+    if (~inside).any():
+        ax.scatter(*pts[~inside].T, color="#d62728", s=18, label="outside (slips)")
+    ax.set_xlabel("f_x / μN'")
+    ax.set_ylabel("f_z / μN'")
+    ax.set_zlabel("m_y / kμN'")
+    r = max(1.2, float(np.max(np.abs(pts))) * 1.1)
+    ax.set_xlim(-r, r)
+    ax.set_ylim(-r, r)
+    ax.set_zlim(-r, r)
+    ax.legend(fontsize=7, loc="upper left")
+    ignored = float(np.max(np.hypot(w[:, 3], w[:, 5])))
+    ax.set_title(f"{plan.task}: eq. 4.1 limit surface, grip {grip.grip_force_n:g} N, μ {mu:g}, "
+                 f"{grip.friction_model}; {len(pts)} waypoints at level {plan.wrench_level}\n"
+                 f"moments eq. 4.1 ignores: |(m_x, m_z)| up to {ignored:.2f} N·m "
+                 f"(k μ N' = {cap_m:.2f} N·m)", fontsize=8)
+    return _save(fig, Path(path))
