@@ -33,10 +33,9 @@ from tooluse.bench.experiment import (
 )
 from tooluse.bench.grasps import scaled_levels
 from tooluse.bench.record import TrialSpec
-from tooluse.engine.plan_file import PlanFile
+from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.engine.solve import solve_task
 from tooluse.geometry.se3 import invert
-from tooluse.model.action import ActionProblem
 from tooluse.sim.execute import simulate_plan, simulated_holds
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.world import World
@@ -112,14 +111,8 @@ class ValidateExperiment:
     def _holds(loaded: LoadedTask, plan: PlanFile) -> dict[str, Any]:
         """Predicted against held torques at every action waypoint: per joint the largest
         ``|tau_sim - tau_pred| / tau_lim``, and the largest predicted ratio."""
-        g = next(v for v in plan.values.values() if v.kind == "grasp")
-        t = next(v for v in plan.values.values() if v.kind == "tool_pose")
-        a = next(v for v in plan.values.values() if v.kind == "action")
-        T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))  # type: ignore[union-attr]
-        action = ActionProblem(loaded, T_ee_tool,
-                               np.asarray(t.T_world_tool, dtype=float),  # type: ignore[union-attr]
-                               plan.wrench_level)
-        Q = np.asarray(a.joint_path, dtype=float)  # type: ignore[union-attr]
+        pa = planned_action(plan, loaded)
+        T_ee_tool, action, Q = pa.T_ee_tool, pa.action, pa.joint_path
         points_tool = (invert(T_ee_tool) @ action.T_ee_action)[:3, 3]
         with World(loaded) as world, world.holding(T_ee_tool):
             limits = np.asarray(world.torque_limits, dtype=float)

@@ -12,6 +12,7 @@ quaternion); joint values in rad in the order of ``arm_joints``; lengths in m, t
 from __future__ import annotations
 
 import hashlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -20,15 +21,25 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
 from tooluse.engine.problem import Compiled, Plan, as_jsonable
 from tooluse.engine.recheck import Recheck
-from tooluse.geometry.se3 import matrix_to_quat_xyzw
+from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw
+from tooluse.model.action import ActionProblem
 from tooluse.model.values import Grasp, JointPath, Segment, ToolPose
 from tooluse.provenance import provenance
 from tooluse.spec.resolve import LoadedTask
 from tooluse.spec.schema import model_tables
 from tooluse.spec.urdf import spec_path_text
 
-__all__ = ["PLAN_FORMAT", "PlanFile", "input_files", "plan_json_schema", "plan_markdown",
-           "plan_record", "spec_hash"]
+__all__ = [
+    "PLAN_FORMAT",
+    "PlanFile",
+    "PlannedAction",
+    "input_files",
+    "plan_json_schema",
+    "plan_markdown",
+    "plan_record",
+    "planned_action",
+    "spec_hash",
+]
 
 PLAN_FORMAT = "tooluse.plan/2"
 """The format tag of plan.json; changes when a field changes meaning or goes."""
@@ -378,3 +389,27 @@ def plan_markdown() -> str:
     ]
     order = ["PlanFile", *sorted(n for n in defs if n != "PlanFile")]
     return "\n".join(lines + model_tables(defs, order))
+
+
+@dataclass(frozen=True)
+class PlannedAction:
+    """A plan file's action read back: the grasp ``T_ee_tool`` (4x4, the tool frame in the
+    end-effector frame), the :class:`ActionProblem` of its grasp, tool pose and wrench level
+    (action-frame poses, hand reference, wrenches in world axes) and the action's joint path
+    (m, n), one configuration per waypoint."""
+
+    T_ee_tool: np.ndarray
+    action: ActionProblem
+    joint_path: np.ndarray
+
+
+def planned_action(plan: PlanFile, loaded: LoadedTask) -> PlannedAction:
+    """The action of ``plan`` in ``loaded`` (the task as planned: its wrench level must be
+    one of the task's)."""
+    g = next(v for v in plan.values.values() if isinstance(v, GraspValue))
+    t = next(v for v in plan.values.values() if isinstance(v, ToolPoseValue))
+    a = next(v for v in plan.values.values() if isinstance(v, PathValue) and v.kind == "action")
+    T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))
+    action = ActionProblem(loaded, T_ee_tool, np.asarray(t.T_world_tool, dtype=float),
+                           plan.wrench_level)
+    return PlannedAction(T_ee_tool, action, np.asarray(a.joint_path, dtype=float))

@@ -21,9 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from tooluse.constraints.stability import grasp_wrenches
-from tooluse.engine.plan_file import PlanFile
+from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.geometry.se3 import invert
-from tooluse.model.action import ActionProblem
 from tooluse.model.samplers import sample_grasp
 from tooluse.spec.resolve import LoadedTask
 
@@ -96,11 +95,7 @@ def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    g = next(v for v in plan.values.values() if v.kind == "grasp")
-    t = next(v for v in plan.values.values() if v.kind == "tool_pose")
-    T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))  # type: ignore[union-attr]
-    action = ActionProblem(loaded, T_ee_tool, np.asarray(t.T_world_tool, dtype=float),  # type: ignore[union-attr]
-                           plan.wrench_level)
+    action = planned_action(plan, loaded).action
     w = grasp_wrenches(loaded, action, action.reference)  # (m, 6) contact axes
     grip = loaded.robot.gripper
     mu = loaded.friction_coefficient()

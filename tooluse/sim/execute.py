@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tooluse.engine.plan_file import PlanFile
+from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
 from tooluse.model.action import ActionProblem, task_wrench_world
@@ -393,12 +393,7 @@ class _Runner:
         self.path_name = name
         if kind == "action":
             assert self.plan is not None
-            g = self.plan.values[self._grasp_name()]
-            t = self.plan.values[self._tool_pose_name()]
-            T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))  # type: ignore[union-attr]
-            self.action = ActionProblem(self.loaded, T_ee_tool,
-                                        np.asarray(t.T_world_tool, dtype=float),  # type: ignore[union-attr]
-                                        self.plan.wrench_level)
+            self.action = planned_action(self.plan, self.loaded).action
             self.action_t0 = self.t
         duration, at = _timed(Q, self.speed)
         for k in range(math.ceil(duration / DT)):
@@ -409,14 +404,6 @@ class _Runner:
         else:
             self.q_cmd, self.qd_cmd = Q[-1], np.zeros(Q.shape[1])
         self.action = None
-
-    def _grasp_name(self) -> str:
-        assert self.plan is not None
-        return next(n for n, v in self.plan.values.items() if v.kind == "grasp")
-
-    def _tool_pose_name(self) -> str:
-        assert self.plan is not None
-        return next(n for n, v in self.plan.values.items() if v.kind == "tool_pose")
 
     def close_gripper(self, grasp: str, opening: float | None) -> None:
         assert self.plan is not None

@@ -18,9 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tooluse.engine.plan_file import PathValue, PlanFile
-from tooluse.geometry.se3 import invert
-from tooluse.model.action import ActionProblem
+from tooluse.engine.plan_file import PathValue, PlanFile, planned_action
 from tooluse.sim.diagrams import grasp_set_figure, limit_surface_figure
 from tooluse.spec.resolve import load_task
 from tooluse.spec.scene import MeshShape
@@ -143,14 +141,9 @@ class _Scene:
 def _torque_ratios(scene: _Scene) -> tuple[int, Array, Array]:
     """The action's worst waypoint (index, configuration) and its joints' |tau| / tau_lim."""
     plan, w, loaded = scene.plan, scene.world, scene.loaded
-    g = next(v for v in plan.values.values() if v.kind == "grasp")
-    t = next(v for v in plan.values.values() if v.kind == "tool_pose")
-    a = next(v for v in plan.values.values() if v.kind == "action")
-    T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))  # type: ignore[union-attr]
-    action = ActionProblem(loaded, T_ee_tool, np.asarray(t.T_world_tool, dtype=float),  # type: ignore[union-attr]
-                           plan.wrench_level)
-    Q = np.asarray(a.joint_path, dtype=float)  # type: ignore[union-attr]
-    with w.holding(T_ee_tool):
+    pa = planned_action(plan, loaded)
+    action, Q = pa.action, pa.joint_path
+    with w.holding(pa.T_ee_tool):
         tau = w.static_torques(Q, action.actions[:, :3, 3], action.wrenches,
                                arm_gravity=loaded.task.planner.include_arm_gravity)
     ratio = np.abs(tau) / np.asarray(w.torque_limits, dtype=float)
