@@ -106,8 +106,8 @@ def test_simulate_command_exit_codes_json_and_figure(knife_plan: Path, tmp_path:
     bad.write_text('{"format": "tooluse.plan/1"}')
     res = runner.invoke(app, ["simulate", str(bad)])
     assert res.exit_code == 2 and "not a tooluse.plan/2 file" in res.output
-    res = runner.invoke(app, ["simulate", str(knife_plan), "--contact", "friction"])
-    assert res.exit_code == 2 and "only 'fixed'" in res.output
+    res = runner.invoke(app, ["simulate", str(knife_plan), "--contact", "glue"])
+    assert res.exit_code == 2 and "expected fixed" in res.output
 
 
 def test_validate_trials_show_the_torque_model_and_the_ablation(tmp_path: Path) -> None:
@@ -154,3 +154,29 @@ def test_render_draws_the_plan(knife_plan: Path, tmp_path: Path) -> None:
     middle = np.asarray(gif.convert("RGB"))
     assert np.mean(np.any(first != middle, axis=2)) > 0.01
     assert len(summary["worst_ratio"]) == 7
+
+
+def test_a_friction_grasp_holds_inside_the_limit_surface_and_slips_far_outside(
+        knife_plan: Path) -> None:
+    """`contact="friction"`: the pads hold the knife by friction alone (70 N each, mu 0.5).
+    With only its weight, or a torsion about the pad normal at half eq. 4.1's bound
+    (k mu N' = 0.6 r mu 2N = 0.42 N·m), it stays within 0.1 mm and 0.5 degrees; at ten times
+    the bound it turns out of the grasp."""
+    from tooluse.sim.execute import SLIP_DEG, SLIP_MM, friction_hold_slip
+
+    plan = json.loads(knife_plan.read_text())
+    loaded = load_task(KNIFE)
+    T_ee_tool = invert(np.array(plan["values"]["G"]["T_tool_ee"]))
+    q = np.array(plan["values"]["xi_a"]["joint_path"][0])
+    with World(loaded) as world:
+        pad_normal = world.fk(q)[:3, 1]  # the end effector's y: the closing direction
+    g = loaded.robot.gripper
+    bound = 0.6 * g.pad_radius_m * loaded.friction_coefficient() * 2 * g.grip_force_n
+    assert abs(bound - 0.42) < 1e-9
+    com = np.array(loaded.tool.mass.com_m)
+    for m in (0.0, 0.5 * bound):
+        mm, deg = friction_hold_slip(loaded, q, T_ee_tool, com, np.r_[0, 0, 0, m * pad_normal])
+        assert mm < 0.1 and deg < 0.5, (m, mm, deg)
+    mm, deg = friction_hold_slip(loaded, q, T_ee_tool, com,
+                                 np.r_[0, 0, 0, 10 * bound * pad_normal])
+    assert mm > SLIP_MM or deg > SLIP_DEG

@@ -23,7 +23,8 @@ def simulate(
     speed: Annotated[float, typer.Option(
         help="peak speed of the fastest joint, rad/s")] = 0.5,
     contact: Annotated[str, typer.Option(
-        help="how the hand holds the tool: fixed (a fixed constraint)")] = "fixed",
+        help="how the hand holds the tool: fixed (a fixed constraint) or friction (the pads "
+        "squeeze the handle with the grip force and hold it by friction; slower)")] = "fixed",
     trace: Annotated[Path | None, typer.Option(
         help="write the traces (time, joint positions, commanded positions, torques, torque "
         "ratios, wrench, slip) and the verdict of every run to this JSON file")] = None,

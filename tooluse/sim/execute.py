@@ -9,21 +9,26 @@ torque reaches ``FAULT_RATIO`` of its limit. Each path of the plan's execution o
 by a trapezoidal profile of its arc length between the points where it turns (where it
 stops), the fastest joint at most ``speed_rad_s`` and ``ACCEL_RAD_S2`` (so the motion is
 close to quasi-static, where C2's model applies). During the action the task wrench ramps up
-over its first ``RAMP_S`` (the tool meets the part) and then holds at the level planned for,
-times ``wrench_scale``.
+over its first ``RAMP_S`` (the tool meets the part), holds at the level planned for, times
+``wrench_scale``, and after the action's last waypoint ramps off over ``RAMP_S``, the arm
+still.
 
 The tool is a second body built here with the spec's mass, centre of mass and principal
 inertia (the World's own tool body carries its collision parts with the COM at the tool
-frame; PyBullet's base frame is the inertial frame). Held (``contact="fixed"``, the default and
-for now the only mode): a fixed constraint from the hand at the plan's grasp, so the grasp
-cannot slip and ``slip`` measures only the constraint's compliance; resting: a fixed
-constraint to the world at its rest pose. The plan was certified collision-free kinematically
-and its contacts with the part stand for the task wrench, so contacts are switched off here and
-the task wrench of the plan's level (times ``wrench_scale``) is applied at the tool's action
-frame on every step of the action, as the part would (thesis §4.3: ``w_ext`` at the end
-effector through the grasp); with the fixed grasp it is applied to the hand's link, which
-holds the tool rigidly (see ``_Runner._apply``).
-
+frame; PyBullet's base frame is the inertial frame). Held with ``contact="fixed"`` (the
+default): a fixed constraint from the hand at the plan's grasp, so the grasp cannot slip and
+``slip`` is never set (the constraint's compliance is reported). With ``contact="friction"``
+the tool carries its convex parts and only the two pads touch it: the fingers, geared to move
+as one, are put on the handle and driven ``SQUEEZE_M`` further closed at the gripper's grip
+force, friction ``mu`` (the tool's, else the gripper's) with torsional friction ``0.6 r mu``
+as in eq. 4.1; steps of DT / 4 and 200 solver iterations keep the patch contacts from
+chattering; ``slip`` is the tool moving more than ``SLIP_MM`` or ``SLIP_DEG`` in the hand from
+the pose it settled at after closing. Resting: a fixed constraint to the world. The plan was
+certified collision-free kinematically and its contacts with the part stand for the task
+wrench, so contacts are switched off here and the task wrench of the plan's level (times
+``wrench_scale``) is applied at the tool's action frame on every step of the action, as the
+part would (thesis §4.3: ``w_ext`` at the end effector through the grasp); with the fixed grasp
+it is applied to the hand's link, which holds the tool rigidly (see ``_Runner._apply``).
 Units: s, rad, N·m, N; poses 4x4 in the world frame.
 """
 
@@ -46,8 +51,17 @@ from tooluse.model.action import ActionProblem, task_wrench_world
 from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.world.world import World
 
-__all__ = ["DT", "FAULT_RATIO", "SimResult", "SimTool", "read_plan", "simulate_plan",
-           "simulated_hold", "simulated_holds"]
+__all__ = [
+    "DT",
+    "FAULT_RATIO",
+    "SimResult",
+    "SimTool",
+    "friction_hold_slip",
+    "read_plan",
+    "simulate_plan",
+    "simulated_hold",
+    "simulated_holds",
+]
 
 Array = NDArray[np.float64]
 
@@ -65,6 +79,12 @@ the tracking error of a quasi-static path stays under a milliradian on the built
 RAMP_S = 0.5
 """Time over which the task wrench rises from 0 to its full value at the start of the
 action, s."""
+FRICTION_STEPS_PER_DT, FRICTION_SOLVER_ITERATIONS = 4, 200
+"""Friction contact: steps of DT / 4 (960 Hz) and 200 solver iterations, with which the
+tool held by the pads stays within 0.01 mm and 0.06 degrees over 10 s with no load."""
+SQUEEZE_M = 0.01
+"""Friction contact: how much further than the handle's width the pads are driven closed
+(their position motors then push with the gripper's grip force), m."""
 COUPLE_ARM_M = 0.05
 """Half the distance between the two forces that apply a moment as a couple, m."""
 SETTLE_S = 0.3
@@ -104,9 +124,10 @@ def _matrix(pos: Any, orn: Any) -> Array:
 
 class SimTool:
     """The tool as a dynamic body of ``world``'s client: the spec's mass, COM and principal
-    inertia, no collision shape; held by fixed constraints (to the hand or to the world)."""
+    inertia; held by fixed constraints (to the hand or to the world), or, with ``collide``,
+    carrying its convex parts so that the pads can hold it by friction."""
 
-    def __init__(self, world: World, T_world_tool: Array) -> None:
+    def __init__(self, world: World, T_world_tool: Array, collide: bool = False) -> None:
         c, mass = world.client, world.loaded.tool.mass
         self.world = world
         I = np.asarray(mass.inertia_kg_m2, dtype=float)  # noqa: E741 - about the COM
@@ -117,7 +138,16 @@ class SimTool:
         self.T_tool_com[:3, :3] = axes
         self.T_tool_com[:3, 3] = mass.com_m
         pos, orn = _pose(T_world_tool @ self.T_tool_com)
-        self.id = c.createMultiBody(baseMass=mass.mass_kg, baseCollisionShapeIndex=-1,
+        col = -1
+        if collide:  # the tool's convex parts, placed in the body (= inertial) frame
+            from tooluse.world.shapes import convex_decomposition
+
+            inv_pos, inv_orn = _pose(invert(self.T_tool_com))
+            col = c.createCollisionShape(
+                c.GEOM_MESH, fileName=str(convex_decomposition(world.loaded.tool_mesh_file)),
+                meshScale=[world.loaded.tool.mesh_scale] * 3, collisionFramePosition=inv_pos,
+                collisionFrameOrientation=inv_orn)
+        self.id = c.createMultiBody(baseMass=mass.mass_kg, baseCollisionShapeIndex=col,
                                     baseVisualShapeIndex=-1, basePosition=pos,
                                     baseOrientation=orn)
         c.changeDynamics(self.id, -1, localInertiaDiagonal=np.maximum(eig, 1e-9).tolist(),
@@ -130,7 +160,7 @@ class SimTool:
         pos, orn = self.world.client.getBasePositionAndOrientation(self.id)
         return _matrix(pos, orn) @ invert(self.T_tool_com)
 
-    def _release(self) -> None:
+    def release(self) -> None:
         if self.constraint is not None:
             self.world.client.removeConstraint(self.constraint)
             self.constraint = None
@@ -138,7 +168,7 @@ class SimTool:
     def fix_to_world(self, T_world_tool: Array) -> None:
         """Hold the tool still at ``T_world_tool`` (resting)."""
         c = self.world.client
-        self._release()
+        self.release()
         pos, orn = _pose(T_world_tool @ self.T_tool_com)
         c.resetBasePositionAndOrientation(self.id, pos, orn)
         c.resetBaseVelocity(self.id, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
@@ -150,7 +180,7 @@ class SimTool:
         """Hold the tool in the hand at ``T_ee_tool`` (fixed constraint from the hand's
         inertial frame, whose pose in the hand frame is ``T_ee_com``)."""
         c = self.world.client
-        self._release()
+        self.release()
         parent = invert(T_ee_com) @ T_ee_tool @ self.T_tool_com
         ppos, porn = _pose(parent)
         self.constraint = c.createConstraint(robot_id, ee_index, self.id, -1, c.JOINT_FIXED,
@@ -262,7 +292,7 @@ def _timed(Q: Array, speed: float) -> tuple[float, Any]:
 
 class _Runner:
     def __init__(self, world: World, plan: PlanFile | None, wrench_scale: float, speed: float,
-                 record_every: int) -> None:
+                 record_every: int, contact: str = "fixed") -> None:
         self.w, self.plan = world, plan
         self.c = world.client
         self.loaded: LoadedTask = world.loaded
@@ -286,11 +316,17 @@ class _Runner:
         self.held: Array | None = None
         self.extra: tuple[Array, Array] | None = None
         self.action_t0 = 0.0
+        self.release_t0: float | None = None
         self.trace: dict[str, list[Any]] = {k: [] for k in (
             "t", "path", "q", "q_cmd", "tau", "torque_ratio", "wrench_world", "slip_mm",
             "slip_deg")}
         self.T_ee_com = invert(world._ee_com_inv)
-        self.tool = SimTool(world, world.T_world_tool_rest)
+        self.contact = contact
+        self.dt = DT / FRICTION_STEPS_PER_DT if contact == "friction" else DT
+        self.every = record_every * round(DT / self.dt)  # the same trace rate
+        self.tool = SimTool(world, world.T_world_tool_rest, collide=contact == "friction")
+        self.settled: Array | None = None  # friction: the tool in the hand once it settled
+        self.grip_force = float(self.loaded.robot.gripper.max_grip_force_n)
 
     def setup(self) -> None:
         c, w = self.c, self.w
@@ -298,9 +334,24 @@ class _Runner:
         for b in bodies:  # the plan's contacts stand for the task wrench: no contacts here
             for link in range(-1, c.getNumJoints(b)):
                 c.setCollisionFilterGroupMask(b, link, 0, 0)
+        if self.contact == "friction":  # the pads' patch contacts chatter at 240 Hz and 50
+            # solver iterations (the tool rocks by degrees with no load); not sub-steps,
+            # which divide the motor torques PyBullet reports
+            c.setPhysicsEngineParameter(numSolverIterations=FRICTION_SOLVER_ITERATIONS)
+        if self.contact == "friction" and len(self.fingers) == 2:  # the pads move as one
+            gear = c.createConstraint(w.robot_id, self.fingers[0], w.robot_id, self.fingers[1],
+                                      c.JOINT_GEAR, [1, 0, 0], [0, 0, 0], [0, 0, 0])
+            c.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=1000)
+        if self.contact == "friction":  # only the pads touch the tool, with the grip's mu
+            mu = float(self.loaded.friction_coefficient())
+            spin = 0.6 * float(self.loaded.robot.gripper.pad_radius_m) * mu
+            for j in self.fingers:
+                c.setCollisionFilterPair(w.robot_id, self.tool.id, j, -1, 1)
+                c.changeDynamics(w.robot_id, j, lateralFriction=mu, spinningFriction=spin)
+            c.changeDynamics(self.tool.id, -1, lateralFriction=mu, spinningFriction=spin)
         c.changeDynamics(w.tool_id, -1, mass=0.0)  # the World's own tool body: static
         c.setGravity(0.0, 0.0, -9.81)
-        c.setTimeStep(DT)
+        c.setTimeStep(self.dt)
         for j, v in zip(self.arm, self.q_cmd, strict=True):
             c.resetJointState(w.robot_id, j, float(v), 0.0)
         for j, v in zip(self.fingers, self.finger_targets, strict=True):
@@ -320,8 +371,7 @@ class _Runner:
                                     velocityGains=[VELOCITY_GAIN] * len(self.arm))
         c.setJointMotorControlArray(w.robot_id, self.fingers, c.POSITION_CONTROL,
                                     targetPositions=self.finger_targets,
-                                    forces=[float(self.loaded.robot.gripper.max_grip_force_n)]
-                                    * len(self.fingers))
+                                    forces=[self.grip_force] * len(self.fingers))
         wrench = np.zeros(6)
         if self.extra is not None:  # a constant wrench at a point of the tool (a hold)
             point_tool, wrench = self.extra
@@ -330,11 +380,13 @@ class _Runner:
         elif self.action is not None:
             T_action = self.tool.pose() @ self.T_tool_action
             ramp = min(1.0, (self.t - self.action_t0) / RAMP_S)
+            if self.release_t0 is not None:  # the load comes off before the tool does
+                ramp = max(0.0, 1.0 - (self.t - self.release_t0) / RAMP_S)
             wrench = ramp * self.scale * task_wrench_world(
                 self.loaded, self.action.level, self.action.T_world_start, T_action)
             self._apply(wrench, T_action[:3, 3])
         c.stepSimulation()
-        self.t += DT
+        self.t += self.dt
         self.steps += 1
         states = c.getJointStates(w.robot_id, self.arm)
         q = np.array([s[0] for s in states])
@@ -347,7 +399,8 @@ class _Runner:
             self.fault = (self.t, int(np.argmax(ratio)), self.path_name or "")
         slip = (0.0, 0.0)
         if self.held is not None:
-            E = invert(self.held) @ invert(self.ee_pose()) @ self.tool.pose()
+            ref = self.settled if self.settled is not None else self.held
+            E = invert(ref) @ invert(self.ee_pose()) @ self.tool.pose()
             ang = math.degrees(math.acos(float(np.clip((np.trace(E[:3, :3]) - 1) / 2,
                                                        -1.0, 1.0))))
             slip = (float(np.linalg.norm(E[:3, 3])) * 1e3, ang)
@@ -373,6 +426,8 @@ class _Runner:
         the hand's link gives J^T m exactly (and ``applyExternalTorque`` swaps its frames on
         a body's base in some releases: bullet3 issues 1949, 3950)."""
         c, body, link = self.c, self.w.robot_id, self.w._ee_index
+        if self.contact == "friction":  # the pads must carry it: on the tool itself
+            body, link = self.tool.id, -1
         c.applyExternalForce(body, link, wrench[:3].tolist(), point.tolist(), c.WORLD_FRAME)
         m = wrench[3:]
         norm = float(np.linalg.norm(m))
@@ -386,7 +441,7 @@ class _Runner:
 
     def hold(self, seconds: float) -> None:
         self.qd_cmd = np.zeros(len(self.arm))
-        for _ in range(round(seconds / DT)):
+        for _ in range(round(seconds / self.dt)):
             self.step()
 
     def run_path(self, name: str, Q: Array, kind: str) -> None:
@@ -396,14 +451,18 @@ class _Runner:
             self.action = planned_action(self.plan, self.loaded).action
             self.action_t0 = self.t
         duration, at = _timed(Q, self.speed)
-        for k in range(math.ceil(duration / DT)):
-            self.q_cmd, self.qd_cmd = at((k + 1) * DT)
+        for k in range(math.ceil(duration / self.dt)):
+            self.q_cmd, self.qd_cmd = at((k + 1) * self.dt)
             self.step()
             if self.fault is not None:  # a torque fault stops the robot (as the Panda's
                 break  # reflex does): the trace ends at the fault
         else:
             self.q_cmd, self.qd_cmd = Q[-1], np.zeros(Q.shape[1])
+            if self.action is not None:  # at the end of the action the wrench ramps off
+                self.release_t0 = self.t
+                self.hold(RAMP_S)
         self.action = None
+        self.release_t0 = None
 
     def close_gripper(self, grasp: str, opening: float | None) -> None:
         assert self.plan is not None
@@ -412,18 +471,35 @@ class _Runner:
                          opening)
 
     def close_grasp(self, T_ee_tool: Array, opening: float | None) -> None:
-        """Close the pads on the handle and hold the tool at ``T_ee_tool``."""
+        """Close the pads on the handle and hold the tool at ``T_ee_tool``: by a fixed
+        constraint, or (friction) by the pads squeezing with the gripper's grip force, the
+        pads put on the handle and driven ``SQUEEZE_M`` further closed; slip is then measured
+        from the pose the tool settles at in ``SETTLE_S``."""
         T_ee_tool = np.asarray(T_ee_tool, dtype=float)
         self.tool.fix_to_world(self.ee_pose() @ T_ee_tool)
-        self.finger_targets = self.w._finger_values(
-            opening if opening is not None else self.w.grip_width(T_ee_tool))
-        self.tool.grasp(self.w.robot_id, self.w._ee_index, self.T_ee_com, T_ee_tool)
+        width = opening if opening is not None else self.w.grip_width(T_ee_tool)
         self.held = T_ee_tool
+        if self.contact == "friction":
+            c = self.c
+            for j, v in zip(self.fingers, self.w._finger_values(width), strict=True):
+                c.resetJointState(self.w.robot_id, j, float(v), 0.0)
+            self.finger_targets = self.w._finger_values(max(width - SQUEEZE_M, 0.0))
+            self.grip_force = float(self.loaded.robot.gripper.grip_force_n)
+            self.tool.release()
+            self.settled = None
+            self.hold(SETTLE_S)
+            self.settled = invert(self.ee_pose()) @ self.tool.pose()
+            self.max_slip = (0.0, 0.0)
+            return
+        self.finger_targets = self.w._finger_values(width)
+        self.tool.grasp(self.w.robot_id, self.w._ee_index, self.T_ee_com, T_ee_tool)
         self.hold(SETTLE_S)
 
     def open_gripper(self) -> None:
         self.tool.fix_to_world(self.tool.pose())
         self.held = None
+        self.settled = None
+        self.grip_force = float(self.loaded.robot.gripper.max_grip_force_n)
         self.finger_targets = self.w._finger_values(self.loaded.robot.gripper.max_opening_m)
         self.hold(SETTLE_S)
 
@@ -458,6 +534,26 @@ def simulated_holds(loaded: LoadedTask, Q: Array, T_ee_tool: Array, points_tool:
     return out
 
 
+def friction_hold_slip(loaded: LoadedTask, q: Array, T_ee_tool: Array, point_tool: Array,
+                       wrench_world: Array, seconds: float = 1.5) -> tuple[float, float]:
+    """How far (mm, degrees) the tool moves in the hand, from the pose it settles at, when
+    the pads hold it by friction at configuration ``q`` and ``wrench_world`` ([f, m], world
+    axes) ramps up over ``RAMP_S`` on the tool at ``point_tool`` (tool frame, m) and then
+    stays for the rest of ``seconds``: the dynamics' answer to C0's limit surface."""
+    with World(loaded) as world:
+        r = _Runner(world, None, 1.0, 0.5, 1, contact="friction")
+        r.q_cmd = np.asarray(q, dtype=float).copy()
+        r.setup()
+        r.close_grasp(np.asarray(T_ee_tool, dtype=float), None)
+        w = np.asarray(wrench_world, dtype=float)
+        p = np.asarray(point_tool, dtype=float)
+        for k in range(round(seconds / r.dt)):
+            r.extra = (p, w * min(1.0, (k + 1) * r.dt / RAMP_S))
+            r.qd_cmd = np.zeros(len(r.arm))
+            r.step()
+        return r.max_slip
+
+
 def simulated_hold(loaded: LoadedTask, q: Array, T_ee_tool: Array, point_tool: Array,
                    wrench_world: Array, seconds: float = 1.0) -> Array:
     """:func:`simulated_holds` of one configuration: the torques (n,) N·m."""
@@ -473,9 +569,9 @@ def simulate_plan(plan: PlanFile, *, wrench_scale: float = 1.0, speed_rad_s: flo
     measure the constraint's compliance). ``speed_rad_s``: the fastest joint's peak speed;
     ``record_every``: steps between trace samples; ``loaded``: the task as planned when it is
     not the plan's task file as it stands (e.g. with a wrench level added)."""
-    if contact != "fixed":
-        raise ToolUseError(f"--contact {contact!r}: only 'fixed' is implemented (a fixed "
-                           "constraint holds the tool in the hand)")
+    if contact not in ("fixed", "friction"):
+        raise ToolUseError(f"--contact {contact!r}: expected fixed (a fixed constraint holds "
+                           "the tool in the hand) or friction (the pads hold it by friction)")
     if not (math.isfinite(wrench_scale) and wrench_scale >= 0):
         raise ToolUseError(f"--wrench-scale: expected a finite number >= 0, got {wrench_scale}")
     if not (math.isfinite(speed_rad_s) and 0 < speed_rad_s <= 5):
@@ -483,7 +579,7 @@ def simulate_plan(plan: PlanFile, *, wrench_scale: float = 1.0, speed_rad_s: flo
     loaded = loaded or load_task(Path(plan.task_file))
     t0 = time.perf_counter()
     with World(loaded) as world:
-        r = _Runner(world, plan, wrench_scale, speed_rad_s, max(1, record_every))
+        r = _Runner(world, plan, wrench_scale, speed_rad_s, max(1, record_every), contact)
         r.setup()
         r.hold(SETTLE_S)
         completed = True
