@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Iterator
 from types import SimpleNamespace
 
@@ -87,6 +88,37 @@ def test_limit_surface_torsion_and_ignored_components() -> None:
     # the limit surface is symmetric: the hand's reaction gives the same value
     w = _wrench(fx=10.0, fz=-5.0, my=0.1)
     assert limit_surface_value(-w, N, MU, R) == pytest.approx(limit_surface_value(w, N, MU, R))
+
+
+def test_soft_finger_model_bounds_all_six_components_worked_by_hand() -> None:
+    """Two patches d apart, each with normal force N (here N = 70 N, mu = 0.5, r = 10 mm,
+    d = 30 mm): with only f_x, f_z, m_y it is `two_pads`; a moment m_x about an in-plane axis
+    is a couple of the patches' friction forces m_x / d, so it holds while m_x < mu N d
+    (1.05 N·m here); pressing one pad off (f_y = 2N) makes it slip whatever the rest."""
+    n, mu, r, d = 70.0, 0.5, 0.010, 0.030
+    w = _wrench(fx=20.0, fz=10.0, my=0.1)
+    assert limit_surface_value(w, n, mu, r, "soft_fingers", d) == pytest.approx(
+        limit_surface_value(w, n, mu, r, "two_pads"))
+    cap = mu * n * d
+    assert cap == pytest.approx(1.05)
+    # m_x alone: each patch carries a tangential m_x / d: value (m_x / d)^2 / (mu N)^2
+    assert limit_surface_value(_wrench(mx=1.0), n, mu, r, "soft_fingers", d) == \
+        pytest.approx((1.0 / cap) ** 2)  # 0.907: holds
+    assert limit_surface_value(_wrench(mx=1.1), n, mu, r, "soft_fingers", d) == \
+        pytest.approx((1.1 / cap) ** 2)  # 1.0975: slips
+    assert limit_surface_value(_wrench(mz=1.1), n, mu, r, "soft_fingers", d) == \
+        pytest.approx((1.1 / cap) ** 2)
+    # eq. 4.1 does not see either of them
+    assert limit_surface_value(_wrench(mx=1.1, mz=1.1), n, mu, r, "two_pads") == 0.0
+    # f_y moves normal force from one pad to the other: N -+ f_y / 2
+    fz = 0.9 * mu * n * 2  # 63 N of shear: 0.81 with equal pads
+    assert limit_surface_value(_wrench(fz=fz), n, mu, r, "soft_fingers", d) == \
+        pytest.approx(0.81)
+    assert limit_surface_value(_wrench(fz=fz, fy=20.0), n, mu, r, "soft_fingers", d) == \
+        pytest.approx((fz / 2) ** 2 / (mu * (n - 10.0)) ** 2)
+    assert limit_surface_value(_wrench(fy=2 * n), n, mu, r, "soft_fingers", d) == math.inf
+    with pytest.raises(ValueError, match="width"):
+        limit_surface_value(w, n, mu, r, "soft_fingers")
 
 
 def test_limit_surface_parameters() -> None:

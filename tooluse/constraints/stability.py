@@ -16,6 +16,8 @@ must be balanced by the hand, which supplies its negative. The limit surface is 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -25,6 +27,7 @@ from tooluse.model.action import ActionProblem, action_problem
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 from tooluse.spec.resolve import LoadedTask
+from tooluse.world.poses import grip_width
 
 __all__ = ["C0", "GRAVITY", "Stable", "c0_stable", "grasp_wrenches", "limit_surface_value",
            "limit_surface_verdict"]
@@ -34,17 +37,38 @@ GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world frame
 
 
 def limit_surface_value(w_contact: ArrayLike, N: float, mu: float, r: float,
-                        model: str = "one_pad") -> float:
-    """The ellipsoid value ``f_x^2/(mu N')^2 + f_z^2/(mu N')^2 + m_y^2/(k mu N')^2``.
+                        model: str = "one_pad", width_m: float | None = None) -> float:
+    """How far the external wrench ``w_contact`` (``[f, m]``, N and N·m, contact axes about the
+    contact origin) is from making the grasp slip: < 1 holds, >= 1 slips. ``N`` the grip force
+    (N), ``mu`` the friction coefficient, ``r`` the pad radius (m), ``k = 0.6 r``.
 
-    ``w_contact`` is ``[f, m]`` (N, N·m) in contact axes about the contact origin; ``N`` the grip
-    force (N), ``mu`` the friction coefficient, ``r`` the pad radius (m), ``k = 0.6 r``.
-    ``model`` ``one_pad`` takes ``N' = N`` (eq. 4.1), ``two_pads`` ``N' = 2 N``. The grasp is
-    stable iff the value is < 1.
+    ``one_pad`` (eq. 4.1) and ``two_pads`` (``N' = 2 N``):
+    ``f_x^2/(mu N')^2 + f_z^2/(mu N')^2 + m_y^2/(k mu N')^2``; ``f_y``, ``m_x``, ``m_z`` do not
+    enter. ``soft_fingers``: two patches at ``y = +-width_m / 2`` (the handle's width between
+    the pads), each an ellipsoidal limit surface of its own normal force. ``f_y`` shifts the
+    normal forces to ``N +- f_y / 2``; the tangential forces split as ``f_x / 2 -+ m_z / d`` and
+    ``f_z / 2 +- m_x / d`` (the moments about the in-plane axes are couples of the two patches'
+    friction forces); the torsion ``m_y`` splits in proportion to the normal forces; the value
+    is the larger of the two patches'. With ``f_y = m_x = m_z = 0`` it equals ``two_pads``.
     """
-    if model not in ("one_pad", "two_pads"):
-        raise ValueError(f"model: expected 'one_pad' or 'two_pads', got {model!r}")
+    if model not in ("one_pad", "two_pads", "soft_fingers"):
+        raise ValueError(f"model: expected 'one_pad', 'two_pads' or 'soft_fingers', got {model!r}")
     w = np.asarray(w_contact, dtype=float)
+    if model == "soft_fingers":
+        if width_m is None or not width_m > 0:
+            raise ValueError("soft_fingers needs the handle's width between the pads (m)")
+        n1, n2 = N + 0.5 * w[1], N - 0.5 * w[1]
+        if min(n1, n2) <= 0.0:
+            return math.inf  # the push along the pad normal lifts one pad off
+        d = width_m
+        t1 = (0.5 * w[0] - w[5] / d, 0.5 * w[2] + w[3] / d)
+        t2 = (0.5 * w[0] + w[5] / d, 0.5 * w[2] - w[3] / d)
+        value = 0.0
+        for (tx, tz), n in ((t1, n1), (t2, n2)):
+            m_share = w[4] * n / (n1 + n2)
+            value = max(value, (tx * tx + tz * tz) / (mu * n) ** 2
+                        + m_share**2 / (0.6 * r * mu * n) ** 2)
+        return float(value)
     n_eff = N * (2.0 if model == "two_pads" else 1.0)
     cap_f = mu * n_eff
     cap_m = 0.6 * r * mu * n_eff
@@ -87,7 +111,14 @@ def grasp_wrenches(loaded: LoadedTask, action: ActionProblem, T_world_ee: Array)
     return np.concatenate([force, moment], axis=1)
 
 
-def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array) -> Verdict:
+def pad_width(loaded: LoadedTask, T_ee_tool: Array) -> float:
+    """The handle's width between the pads for grasp ``T_ee_tool`` (m)."""
+    handle = loaded.tool.handle
+    return grip_width(handle.pose.matrix(), handle.size_m, T_ee_tool)
+
+
+def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array,
+                          width_m: float | None = None) -> Verdict:
     """The verdict of the limit surface on contact wrenches ``w_contact`` (m, 6), one per
     waypoint: it holds when every value is < 1.
 
@@ -95,8 +126,8 @@ def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array) -> Ve
     max_value``, and the grip parameters used."""
     g = loaded.robot.gripper
     mu = loaded.friction_coefficient()
-    values = [limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, g.friction_model)
-              for w in w_contact]
+    values = [limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, g.friction_model,
+                                  width_m) for w in w_contact]
     worst = int(np.argmax(values))
     vmax = float(values[worst])
     ok = vmax < 1.0
@@ -113,7 +144,8 @@ def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array) -> Ve
 def c0_stable(loaded: LoadedTask, action: ActionProblem) -> Verdict:
     """C0: at every waypoint of the reference of ``action`` the limit surface holds the tool
     (value < 1); detail as :func:`limit_surface_verdict`."""
-    return limit_surface_verdict("C0", loaded, grasp_wrenches(loaded, action, action.reference))
+    return limit_surface_verdict("C0", loaded, grasp_wrenches(loaded, action, action.reference),
+                                 pad_width(loaded, action.T_ee_tool))
 
 
 class C0(Builtin):
@@ -136,18 +168,22 @@ class Stable(Builtin):
     def check(self, problem: Problem, assignment: Assignment, variable: str,
               rng: np.random.Generator) -> Verdict:
         path = assignment[variable]
+        action = action_problem(problem, assignment)
         return limit_surface_verdict(self.name, problem.loaded, grasp_wrenches(
-            problem.loaded, action_problem(problem, assignment), problem.world.fk(path.q)))
+            problem.loaded, action, problem.world.fk(path.q)),
+            pad_width(problem.loaded, action.T_ee_tool))
 
     def vertex_filter(self, problem: Problem, assignment: Assignment,
                       variable: str) -> VertexFilter:
         action = action_problem(problem, assignment)
         g = problem.loaded.robot.gripper
         mu = problem.loaded.friction_coefficient()
+        width = pad_width(problem.loaded, action.T_ee_tool)
 
         def stable(q: np.ndarray, i: int) -> str:
             w = grasp_wrenches(problem.loaded, action, problem.world.fk(q))[0]
-            value = limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, g.friction_model)
+            value = limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, g.friction_model,
+                                        width)
             return "" if value < 1.0 else "stable"
 
         return stable

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tooluse.constraints.stability import grasp_wrenches
+from tooluse.constraints.stability import grasp_wrenches, pad_width
 from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.geometry.se3 import invert
 from tooluse.model.samplers import sample_grasp
@@ -34,11 +34,6 @@ def _save(fig: object, path: Path) -> Path:
     fig.savefig(tmp, format="png")  # type: ignore[attr-defined]
     tmp.replace(path)
     return path
-
-
-def _grip_width(loaded: LoadedTask, T_tool_ee: np.ndarray) -> float:
-    T_handle_ee = invert(loaded.tool.handle.pose.matrix()) @ T_tool_ee
-    return float(np.abs(T_handle_ee[:3, 1]) @ np.asarray(loaded.tool.handle.size_m))
 
 
 def grasp_set_figure(loaded: LoadedTask, path: Path, n: int = 60, seed: int = 0) -> Path:
@@ -66,7 +61,7 @@ def grasp_set_figure(loaded: LoadedTask, path: Path, n: int = 60, seed: int = 0)
     for _ in range(n):
         g = sample_grasp(loaded, rng)
         T = invert(T_tool_handle) @ g.T_tool_ee  # the hand in the handle frame
-        half = _grip_width(loaded, g.T_tool_ee) / 2
+        half = pad_width(loaded, g.T_ee_tool) / 2
         o, y, z = T[:3, 3], T[:3, 1], T[:3, 2]
         pads = np.stack([o - half * y, o + half * y]) * 1e3
         label = g.family if g.family not in seen else None
@@ -99,7 +94,7 @@ def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path
     w = grasp_wrenches(loaded, action, action.reference)  # (m, 6) contact axes
     grip = loaded.robot.gripper
     mu = loaded.friction_coefficient()
-    n_eff = grip.grip_force_n * (2.0 if grip.friction_model == "two_pads" else 1.0)
+    n_eff = grip.grip_force_n * (1.0 if grip.friction_model == "one_pad" else 2.0)
     cap_f, cap_m = mu * n_eff, 0.6 * grip.pad_radius_m * mu * n_eff
     pts = np.column_stack([w[:, 0] / cap_f, w[:, 2] / cap_f, w[:, 4] / cap_m])
     fig = Figure(figsize=(7.5, 5.5), dpi=110)

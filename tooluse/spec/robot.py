@@ -17,7 +17,9 @@ class GripperSpec(StrictModel):
     The limit surface of one patch contact bounds ``[f_x, f_z, m_y]`` in the contact frame by
     ``mu N`` and ``k mu N`` with ``k = 0.6 r``. ``friction_model`` says how the two pads add up:
     ``one_pad`` uses ``N`` as in thesis eq. 4.1; ``two_pads`` uses ``2 N``, since each of the two
-    pads presses on the handle with the grip force ``N``.
+    pads presses on the handle with the grip force ``N``; ``soft_fingers`` bounds all six
+    components: two such patches the handle's width apart, each carrying its share of the
+    wrench (see :func:`tooluse.constraints.stability.limit_surface_value`).
     """
 
     finger_joints: list[str] = Field(
@@ -30,8 +32,9 @@ class GripperSpec(StrictModel):
     friction_coefficient: PositiveFloat = Field(
         description="pad-to-tool friction coefficient mu, used unless the tool gives its own"
     )
-    friction_model: Literal["one_pad", "two_pads"] = Field(
-        description="one_pad: N of eq. 4.1 as in the thesis; two_pads: 2N (both pads carry N)"
+    friction_model: Literal["one_pad", "two_pads", "soft_fingers"] = Field(
+        description="one_pad: N of eq. 4.1 as in the thesis; two_pads: 2N (both pads carry N); "
+        "soft_fingers: two patch contacts the handle's width apart, all six components bounded"
     )
     source: str = Field(
         min_length=1, description="where the numbers come from (datasheet, measurement, reasoning)"

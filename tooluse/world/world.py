@@ -41,7 +41,7 @@ from tooluse.world.contacts import ROBOT, TOOL, Contact, pair_allowed
 from tooluse.world.kinematics import KinematicModel, Payload
 from tooluse.world.loading import load_fixture, load_tool
 from tooluse.world.meter import Meter
-from tooluse.world.poses import compose_xyzw
+from tooluse.world.poses import compose_xyzw, grip_width
 from tooluse.world.quiet import quiet_stdout
 from tooluse.world.shapes import convex_decomposition, read_obj_parts
 
@@ -208,9 +208,8 @@ class World:
     def grip_width(self, T_ee_tool: ArrayLike) -> float:
         """Width of the handle between the pads for grasp ``T_ee_tool`` (m): the handle box's
         extent along the pad normal (the end-effector y axis)."""
-        T_handle_ee = invert(self.loaded.tool.handle.pose.matrix()) @ invert(
-            np.asarray(T_ee_tool, dtype=float))
-        return float(np.abs(T_handle_ee[:3, 1]) @ np.asarray(self.loaded.tool.handle.size_m))
+        handle = self.loaded.tool.handle
+        return grip_width(handle.pose.matrix(), handle.size_m, np.asarray(T_ee_tool, dtype=float))
 
     def _put_tool(self, T_world_tool: Array) -> None:
         self.client.resetBasePositionAndOrientation(
