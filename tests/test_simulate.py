@@ -154,6 +154,9 @@ def test_render_draws_the_plan(knife_plan: Path, tmp_path: Path) -> None:
     middle = np.asarray(gif.convert("RGB"))
     assert np.mean(np.any(first != middle, axis=2)) > 0.01
     assert len(summary["worst_ratio"]) == 7
+    assert set(summary["grasp_model_values"]) == {"one_pad", "two_pads", "soft_fingers"}
+    # the plan passed C0 under the spec's model (two_pads): its value is below 1
+    assert summary["grasp_model_values"]["two_pads"] < 1.0
 
 
 def test_a_friction_grasp_holds_inside_the_limit_surface_and_slips_far_outside(

@@ -15,7 +15,7 @@ counts), so they select that experiment.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -136,7 +136,6 @@ class Sized:
 
     full: int
     quick: int
-    extra: dict[str, Any] = field(default_factory=dict)
 
     def count(self, sel: Selection) -> int:
         return sel.trials if sel.trials is not None else (self.quick if sel.quick else self.full)

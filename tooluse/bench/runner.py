@@ -157,10 +157,12 @@ def _init_worker() -> None:
 
 def run_trials(specs: Sequence[TrialSpec], store: Store, run: RunInfo, *, workers: int = 1,
                dask: str | None = None,
-               on_record: Callable[[TrialRecord], None] | None = None) -> list[TrialRecord]:
-    """Run the trials the store does not hold; append and return their records (in the
-    order they finished). ``on_record`` is called after each append (the progress bar)."""
-    done = store.done_ids()
+               on_record: Callable[[TrialRecord], None] | None = None,
+               done: set[str] | None = None) -> list[TrialRecord]:
+    """Run the trials the store does not hold (``done``: its ids, when the caller has read
+    them already); append and return their records (in the order they finished).
+    ``on_record`` is called after each append (the progress bar)."""
+    done = store.done_ids() if done is None else done
     todo = [s for s in specs if s.id not in done]
     out: list[TrialRecord] = []
 

@@ -12,6 +12,7 @@ from typing import Annotated, Any, TypeVar
 import typer
 from rich.console import Console
 
+from tooluse.atomic import write_atomic
 from tooluse.errors import ToolUseError
 
 app = typer.Typer(
@@ -64,9 +65,7 @@ def write_text(path: Path, text: str) -> None:
     """Write atomically: a partial file never replaces a good one."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(path)
+        write_atomic(path, text)
     except OSError as exc:
         raise ToolUseError(f"cannot write {path}: {exc}") from exc
 

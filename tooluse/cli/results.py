@@ -115,7 +115,8 @@ def bench_all(
             bar.update(tid, advance=1, description=f"{rec.experiment} {rec.task}",
                        ok=counts["ok"], bad=sum(counts.values()) - counts["ok"])
 
-        new = run_trials(specs, st, run, workers=workers, dask=dask, on_record=advance)
+        new = run_trials(specs, st, run, workers=workers, dask=dask, on_record=advance,
+                         done=done)
     wall = time.perf_counter() - t0
     selected = {s.id for s in specs}
     records = [r for r in st.records() if r.id in selected]

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from tooluse.atomic import write_atomic
 from tooluse.bench.record import TrialRecord
 from tooluse.bench.store import TRIALS_FILE, Store
 from tooluse.errors import ToolUseError
@@ -21,7 +22,7 @@ from tooluse.report.aggregate import Aggregates, aggregate, provenance
 from tooluse.report.compare import compare_aggregates
 from tooluse.report.figures import FIGURES, all_figures
 from tooluse.report.html import FigureBlock, render_html
-from tooluse.report.table import Table, write_atomic
+from tooluse.report.table import Table
 from tooluse.report.tables import all_tables
 
 __all__ = ["build_report", "load_records"]

@@ -28,8 +28,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter, NullLocator
 
+from tooluse.atomic import write_atomic
 from tooluse.report.aggregate import CATEGORIES, TIMED, Aggregates, Spread
-from tooluse.report.table import write_atomic
 from tooluse.report.thesis import TABLE_6_3, TABLE_6_6
 
 __all__ = [

@@ -9,13 +9,11 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-__all__ = ["Table", "write_atomic"]
+__all__ = ["Table"]
 
 
 @dataclass
@@ -78,13 +76,3 @@ _LATEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"
           "±": r"$\pm$", "×": r"$\times$", "–": "--", "—": "---", "≤": r"$\le$",
           "≥": r"$\ge$", "∩": r"$\cap$", "…": r"\dots{}", "−": r"$-$"}
 _LATEX_SPECIAL = re.compile("|".join(re.escape(k) for k in _LATEX))
-
-
-def write_atomic(path: Path, data: str | bytes) -> Path:
-    """Write ``data`` to ``path`` atomically: to ``path.tmp`` (text as UTF-8), then
-    ``os.replace``; a reader sees the old file or the new one, never a part."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
-    os.replace(tmp, path)
-    return path

@@ -20,20 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from tooluse.constraints.stability import grasp_wrenches, pad_width
+from tooluse.atomic import save_figure
+from tooluse.constraints.stability import grasp_wrenches, limit_surface_value, pad_width
 from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.geometry.se3 import invert
 from tooluse.model.samplers import sample_grasp
 from tooluse.spec.resolve import LoadedTask
 
-__all__ = ["grasp_set_figure", "limit_surface_figure"]
-
-
-def _save(fig: object, path: Path) -> Path:
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, format="png")  # type: ignore[attr-defined]
-    tmp.replace(path)
-    return path
+__all__ = ["grasp_model_values", "grasp_set_figure", "limit_surface_figure"]
 
 
 def grasp_set_figure(loaded: LoadedTask, path: Path, n: int = 60, seed: int = 0) -> Path:
@@ -82,7 +76,18 @@ def grasp_set_figure(loaded: LoadedTask, path: Path, n: int = 60, seed: int = 0)
     ax.legend(fontsize=6, loc="upper left", ncols=2)
     ax.set_title(f"{loaded.task.name}: {n} grasps of the grasp set on the handle "
                  "(pads and approach)", fontsize=9)
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
+
+
+def grasp_model_values(loaded: LoadedTask, plan: PlanFile) -> dict[str, float]:
+    """The worst limit-surface value over the plan's action waypoints under each grasp model
+    (``one_pad``, ``two_pads``, ``soft_fingers``; < 1 holds), the spec's grip as it stands."""
+    pa = planned_action(plan, loaded)
+    w = grasp_wrenches(loaded, pa.action, pa.action.reference)
+    g = loaded.robot.gripper
+    mu, width = loaded.friction_coefficient(), pad_width(loaded, pa.T_ee_tool)
+    return {m: max(limit_surface_value(x, g.grip_force_n, mu, g.pad_radius_m, m, width)
+                   for x in w) for m in ("one_pad", "two_pads", "soft_fingers")}
 
 
 def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path:
@@ -120,4 +125,4 @@ def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path
                  f"{grip.friction_model}; {len(pts)} waypoints at level {plan.wrench_level}\n"
                  f"moments eq. 4.1 ignores: |(m_x, m_z)| up to {ignored:.2f} N·m "
                  f"(k μ N' = {cap_m:.2f} N·m)", fontsize=8)
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))

@@ -296,7 +296,7 @@ class _Runner:
         self.w, self.plan = world, plan
         self.c = world.client
         self.loaded: LoadedTask = world.loaded
-        self.scale, self.speed, self.every = wrench_scale, speed, record_every
+        self.scale, self.speed = wrench_scale, speed
         self.arm = list(world._arm)
         self.fingers = list(world._fingers)
         self.limits = np.asarray(world.torque_limits, dtype=float)

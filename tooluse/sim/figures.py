@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tooluse.atomic import save_figure
 from tooluse.sim.execute import SimResult
 
 __all__ = ["trace_figure"]
@@ -68,8 +69,4 @@ def trace_figure(runs: Sequence[tuple[str, SimResult]], path: Path, title: str) 
             top.set_xlim(lo, hi)
     fig.suptitle(title, fontsize=10)
     fig.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.08, hspace=0.3, wspace=0.25)
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, format="png")
-    tmp.replace(path)
-    return path
+    return save_figure(fig, Path(path))

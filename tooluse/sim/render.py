@@ -18,8 +18,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tooluse.atomic import save_figure, write_atomic
 from tooluse.engine.plan_file import PathValue, PlanFile, planned_action
-from tooluse.sim.diagrams import grasp_set_figure, limit_surface_figure
+from tooluse.sim.diagrams import grasp_model_values, grasp_set_figure, limit_surface_figure
 from tooluse.spec.resolve import load_task
 from tooluse.spec.scene import MeshShape
 from tooluse.world.world import World
@@ -51,6 +52,7 @@ class RenderResult:
     frames: int
     worst_waypoint: int
     worst_ratio: list[float]
+    grasp_model_values: dict[str, float]  # worst limit-surface value per model (< 1 holds)
 
     def summary(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -167,13 +169,7 @@ def _grid(images: list[NDArray[np.uint8]], titles: list[str], path: Path, title:
         ax.axis("off")
     fig.suptitle(title, fontsize=10)
     fig.subplots_adjust(left=0.01, right=0.99, top=0.92, bottom=0.01, wspace=0.02, hspace=0.1)
-    _save(fig, path)
-
-
-def _save(fig: Any, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, format="png")
-    tmp.replace(path)
+    save_figure(fig, path)
 
 
 def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
@@ -206,12 +202,10 @@ def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
             scene.put(seq[i])
             gif_frames.append(Image.fromarray(scene.image(small)))
         gif = out_dir / "plan.gif"
-        tmp = gif.with_name(gif.name + ".tmp")
         buf = io.BytesIO()
         gif_frames[0].save(buf, format="GIF", save_all=True, append_images=gif_frames[1:],
                            duration=100, loop=0)
-        tmp.write_bytes(buf.getvalue())
-        tmp.replace(gif)
+        write_atomic(gif, buf.getvalue())
 
         k, _, ratio = _torque_ratios(scene)
         action_frames = [f for f in seq if plan.values[f.path].kind == "action"]
@@ -228,7 +222,7 @@ def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
         return RenderResult({"keyframes": str(keyframes), "gif": str(gif),
                              "torque": str(torque), "grasp_set": str(grasps),
                              "limit_surface": str(surface)}, len(pick), k,
-                            ratio.round(4).tolist())
+                            ratio.round(4).tolist(), grasp_model_values(scene.loaded, plan))
     finally:
         scene.close()
 
@@ -257,5 +251,5 @@ def _torque_figure(img: NDArray[np.uint8], ratio: Array, k: int, path: Path,
     bar.set_xlabel("|τ| / τ_lim", fontsize=8)
     fig.suptitle(f"{plan.task}: torque ratio per joint at the action's worst waypoint ({k}), "
                  f"wrench level {plan.wrench_level}", fontsize=9)
-    _save(fig, path)
+    save_figure(fig, path)
 

@@ -16,6 +16,7 @@ import manifold3d as mf
 import numpy as np
 import trimesh
 
+from tooluse.atomic import write_atomic
 from tooluse.tools import models
 from tooluse.tools.checks import vertical_gap
 
@@ -88,9 +89,7 @@ def build_all(out_dir: Path) -> list[Path]:
     paths = []
     for name, data in stl_bytes().items():
         path = out_dir / f"{name}.stl"
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_bytes(data)
-        tmp.replace(path)  # atomic: an interrupted build never leaves a truncated STL
+        write_atomic(path, data)  # an interrupted build never leaves a truncated STL
         paths.append(path)
     return paths
 
