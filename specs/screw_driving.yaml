@@ -63,7 +63,10 @@ tool_path:
   steps: 10
 wrench:
   expressed_in: start
-  default: hard
+  # easy: under the soft-finger grasp model the Panda's pads (70 N, mu 0.5) hold no grasp of
+  # the hammer, wrench or knife at hard (confirmed in friction-contact simulation: README,
+  # "Grasp models"); `--level hard` plans for the hard load where a grasp holds it.
+  default: easy
   levels:
     none:
       wrench: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

@@ -35,8 +35,14 @@ from .conftest import SPECS
 MU, N, R = 0.5, 70.0, 0.01
 
 
-def _loaded(task: str) -> LoadedTask:
-    return load_task(SPECS / f"{task}.yaml")
+def _loaded(task: str, model: str | None = None) -> LoadedTask:
+    """A built-in task; with ``model``, its robot's gripper judged by that grasp model."""
+    loaded = load_task(SPECS / f"{task}.yaml")
+    if model is None:
+        return loaded
+    gripper = loaded.robot.gripper.model_copy(update={"friction_model": model})
+    return dataclasses.replace(loaded, robot=loaded.robot.model_copy(
+        update={"gripper": gripper}))
 
 
 @pytest.fixture(scope="module")
@@ -139,8 +145,12 @@ def test_limit_surface_parameters() -> None:
 def test_c0_knife_hard_depends_on_the_grasp_face() -> None:
     """The cut's forces lie in the blade plane, so about a hand on the ±y faces (pad normal
     along the blade normal) they make a torsion the pads cannot hold; on the ±x faces the same
-    moment is in the pad plane."""
-    loaded = _loaded("knife_cutting")
+    moment is in the pad plane, which eq. 4.1 (two_pads) leaves free and the soft-finger model
+    (the Panda's) bounds by the couple of the pads' friction: 70 N, mu 0.5 and a 20 mm handle
+    cannot hold the hard cut (friction-contact simulation agrees: the slip experiment)."""
+    loaded = _loaded("knife_cutting", "two_pads")
+    soft = _loaded("knife_cutting")
+    assert soft.robot.gripper.friction_model == "soft_fingers"
     rng = np.random.default_rng(3)
     for family in grasp_set(loaded).names:
         grasp = _grasp(loaded, family, rng)
@@ -153,6 +163,8 @@ def test_c0_knife_hard_depends_on_the_grasp_face() -> None:
             assert not v.ok and "slips" in v.reason and v.detail["max_value"] > 1.0
         else:
             assert v.ok and v.reason == "" and v.detail["max_value"] < 1.0
+        vs = c0_stable(soft, problem)
+        assert not vs.ok and vs.detail["friction_model"] == "soft_fingers"
         # without any task load the tool's weight alone is held by every grasp
         none = ActionProblem(loaded, grasp.T_ee_tool, problem.T_world_start @ np.linalg.inv(
             loaded.tool.action_frames[loaded.task.tool_start.action_frame].pose.matrix()),

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import ast
 import json
-import math
 import subprocess
 import sys
 from collections.abc import Callable
@@ -103,12 +102,28 @@ def test_a_real_plan_passes_and_the_referee_agrees_with_its_figures(
 def test_a_waypoint_moved_2cm_off_the_tool_path_fails_the_frechet_check(
         plans: dict[str, Path], tmp_path: Path) -> None:
     def move(record: dict[str, Any]) -> None:
+        """Move the middle waypoint's action frame 2 cm across the cut (horizontally, at
+        right angles to the path there), by the least joint motion that does (tooluse's FK
+        builds the tampering; the referee judges it with its own)."""
+        from tooluse.engine.plan_file import PlanFile, planned_action
+        from tooluse.spec import load_task
+        from tooluse.world import World
+
+        loaded = load_task(SPECS / "knife_cutting.yaml")
         action = next(v for v in record["values"].values() if v["kind"] == "action")
-        i = len(action["joint_path"]) // 2
-        x, y, z = action["tool_xyz_qxyzw"][i][:3]
-        # Turn the shoulder (panda_joint2, 0.333 m above the base): the tool moves ~2 cm in the
-        # vertical plane through the base axis, across the knife's cut (which runs along y).
-        action["joint_path"][i][1] += 0.02 / math.hypot(x, y, z - 0.333)
+        T_ee_action = planned_action(PlanFile.model_validate(record), loaded).action.T_ee_action
+        Q = np.array(action["joint_path"])
+        i = len(Q) // 2
+        with World(loaded) as w:
+            def at(q: np.ndarray) -> np.ndarray:
+                return (w.fk(q) @ T_ee_action)[:3, 3]
+
+            J = np.column_stack([(at(Q[i] + 1e-6 * e) - at(Q[i] - 1e-6 * e)) / 2e-6
+                                 for e in np.eye(len(Q[i]))])
+            along = at(Q[i + 1]) - at(Q[i - 1])
+        across = np.cross(along, [0.0, 0.0, 1.0])
+        dq = np.linalg.pinv(J) @ (0.02 * across / np.linalg.norm(across))
+        action["joint_path"][i] = (Q[i] + dq).tolist()
 
     report = tampered(plans["knife_cutting"], tmp_path, move)
     assert not report["ok"]

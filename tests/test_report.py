@@ -237,8 +237,10 @@ def test_the_summary(built: dict[str, Any]) -> None:
                                                    "Force": 5, "All": 3}
     assert built["trials"] == {"n": 32, "ok": 24, "failed": 3, "error": 3, "timeout": 2}
     assert built["by_experiment"]["solve"]["timeout"] == 1
-    assert set(built["figures"].values()) == {"fig_6_7.png", "fig_layers.png", "fig_timing.png",
-                                              "fig_binding.png"}
+    figs = built["figures"]
+    assert {v for v in figs.values() if v} == {"fig_6_7.png", "fig_layers.png",
+                                               "fig_timing.png", "fig_binding.png"}
+    assert figs["fig_slip"] is figs["fig_torque_model"] is None  # the fixture has no records
     assert built["seconds"] > 0
 
 
@@ -256,7 +258,7 @@ def _colours(path: Path) -> tuple[tuple[int, int], int]:
 
 
 def test_figures_are_pngs_that_are_not_blank(built: dict[str, Any], store: Path) -> None:
-    for name in built["figures"].values():
+    for name in filter(None, built["figures"].values()):
         path = store / "report" / name
         assert path.read_bytes()[:8] == PNG_MAGIC
         (h, w), colours = _colours(path)

@@ -4,6 +4,7 @@ that executes cleanly at its load and faults under a deeper cut (thesis §6.4), 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -22,9 +23,17 @@ KNIFE = ROOT / "specs" / "knife_cutting.yaml"
 runner = CliRunner()
 
 
+DEEPER_CUT = 10.0
+"""Thesis §6.4's domain change: the knife planned for balsa at a tenth of its crushing
+strength (the ``hard`` level's source) meets balsa at its full 7 MPa, ten times the wrench."""
+
+
 @pytest.fixture(scope="module")
 def knife_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    outcome = solve_task(KNIFE, seed=0)
+    """knife_cutting planned for ``hard`` with the grasp held rigidly (C0 and stable taken
+    out: no grasp of the Panda's pads holds the hard cut by friction, so the torque
+    experiment, like the thesis's, assumes a grasp that does not slip)."""
+    outcome = solve_task(KNIFE, seed=0, level="hard", without=("C0", "stable"))
     assert outcome.plan.status == "solved"
     path = tmp_path_factory.mktemp("plan") / "plan.json"
     path.write_text(json.dumps(outcome.record))
@@ -74,7 +83,8 @@ def test_a_simulated_hold_matches_the_statics_worked_by_hand(knife_plan: Path) -
 
 def test_a_plan_executes_at_its_load_and_faults_under_a_deeper_cut(knife_plan: Path) -> None:
     """Thesis §6.4 (Fig. 6.5): knife_cutting planned for `hard` completes at that load; the
-    same plan with 4 x the cutting wrench (a deeper cut) saturates a joint during the cut."""
+    same plan in a harder material (``DEEPER_CUT`` x the cutting wrench) saturates a joint
+    during the cut."""
     plan = read_plan(knife_plan)
     ok = simulate_plan(plan, wrench_scale=1.0)
     assert ok.completed and not ok.torque_fault and ok.ok
@@ -82,7 +92,8 @@ def test_a_plan_executes_at_its_load_and_faults_under_a_deeper_cut(knife_plan: P
     assert ok.max_tracking_error_rad < 0.01
     assert ok.max_slip_mm < 0.5  # the fixed grasp's compliance
     assert len(ok.trace["t"]) == len(ok.trace["tau"]) > 100
-    deep = simulate_plan(plan, wrench_scale=4.0)
+    assert plan.constraints_removed == ["C0", "stable"] and plan.wrench_level == "hard"
+    deep = simulate_plan(plan, wrench_scale=DEEPER_CUT)
     assert deep.torque_fault and not deep.completed
     assert deep.fault_path == "xi_a"
     assert deep.fault_time is not None and abs(deep.fault_time - deep.trace["t"][-1]) < 1e-5
@@ -95,7 +106,7 @@ FAULT_LIMIT = 0.999
 def test_simulate_command_exit_codes_json_and_figure(knife_plan: Path, tmp_path: Path) -> None:
     fig = tmp_path / "fig.png"
     res = runner.invoke(app, ["simulate", str(knife_plan), "--wrench-scale", "1",
-                              "--wrench-scale", "4", "--figure", str(fig), "--json"])
+                              "--wrench-scale", str(DEEPER_CUT), "--figure", str(fig), "--json"])
     assert res.exit_code == 1, res.output  # the deeper cut faults
     summary = json.loads(res.stdout)
     assert [r["torque_fault"] for r in summary["runs"]] == [False, True]
@@ -110,10 +121,12 @@ def test_simulate_command_exit_codes_json_and_figure(knife_plan: Path, tmp_path:
     assert res.exit_code == 2 and "expected fixed" in res.output
 
 
-def test_validate_trials_show_the_torque_model_and_the_ablation(tmp_path: Path) -> None:
-    """The `validate` experiment on knife_cutting at 4 x hard: the plan made with the torque
+def test_validate_trials_show_the_torque_model_and_the_ablations(tmp_path: Path) -> None:
+    """The `validate` experiment on knife_cutting. At 4 x hard: the plan made with the torque
     checks executes without a fault and its predicted torques match the held ones within
-    0.1 % of the limits; the plan made without them faults during the cut (Fig. 4.2)."""
+    0.1 % of the limits; the plan made without them faults during the cut (Fig. 4.2). At hard
+    with the pads holding the knife by friction: with the grasp checks no grasp holds (C0
+    fails, no plan); the plan made without them slips in the hand."""
     store = tmp_path / "store"
     res = runner.invoke(app, ["bench", "all", "--experiment", "validate", "--quick", "--task",
                               str(KNIFE), "--out", str(store), "--json"])
@@ -126,10 +139,20 @@ def test_validate_trials_show_the_torque_model_and_the_ablation(tmp_path: Path) 
     assert on.result["torque_fault"] is False
     assert max(on.result["torque_error"]["max_error_over_limit"]) < 0.001
     assert off.result["torque_fault"] is True and off.result["fault_path"] == "xi_a"
+    g_on, g_off = recs["grasp_on"], recs["grasp_off"]
+    assert g_on.status == "failed" and g_on.failed_constraint == "C0"
+    assert g_off.status == "ok" and g_off.result["contact"] == "friction"
+    assert g_off.result["slip"] is True and g_off.result["max_slip_deg"] > 2.0
     report = runner.invoke(app, ["report", str(store), "--out", str(tmp_path / "rep")])
     assert report.exit_code == 0, report.output
     text = (tmp_path / "rep" / "validate.md").read_text()
-    assert "| knife_cutting | torque_off | 4 × hard |" in text and "joint 6: 1" in text
+    assert "| knife_cutting | torque_off | 4 × hard | fixed |" in text and "joint 6: 1" in text
+    assert "| knife_cutting | grasp_on | 1 × hard | friction | 0/1 (0 %) (none: C0 1) |" in text
+    assert "| knife_cutting | grasp_off | 1 × hard | friction | 1/1 (100 %) |" in text
+    held = on.result["torque_error"]
+    assert len(held["predicted_over_limit"]) == len(held["held_over_limit"]) == \
+        held["waypoints"] > 5
+    assert (tmp_path / "rep" / "fig_torque_model.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_render_draws_the_plan(knife_plan: Path, tmp_path: Path) -> None:
@@ -145,7 +168,8 @@ def test_render_draws_the_plan(knife_plan: Path, tmp_path: Path) -> None:
         img = np.asarray(Image.open(summary["files"][name]).convert("RGB"))
         background = np.median(img.reshape(-1, 3), axis=0)
         differs = np.any(np.abs(img.astype(int) - background) > 30, axis=2)
-        assert differs.mean() > 0.05, name  # the robot and the scene are drawn
+        # the robot and the scene are drawn (the limit surface: a sphere, axes and points)
+        assert differs.mean() > (0.03 if name == "limit_surface" else 0.05), name
         assert len(np.unique(img.reshape(-1, 3), axis=0)) > 50
     gif = Image.open(summary["files"]["gif"])
     assert gif.n_frames == summary["frames"] == 12
@@ -154,9 +178,10 @@ def test_render_draws_the_plan(knife_plan: Path, tmp_path: Path) -> None:
     middle = np.asarray(gif.convert("RGB"))
     assert np.mean(np.any(first != middle, axis=2)) > 0.01
     assert len(summary["worst_ratio"]) == 7
-    assert set(summary["grasp_model_values"]) == {"one_pad", "two_pads", "soft_fingers"}
-    # the plan passed C0 under the spec's model (two_pads): its value is below 1
-    assert summary["grasp_model_values"]["two_pads"] < 1.0
+    values = summary["grasp_model_values"]
+    assert set(values) == {"one_pad", "two_pads", "soft_fingers"}
+    # planned without C0 for a load no grasp of the pads holds: the Panda's model says so
+    assert values["soft_fingers"] > 1.0 and all(math.isfinite(v) for v in values.values())
 
 
 def test_a_friction_grasp_holds_inside_the_limit_surface_and_slips_far_outside(
@@ -183,3 +208,33 @@ def test_a_friction_grasp_holds_inside_the_limit_surface_and_slips_far_outside(
     mm, deg = friction_hold_slip(loaded, q, T_ee_tool, com,
                                  np.r_[0, 0, 0, 10 * bound * pad_normal])
     assert mm > SLIP_MM or deg > SLIP_DEG
+
+
+def test_render_gui_needs_a_display_and_says_so(knife_plan: Path, tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    res = runner.invoke(app, ["render", str(knife_plan), "--gui", "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "no display" in res.output
+    assert not list(tmp_path.iterdir())  # nothing drawn before the refusal
+
+
+def test_render_gui_plays_every_frame_of_the_plan_in_pybullets_gui(knife_plan: Path) -> None:
+    """Under a virtual X server (Xvfb, as `.ci/run` installs it), PyBullet's GUI opens and the
+    plan's configurations are shown once each (one loop)."""
+    import shutil
+    import subprocess
+    import sys
+
+    if shutil.which("xvfb-run") is None:
+        pytest.skip("xvfb-run is not installed (Debian xvfb; .ci/run installs it)")
+    code = ("import sys; from pathlib import Path; from tooluse.sim.execute import read_plan; "
+            "from tooluse.sim.render import _frames, play_in_gui; "
+            "p = read_plan(Path(sys.argv[1])); "
+            "print('frames', play_in_gui(p, seconds_per_frame=0.0, loops=1), len(_frames(p)[0]))")
+    proc = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 800x600x24", sys.executable, "-c",
+                           code, str(knife_plan)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    line = next(ln for ln in proc.stdout.splitlines() if ln.startswith("frames"))
+    _, shown, expected = line.split()
+    assert int(shown) == int(expected) > 50

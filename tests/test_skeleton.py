@@ -231,7 +231,8 @@ def test_a_failed_plan_names_the_same_constraint_every_run(spec_copy: Path) -> N
                                              "wrench: [-900.0, 0.0, 1800.0, 0.0, 0.0, 0.0]"))
     seen = set()
     for _ in range(3):
-        result = runner.invoke(app, ["plan", str(task), "--max-samples", "40", "--out",
+        result = runner.invoke(app, ["plan", str(task), "--level", "hard", "--max-samples",
+                                     "40", "--out",
                                      str(spec_copy / "plan.json"), "--json"])
         assert result.exit_code == 1, result.output
         s = json.loads(result.stdout)

@@ -46,7 +46,7 @@ CASES = [
              "tool", ("unknown tool 'screwdrivr'", "hammer, knife, screwdriver, wrench")),
     Breakage("malformed-yaml", "knife_cutting.yaml", "tool: knife", "tool: [knife",
              "(yaml)", ("malformed YAML",), line_of="scene: knife_bench"),
-    Breakage("missing-field", "wrench_turning.yaml", "  default: hard\n", "", "wrench.default",
+    Breakage("missing-field", "wrench_turning.yaml", "  default: easy\n", "", "wrench.default",
              ("missing required field",), line_of="wrench:\n"),
     Breakage("unknown-action-frame", "knife_cutting.yaml", "action_frame: edge",
              "action_frame: blade", "tool_start.action_frame",

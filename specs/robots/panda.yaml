@@ -28,10 +28,13 @@ gripper:
   # block on a printed handle until it slides (mu = tan of the angle) and set finger_friction in
   # the tool file.
   friction_coefficient: 0.5
-  # Both pads press on the handle with the grip force N, so tangential friction is 2 mu N and
-  # torsional friction 2 k mu N. The thesis's eq. 4.1 uses N (one_pad); choose it to follow the
-  # thesis to the letter.
-  friction_model: two_pads
+  # Two patch contacts the handle's width apart, each pressed with N: all six wrench components
+  # are bounded (in-plane moments as couples of the two patches' friction). Chosen by the
+  # confusion tables of `tooluse bench all --experiment slip` (README, "Grasp models"): over
+  # sampled grasps held in friction-contact simulation it called no slipping grasp stable,
+  # where eq. 4.1 with N (one_pad, the thesis) or 2N (two_pads) called stable every grasp
+  # whose load fell on m_x or m_z, and those slipped. Set one_pad to follow the thesis.
+  friction_model: soft_fingers
   source: Franka Emika, "Panda datasheet" (Franka Hand); pad and friction as stated above.
 # Link pairs in contact in PyBullet's convex collision hulls of the stock Panda. Adjacent links
 # touch in every configuration (found by sampling 300 random configurations: always in

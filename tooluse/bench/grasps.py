@@ -9,7 +9,10 @@ engines, is judged the same way. C0, C1 and C2 are evaluated pose after pose unt
 held once (or the poses run out); C3 reads G only. Each check goes through
 :func:`~tooluse.constraints.base.evaluate`, the engines' one way to run a constraint, which
 times it; C1 and C2 share the pair's IK table, so their times are reported together
-("C1 and C2", as Table 6.6 does).
+("C1 and C2", as Table 6.6 does). Table 6.1 is at the reference level (``hard``). Beside C0
+under the robot's grasp model, ``C0_by_model`` says whether C0 would hold (for some T) under
+each grasp model (:data:`~tooluse.constraints.stability.MODELS`), so that the table can show
+the thesis's eq. 4.1 (``one_pad``) next to ours.
 
 The binding sweep scales the task wrench of the reference level (``hard``) by each of
 ``scales`` and asks, on the same grasp, tool poses and IK solutions, whether C0 and C2 still
@@ -29,7 +32,7 @@ from tooluse.bench.experiment import Context, Draft, Outcome, Selection, Sized, 
 from tooluse.bench.record import TrialSpec
 from tooluse.constraints.base import evaluate
 from tooluse.constraints.feasibility import c2_from_table
-from tooluse.constraints.stability import c0_stable
+from tooluse.constraints.stability import MODELS, c0_stable, c0_values
 from tooluse.constraints.table import WaypointTable, ik_table
 from tooluse.model.action import ActionProblem
 from tooluse.model.assignment import Assignment
@@ -79,20 +82,22 @@ class GraspsExperiment:
         return out
 
     def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
-        compiled = ctx.compiled(spec.task_file)
+        levels = ctx.loaded(spec.task_file).task.wrench
+        reference = str(spec.params.get("reference_level", "hard"))
+        if reference not in levels.levels:
+            reference = levels.default
+        compiled = ctx.compiled(spec.task_file, reference)  # Table 6.1 at the reference level
         problem, constraints = compiled.problem, compiled.constraints
         loaded = problem.loaded
         graph = problem.graph
         g_name, t_name = graph.the("grasp").name, graph.the("tool_pose").name
         n_poses = int(spec.params.get("n_tool_poses", problem.params.n_tool_poses))
-        reference = str(spec.params.get("reference_level", "hard"))
-        if reference not in loaded.task.wrench.levels:
-            reference = loaded.task.wrench.default
         scales = tuple(float(s) for s in spec.params.get("scales", SCALES))
 
         grasp = sample_grasp(loaded, np.random.default_rng([spec.seed, _GRASP_STREAM]))
         memo: dict[Any, Any] = {}
         held = {"C0": False, "C1": False, "C2": False}
+        c0_by_model = dict.fromkeys(MODELS, False)
         seconds = {"C0": 0.0, "C1C2": 0.0, "C3": 0.0}
         reasons = {"C0": "", "C1": "", "C2": "", "C3": ""}
         pairs: list[Assignment] = []
@@ -101,6 +106,9 @@ class GraspsExperiment:
                 loaded, np.random.default_rng([spec.seed, _TOOL_POSE_STREAM, i])), i)
             a = Assignment(graph, memo=memo).assign(g_name, grasp).assign(t_name, T)
             pairs.append(a)
+            values = c0_values(loaded, ActionProblem(loaded, grasp.T_ee_tool, T.T_world_tool,
+                                                     problem.level), MODELS)
+            c0_by_model = {m: c0_by_model[m] or values[m] < 1.0 for m in MODELS}
             for name in ("C0", "C1", "C2"):
                 if held[name]:
                     continue
@@ -108,7 +116,7 @@ class GraspsExperiment:
                 seconds["C1C2" if name != "C0" else "C0"] += v.seconds
                 held[name] = v.ok
                 reasons[name] = "" if v.ok else v.reason
-            if all(held.values()):
+            if all(held.values()) and all(c0_by_model.values()):
                 break
         a0 = pairs[0]
         v3, _ = evaluate(problem, constraints, a0, g_name, "C3")
@@ -119,6 +127,7 @@ class GraspsExperiment:
                                 spec, held["C1"] and v3.ok)
         result = {"grasp": grasp.family, "tool_poses_tried": len(pairs),
                   "C0": held["C0"], "C1": held["C1"], "C2": held["C2"], "C3": v3.ok,
+                  "C0_by_model": c0_by_model,
                   "seconds": seconds, "reasons": reasons, "binding": binding}
         return Outcome(result)
 

@@ -14,6 +14,7 @@ from tooluse.bench import (  # noqa: F401
     grasps,
     ik,
     layers,
+    slip,
     solve,
     transit,
     validate,

@@ -1,22 +1,28 @@
-"""Experiment ``validate``: the torque model and the torque constraint against PyBullet's
-dynamics (thesis §6.4 and Fig. 4.2, in simulation).
+"""Experiment ``validate``: the torque model, the torque constraint and the grasp constraint
+against PyBullet's dynamics (thesis §6.4 and Fig. 4.2, in simulation).
 
-One trial is one plan of a task from the trial's seed for ``LOAD_SCALE`` x the task's ``hard``
-wrench, made by the adaptive engine with the task's skeleton as written (variant
-``torque_on``) or with the torque checks taken out of it (``torque_off``: ``torque`` and ``C2``
-removed from every variable, the Fig. 4.2 ablation). The plan is executed in dynamics at the
-load it was planned for (:func:`tooluse.sim.execute.simulate_plan`):
-does a joint saturate (a torque fault)? For ``torque_on`` plans, each waypoint of the action
-is also held still in dynamics under its task wrench
-(:func:`~tooluse.sim.execute.simulated_holds`) and the motors' torques compared with what
-C2 and the action's ``torque`` constraint predict there (:meth:`World.static_torques` with the
-arm's weight, as every built-in task's ``include_arm_gravity`` has it): the error per joint as
-a fraction of its limit.
+Two ablations, each a pair of variants of plans by the adaptive engine from the trial's seed:
+
+- torque (``torque_on``, ``torque_off``): plans for ``LOAD_SCALE`` x the task's ``hard``
+  wrench, made with the task's skeleton as written or with the torque checks (``torque``,
+  ``C2``) taken out of it; in both the grasp checks (``C0``, ``stable``) are taken out too, so
+  that grasp stability, which no grasp of three tasks has at that load, does not decide which
+  plans exist. Executed with the tool held by a fixed constraint: does a joint saturate (a
+  torque fault)? For ``torque_on`` plans each waypoint of the action is also held still in
+  dynamics under its task wrench (:func:`~tooluse.sim.execute.simulated_holds`) and the
+  motors' torques compared with what C2 and the action's ``torque`` constraint predict there
+  (:meth:`World.static_torques` with the arm's weight, as every built-in task's
+  ``include_arm_gravity`` has it): the error per joint as a fraction of its limit.
+- grasp (``grasp_on``, ``grasp_off``): plans for the task's ``hard`` wrench with the skeleton
+  as written or with the grasp checks taken out, executed with the pads holding the tool by
+  friction (``contact="friction"``): does the tool slip in the hand, or a joint saturate?
+
+Every plan is executed at the load it was planned for
+(:func:`tooluse.sim.execute.simulate_plan`).
 """
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -37,53 +43,60 @@ from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.engine.solve import solve_task
 from tooluse.geometry.se3 import invert
 from tooluse.sim.execute import simulate_plan, simulated_holds
-from tooluse.spec.resolve import LoadedTask
+from tooluse.spec.resolve import LoadedTask, without_constraints
 from tooluse.world.world import World
 
-__all__ = ["TORQUE_CHECKS", "ValidateExperiment", "without_constraints"]
+__all__ = ["GRASP_CHECKS", "TORQUE_CHECKS", "VARIANTS", "ValidateExperiment"]
 
 TORQUE_CHECKS = ("torque", "C2")
 """The constraints the ``torque_off`` variant takes out of the skeleton."""
+GRASP_CHECKS = ("C0", "stable")
+"""The constraints ``grasp_off`` and both torque variants take out of the skeleton."""
 LOAD_SCALE = 4.0
-"""Plans are made for, and executed at, the task's ``hard`` wrench times this: the binding
-sweep (``grasps``) shows C2 starting to bind at 4-8 x hard on the Panda, and not at 1 x,
-where plans with and without the torque checks are alike."""
-
-
-def without_constraints(loaded: LoadedTask, names: tuple[str, ...]) -> LoadedTask:
-    """A copy of ``loaded`` whose skeleton lists none of ``names`` on any variable."""
-    sk = loaded.task.skeleton
-    variables = [v.model_copy(update={"constraints": [c for c in v.constraints
-                                                      if c not in names]})
-                 for v in sk.variables]
-    task = loaded.task.model_copy(update={"skeleton": sk.model_copy(
-        update={"variables": variables})})
-    return dataclasses.replace(loaded, task=task)
+"""The torque variants' plans are made for, and executed at, the task's ``hard`` wrench times
+this: the binding sweep (``grasps``) shows C2 starting to bind at 4-8 x hard on the Panda, and
+not at 1 x, where plans with and without the torque checks are alike."""
+VARIANTS: dict[str, tuple[tuple[str, ...], float, str]] = {
+    "torque_on": (GRASP_CHECKS, LOAD_SCALE, "fixed"),
+    "torque_off": (GRASP_CHECKS + TORQUE_CHECKS, LOAD_SCALE, "fixed"),
+    "grasp_on": ((), 1.0, "friction"),
+    "grasp_off": (GRASP_CHECKS, 1.0, "friction"),
+}
+"""Variant -> (constraints taken out of the skeleton, multiple of ``hard`` planned for and
+executed at, how the hand holds the tool in execution)."""
+GRASP_SIZE = Sized(full=10, quick=1)
+"""Trials per task of each grasp variant: a friction-contact execution takes 30-45 s on the
+2-core machine (960 Hz steps), four times a fixed-grasp one."""
 
 
 class ValidateExperiment:
     name = "validate"
     description = ("Plans executed in PyBullet's dynamics: torque faults with the torque "
-                   "constraint on and off (Fig. 4.2), and C2's predicted torques at the "
-                   "action's waypoints against quasi-static holds")
+                   "constraint on and off, slips in friction contact with the grasp constraint "
+                   "on and off (Fig. 4.2), and C2's predicted torques at the action's "
+                   "waypoints against quasi-static holds")
     time_limit_s = 300.0
     size = Sized(full=25, quick=1)
-    variants = ("torque_on", "torque_off")
 
     def drafts(self, sel: Selection) -> list[Draft]:
-        n = self.size.count(sel)
-        return [Draft(str(t), v, i, {"engine": "adaptive", "variant": v,
-                                     "load_scale": LOAD_SCALE})
-                for t in sel.tasks for v in self.variants for i in range(n)]
+        out = []
+        for v, (removed, scale, contact) in VARIANTS.items():
+            n = (GRASP_SIZE if v.startswith("grasp") else self.size).count(sel)
+            out += [Draft(str(t), v, i, {"engine": "adaptive", "variant": v,
+                                         "load_scale": scale, "removed": list(removed),
+                                         "contact": contact})
+                    for t in sel.tasks for i in range(n)]
+        return out
 
     def _world(self, ctx: Context, spec: TrialSpec) -> tuple[World, str]:
-        """The world of the trial's task as planned (the scaled level added; the torque
-        checks removed for ``torque_off``) and the level's name."""
+        """The world of the trial's task as planned (the scaled level added; the variant's
+        checks removed) and the level's name."""
         scale = float(spec.params["load_scale"])
+        removed = tuple(str(c) for c in spec.params.get("removed", ()))
         base, names = scaled_levels(ctx.loaded(spec.task_file), "hard", (scale,))
-        if spec.variant == "torque_off":
-            base = without_constraints(base, TORQUE_CHECKS)
-        world = ctx.memo(("validate_world", spec.task_file, spec.variant, scale),
+        listed = {c for v in base.task.skeleton.variables for c in v.constraints}
+        base = without_constraints(base, [c for c in removed if c in listed])
+        world = ctx.memo(("validate_world", spec.task_file, removed, scale),
                          lambda: World(base))
         return world, names[0]
 
@@ -95,9 +108,12 @@ class ValidateExperiment:
             raise TrialFailed(f"no plan: {outcome.plan.reason}",
                               outcome.plan.failed_constraint)
         plan = PlanFile.model_validate(outcome.record)
-        sim = simulate_plan(plan, loaded=world.loaded)
+        contact = str(spec.params.get("contact", "fixed"))
+        sim = simulate_plan(plan, loaded=world.loaded, contact=contact)
         result: dict[str, Any] = {
-            "variant": spec.variant, "torque_fault": sim.torque_fault,
+            "variant": spec.variant, "contact": contact, "torque_fault": sim.torque_fault,
+            "slip": sim.slip, "max_slip_mm": round(sim.max_slip_mm, 4),
+            "max_slip_deg": round(sim.max_slip_deg, 4), "completed": sim.completed,
             "fault_path": sim.fault_path, "fault_joint": sim.fault_joint,
             "max_torque_ratio": sim.max_torque_ratio,
             "planned_peak_torque_ratio": outcome.summary.get("peak_torque_ratio"),
@@ -109,8 +125,10 @@ class ValidateExperiment:
 
     @staticmethod
     def _holds(loaded: LoadedTask, plan: PlanFile) -> dict[str, Any]:
-        """Predicted against held torques at every action waypoint: per joint the largest
-        ``|tau_sim - tau_pred| / tau_lim``, and the largest predicted ratio."""
+        """Predicted against held torques at every action waypoint: both as fractions of the
+        limits (k, n), per joint the largest ``|tau_sim - tau_pred| / tau_lim``, and the
+        largest predicted ratio (of the torque check, with the arm's weight as the task
+        says)."""
         pa = planned_action(plan, loaded)
         T_ee_tool, action, Q = pa.T_ee_tool, pa.action, pa.joint_path
         points_tool = (invert(T_ee_tool) @ action.T_ee_action)[:3, 3]
@@ -123,6 +141,8 @@ class ValidateExperiment:
         held = simulated_holds(loaded, Q, T_ee_tool, points_tool, action.wrenches)
         err = np.abs(held - full) / limits
         return {"waypoints": len(Q),
+                "predicted_over_limit": np.round(full / limits, 6).tolist(),
+                "held_over_limit": np.round(held / limits, 6).tolist(),
                 "max_error_over_limit": err.max(axis=0).round(6).tolist(),
                 "max_predicted_ratio": float(np.max(np.abs(pred) / limits)),
                 "arm_gravity_in_prediction": loaded.task.planner.include_arm_gravity}

@@ -27,6 +27,9 @@ def plan(
                                                     "task's planner.max_samples)")] = None,
     output: Annotated[Path, typer.Option("--out", help="where to write the plan")] = Path(
         "plan.json"),
+    without: Annotated[list[str] | None, typer.Option(
+        "--without", help="plan without this constraint of the skeleton (repeat; an "
+        "ablation, recorded in the plan), e.g. --without C0 --without stable")] = None,
     as_json: JsonOption = False,
 ) -> None:
     """Plan a task: every variable of its plan skeleton (the grasp, the tool pose, the action
@@ -40,7 +43,8 @@ def plan(
     from tooluse.engine.solve import solve_task
 
     outcome = solve_task(spec, seed=seed, engine=engine, level=level,
-                         time_budget_s=time_budget, max_samples=max_samples)
+                         time_budget_s=time_budget, max_samples=max_samples,
+                         without=tuple(without or ()))
     write_text(output, json.dumps(outcome.record) + "\n")
     summary = {**outcome.summary, "plan_file": str(output)}
     if as_json:
@@ -60,6 +64,9 @@ def _print_plan(s: dict[str, Any]) -> None:
     out.print(f"[green]✓ solved[/] by {s['engine']} in {s['wall_seconds']:.2f} s (re-check "
               f"{s['recheck_seconds']:.2f} s: every listed constraint holds); plan in "
               f"{s['plan_file']}", highlight=False)
+    if s.get("constraints_removed"):
+        out.print("[yellow]without[/] " + ", ".join(s["constraints_removed"])
+                  + " (taken out of the skeleton: an ablation)", highlight=False)
     margin = s["stability_margin"]
     out.print(f"{g['variable']}: grasp {g['family']} at "
               f"{g['offset_along_handle_m'] * 1000:+.1f} mm along the handle"

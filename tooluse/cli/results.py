@@ -43,7 +43,8 @@ def bench_all(
     experiment: Annotated[list[str] | None, typer.Option(
         "--experiment", help="experiment to run (repeat for several; default: all): grasps "
         "(Tables 6.1, 6.6, binding), layers (6.3), transit (§6.3), solve (Fig. 6.7), ik, "
-        "birrt, follow; timing and binding select grasps")] = None,
+        "birrt, follow, validate (dynamics: torque faults, torque model), slip (grasp models "
+        "against friction contact); timing and binding select grasps")] = None,
     task: TasksOption = None,
     engine: Annotated[list[str] | None, typer.Option(
         "--engine", help="engine of the solve experiment (repeat; default: every registered "

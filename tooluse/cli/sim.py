@@ -93,20 +93,26 @@ def render(
     out_dir: Annotated[Path, typer.Option("--out", help="directory for the images")] = Path(
         "render"),
     frames: Annotated[int, typer.Option(min=2, max=400, help="frames of the GIF")] = 40,
+    gui: Annotated[bool, typer.Option("--gui", help="also play the plan in PyBullet's GUI "
+                                      "until its window is closed (needs a display)")] = False,
     as_json: JsonOption = False,
 ) -> None:
     """Draw a plan with PyBullet's TinyRenderer (headless): keyframes.png (start, at the
     grasp, tool lifted, action start and end, tool placed), plan.gif (the whole execution)
     and torque.png (the robot at the action's worst waypoint, each link coloured by its
-    joint's torque ratio, green to red, thesis Fig. 4.2).
+    joint's torque ratio, green to red, thesis Fig. 4.2); with --gui, first plays the plan
+    in PyBullet's GUI where a display exists.
 
     Example: tooluse render plan.json --out render/
     """
     from tooluse.sim.execute import read_plan
-    from tooluse.sim.render import render_plan
+    from tooluse.sim.render import play_in_gui, render_plan
 
+    plan = read_plan(plan_file)
+    if gui:
+        play_in_gui(plan)
     try:
-        result = render_plan(read_plan(plan_file), out_dir, frames=frames)
+        result = render_plan(plan, out_dir, frames=frames)
     except OSError as exc:
         from tooluse.errors import ToolUseError
 

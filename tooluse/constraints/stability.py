@@ -29,11 +29,13 @@ from tooluse.model.problem import Problem
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.poses import grip_width
 
-__all__ = ["C0", "GRAVITY", "Stable", "c0_stable", "grasp_wrenches", "limit_surface_value",
-           "limit_surface_verdict"]
+__all__ = ["C0", "GRAVITY", "MODELS", "Stable", "c0_stable", "c0_values", "grasp_wrenches",
+           "limit_surface_value", "limit_surface_verdict", "model_values"]
 
 Array = NDArray[np.float64]
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world frame
+MODELS = ("one_pad", "two_pads", "soft_fingers")
+"""The grasp models a robot spec's ``gripper.friction_model`` may name."""
 
 
 def limit_surface_value(w_contact: ArrayLike, N: float, mu: float, r: float,
@@ -51,7 +53,7 @@ def limit_surface_value(w_contact: ArrayLike, N: float, mu: float, r: float,
     friction forces); the torsion ``m_y`` splits in proportion to the normal forces; the value
     is the larger of the two patches'. With ``f_y = m_x = m_z = 0`` it equals ``two_pads``.
     """
-    if model not in ("one_pad", "two_pads", "soft_fingers"):
+    if model not in MODELS:
         raise ValueError(f"model: expected 'one_pad', 'two_pads' or 'soft_fingers', got {model!r}")
     w = np.asarray(w_contact, dtype=float)
     if model == "soft_fingers":
@@ -139,6 +141,26 @@ def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array,
               "grip_force_n": float(g.grip_force_n), "mu": float(mu),
               "pad_radius_m": float(g.pad_radius_m), "friction_model": g.friction_model}
     return Verdict(name, ok, reason, detail)
+
+
+def model_values(loaded: LoadedTask, action: ActionProblem, T_world_ee: Array,
+                 models: tuple[str, ...] = MODELS) -> dict[str, float]:
+    """The worst limit-surface value (< 1 holds) of the external wrench on the tool of
+    ``action``'s grasp and level, the hand at each pose of ``T_world_ee`` ((4, 4) or
+    (k, 4, 4)), under each grasp model of ``models``, whatever the robot spec chose."""
+    g = loaded.robot.gripper
+    mu = loaded.friction_coefficient()
+    width = pad_width(loaded, action.T_ee_tool)
+    W = grasp_wrenches(loaded, action, T_world_ee)
+    return {m: max(limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, m, width)
+                   for w in W) for m in models}
+
+
+def c0_values(loaded: LoadedTask, action: ActionProblem,
+              models: tuple[str, ...] = MODELS) -> dict[str, float]:
+    """What C0 would find (its worst value along the reference of ``action``) under each
+    grasp model of ``models``: e.g. the thesis's eq. 4.1 (``one_pad``) beside the robot's."""
+    return model_values(loaded, action, action.reference, models)
 
 
 def c0_stable(loaded: LoadedTask, action: ActionProblem) -> Verdict:

@@ -199,6 +199,9 @@ class PlanFile(_Model):
                              "inputs' SHA-256s, in the order listed")
     inputs: list[InputFile] = Field(description="every file the plan depends on")
     wrench_level: str = Field(description="the task wrench level planned for")
+    constraints_removed: list[str] = Field(default_factory=list, description="constraints "
+                                           "taken out of the skeleton for this plan (tooluse "
+                                           "plan --without: an ablation)")
     arm_joints: list[str] = Field(description="the URDF joints of joint_path's columns")
     execution_order: list[str] = Field(description="the path variables in the order they run")
     execution: list[ExecutionStep] = Field(description="the paths and the gripper between "
@@ -339,6 +342,7 @@ def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
         "inputs": [{"role": role, "path": spec_path_text(p, base), "sha256": _sha256(p)}
                    for role, p in input_files(loaded)],
         "wrench_level": problem.level,
+        "constraints_removed": list(loaded.removed_constraints),
         "arm_joints": list(loaded.robot.arm_joints),
         "execution_order": list(graph.execution),
         "execution": _execution(compiled, plan),

@@ -15,6 +15,7 @@ the provenance's ``utc``.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,7 +29,7 @@ from tooluse.engine.recheck import Recheck, recheck
 from tooluse.geometry.se3 import matrix_to_rpy
 from tooluse.model.action import action_problem
 from tooluse.model.values import Grasp, JointPath, ToolPose
-from tooluse.spec.resolve import load_task
+from tooluse.spec.resolve import load_task, without_constraints
 from tooluse.world.world import World
 
 __all__ = ["SolveOutcome", "solve_task", "summarise"]
@@ -88,16 +89,22 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
 
 def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
                level: str | None = None, time_budget_s: float | None = None,
-               max_samples: int | None = None, world: World | None = None) -> SolveOutcome:
+               max_samples: int | None = None, world: World | None = None,
+               without: Sequence[str] = ()) -> SolveOutcome:
     """Load, compile, solve and re-check ``task_file``; the same seed gives the same plan. A
     ``world`` of that task (a bench reuses one over many trials) brings the loaded specs with
-    it."""
+    it. ``without``: constraints taken out of the skeleton (an ablation; recorded in the
+    plan), not with ``world`` (whose loaded task says what it checks)."""
     if world is not None:
         loaded = world.loaded
         if Path(loaded.task_file).resolve() != Path(task_file).resolve():
             raise ValueError(f"world is of {loaded.task_file}, not of {task_file}")
+        if without:
+            raise ValueError("without: give the world a task without those constraints")
     else:
         loaded = load_task(task_file)
+        if without:
+            loaded = without_constraints(loaded, without)
     own = world is None
     world = world or World(loaded)
     try:
@@ -117,6 +124,7 @@ def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
             plan.failed_constraint = checked.failed_constraint or "recheck"
             plan.reason = "the re-check found: " + "; ".join(checked.problems)
         summary = summarise(compiled, plan)
+        summary["constraints_removed"] = list(loaded.removed_constraints)
         summary["recheck_problems"] = checked.problems
         summary["recheck_seconds"] = recheck_seconds
         return SolveOutcome(plan, summary, plan_record(compiled, plan, summary, checked, seed),

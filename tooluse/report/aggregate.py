@@ -44,12 +44,16 @@ __all__ = [
     "LayerStats",
     "MeanStd",
     "Rate",
+    "SlipHold",
+    "SlipRow",
     "SolveRow",
     "Spread",
     "StatusRow",
     "Tally",
+    "TorquePoints",
     "TransitRow",
     "aggregate",
+    "best_grasp_model",
     "binding",
     "birrt",
     "by_experiment",
@@ -57,15 +61,19 @@ __all__ = [
     "ik",
     "ordered_tasks",
     "provenance",
+    "slip",
+    "slip_holds",
     "solve",
     "status",
     "table_6_1",
     "table_6_3",
     "table_6_6",
+    "torque_points",
     "transit",
 ]
 
-EXPERIMENTS = ("grasps", "layers", "transit", "solve", "ik", "birrt", "follow", "validate")
+EXPERIMENTS = ("grasps", "layers", "transit", "solve", "ik", "birrt", "follow", "validate",
+               "slip")
 CONSTRAINTS = ("C0", "C1", "C2", "C3", "Kin", "Force", "All")
 TIMED = ("C0", "C1C2", "C3")
 CATEGORIES = ("sampling", "action", "paths")
@@ -316,18 +324,73 @@ class FollowRow(Counted):
 
 @dataclass(frozen=True, kw_only=True)
 class ValidateRow(Counted):
-    """Plans of one task and variant (``torque_on``/``torque_off``) executed in dynamics:
-    plans made of all trials, torque faults of the plans executed, and (``torque_on``) per
-    joint the largest error of the predicted torques against quasi-static holds at the
-    action's waypoints, as a fraction of the joint's limit, over all plans."""
+    """Plans of one task and variant (``torque_on``/``torque_off``, ``grasp_on``/
+    ``grasp_off``) executed in dynamics: plans made of all trials, torque faults and (friction
+    contact) slips of the plans executed, and (``torque_on``) per joint the largest error of
+    the predicted torques against quasi-static holds at the action's waypoints, as a fraction
+    of the joint's limit, over all plans. ``no_plan``: why trials found none, by constraint."""
 
     variant: str
     load_scale: float | None
+    contact: str
     planned: Rate
     faults: Rate
+    slips: Rate | None
+    no_plan: dict[str, int]
     fault_joints: dict[int, int]
     torque_error: list[float]
     waypoints_held: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class SlipRow(Counted):
+    """One grasp model's confusion table on one task (``task`` ``"all"``: every task) from the
+    ``slip`` records: of the ``holds`` (a grasp under one wrench level), how many the model
+    called stable and held in friction contact (``stable_held``), stable but slipped
+    (``stable_slipped``, the dangerous error: a plan it accepts slips), slips but held
+    (``slips_held``, conservative) and slips and slipped (``slips_slipped``)."""
+
+    model: str
+    slip_mm: float | None
+    slip_deg: float | None
+    stable_held: int
+    stable_slipped: int
+    slips_held: int
+    slips_slipped: int
+
+    @property
+    def holds(self) -> int:
+        return self.stable_held + self.stable_slipped + self.slips_held + self.slips_slipped
+
+    @property
+    def accuracy(self) -> Rate:
+        return Rate(self.stable_held + self.slips_slipped, self.holds)
+
+
+@dataclass(frozen=True)
+class TorquePoints:
+    """The ``validate`` holds of one task: per waypoint held and joint, the torque C2's
+    model predicts and the torque the motors applied in dynamics, both over the joint's
+    limit (signed)."""
+
+    task: str
+    joint: list[int]
+    predicted: list[float]
+    held: list[float]
+
+
+@dataclass(frozen=True)
+class SlipHold:
+    """One hold of the ``slip`` experiment: a grasp of ``task`` under wrench ``level``, every
+    model's limit-surface ``values`` (< 1: stable), and how far the tool moved in the hand in
+    friction contact (``slip_mm``, ``slip_deg``) and whether that is a slip."""
+
+    task: str
+    level: str
+    values: dict[str, float]
+    slip_mm: float
+    slip_deg: float
+    slipped: bool
 
 
 @dataclass(frozen=True)
@@ -345,6 +408,9 @@ class Aggregates:
     birrt: list[BirrtRow]
     follow: list[FollowRow]
     validate: list[ValidateRow] = field(default_factory=list)
+    slip: list[SlipRow] = field(default_factory=list)
+    slip_holds: list[SlipHold] = field(default_factory=list)
+    torque_points: list[TorquePoints] = field(default_factory=list)
 
     def tally(self) -> Tally:
         """All trials of the store by status."""
@@ -448,7 +514,8 @@ def _grasp_measured(r: TrialRecord) -> bool:
 
 def table_6_1(records: Iterable[TrialRecord]) -> list[ConstraintCounts]:
     """Table 6.1 per task from the ``grasps`` records: grasps satisfying C0, C1, C2, C3,
-    Kin = C1 ∩ C3, Force = C0 ∩ C2, All, of the grasps measured."""
+    Kin = C1 ∩ C3, Force = C0 ∩ C2, All, of the grasps measured; and ``C0:<model>`` C0 under
+    each grasp model the records judged."""
     groups = _by((r for r in records if r.experiment == "grasps"), lambda r: r.task)
     out = []
     for (task,) in _sorted_keys(groups):
@@ -465,6 +532,9 @@ def table_6_1(records: Iterable[TrialRecord]) -> list[ConstraintCounts]:
             c["All"] = c["Kin"] and c["Force"]
             for k, v in c.items():
                 counts[k] += v
+            for m, v in (r.result.get("C0_by_model") or {}).items():
+                if isinstance(v, bool):
+                    counts[f"C0:{m}"] = counts.get(f"C0:{m}", 0) + v
         expected = _int_param(recs, "n_grasps")
         out.append(ConstraintCounts(task=task, tally=Tally.of(recs), measured=measured,
                                     counts=counts, expected=expected,
@@ -712,13 +782,99 @@ def validate(records: Iterable[TrialRecord]) -> list[ValidateRow]:
         worst = [max(col) for col in zip(*(e["max_error_over_limit"] for e in errs),
                                          strict=True)] if errs else []
         scales = [_number(r.params.get("load_scale")) for r in recs]
+        contact = next((str(r.params["contact"]) for r in recs if r.params.get("contact")),
+                       "fixed")
+        slipped = [r for r in run if r.result.get("slip") is True]
+        no_plan = Counter(r.failed_constraint or "unknown" for r in recs
+                          if r.status == "failed")
         out.append(ValidateRow(
             task=task, tally=Tally.of(recs), variant=variant,
-            load_scale=next((x for x in scales if x is not None), None),
+            load_scale=next((x for x in scales if x is not None), None), contact=contact,
             planned=Rate(len(run), len(recs)), faults=Rate(len(faulted), len(run)),
+            slips=Rate(len(slipped), len(run)) if contact == "friction" else None,
+            no_plan=dict(sorted(no_plan.items())),
             fault_joints=dict(sorted(joints.items())), torque_error=worst,
             waypoints_held=sum(int(e.get("waypoints", 0)) for e in errs)))
     return out
+
+
+def slip(records: Iterable[TrialRecord]) -> list[SlipRow]:
+    """Each grasp model's confusion table per task and over all tasks (``"all"``) from the
+    ``slip`` records; rows by task, then model in the order the trials list them."""
+    recs = [r for r in records if r.experiment == "slip"]
+    cells: dict[tuple[str, str], Counter[tuple[bool, bool]]] = defaultdict(Counter)
+    models: list[str] = []
+    for r in recs:
+        if r.status != "ok":
+            continue
+        for hold in (r.result.get("levels") or {}).values():
+            slipped = hold.get("slipped")
+            for model, stable in (hold.get("predicted_stable") or {}).items():
+                if not isinstance(stable, bool) or not isinstance(slipped, bool):
+                    continue
+                if model not in models:
+                    models.append(model)
+                for task in (r.task, "all"):
+                    cells[(task, model)][(stable, slipped)] += 1
+    by_task = _by(recs, lambda r: r.task)
+    mm = next((x for x in (_number(r.params.get("slip_mm")) for r in recs) if x is not None), None)
+    deg = next((x for x in (_number(r.params.get("slip_deg")) for r in recs) if x is not None),
+               None)
+    out = []
+    for task in [*ordered_tasks(t for (t,) in by_task), "all"] if recs else []:
+        tally = Tally.of(recs if task == "all" else by_task[(task,)])
+        for model in models:
+            c = cells[(task, model)]
+            out.append(SlipRow(task=task, tally=tally, model=model, slip_mm=mm, slip_deg=deg,
+                               stable_held=c[(True, False)], stable_slipped=c[(True, True)],
+                               slips_held=c[(False, False)], slips_slipped=c[(False, True)]))
+    return out
+
+
+def slip_holds(records: Iterable[TrialRecord]) -> list[SlipHold]:
+    """Every hold of the ``slip`` records that ran (the points of the slip figure)."""
+    out = []
+    for r in records:
+        if r.experiment != "slip" or r.status != "ok":
+            continue
+        for level, h in (r.result.get("levels") or {}).items():
+            values = {m: float(v) for m, v in (h.get("values") or {}).items()
+                      if _number(v) is not None}
+            mm, deg = _number(h.get("slip_mm")), _number(h.get("slip_deg"))
+            if mm is None or deg is None or not isinstance(h.get("slipped"), bool):
+                continue
+            out.append(SlipHold(r.task, level, values, mm, deg, h["slipped"]))
+    return out
+
+
+def best_grasp_model(rows: Iterable[SlipRow]) -> str | None:
+    """The model whose confusion table over all tasks is best: the fewest holds called stable
+    that slipped (a plan it accepts would slip), then the most holds judged right; None
+    without ``slip`` records."""
+    pooled = [r for r in rows if r.task == "all" and r.holds]
+    if not pooled:
+        return None
+    return min(pooled, key=lambda r: (r.stable_slipped, -(r.stable_held + r.slips_slipped))
+               ).model
+
+
+def torque_points(records: Iterable[TrialRecord]) -> list[TorquePoints]:
+    """Predicted against held torques per task from the ``validate`` records that kept them."""
+    pts: dict[str, tuple[list[int], list[float], list[float]]] = {}
+    for r in records:
+        e = r.result.get("torque_error") if r.experiment == "validate" else None
+        if r.status != "ok" or not isinstance(e, dict):
+            continue
+        P, H = e.get("predicted_over_limit"), e.get("held_over_limit")
+        if not isinstance(P, list) or not isinstance(H, list) or len(P) != len(H):
+            continue
+        j, p, h = pts.setdefault(r.task, ([], [], []))
+        for prow, hrow in zip(P, H, strict=True):
+            for k, (a, b) in enumerate(zip(prow, hrow, strict=True)):
+                j.append(k)
+                p.append(float(a))
+                h.append(float(b))
+    return [TorquePoints(t, *pts[t]) for t in ordered_tasks(pts)]
 
 
 def aggregate(records: Sequence[TrialRecord]) -> Aggregates:
@@ -733,7 +889,9 @@ def aggregate(records: Sequence[TrialRecord]) -> Aggregates:
                       table_6_3=table_6_3(of("layers")), table_6_6=table_6_6(grasps),
                       transit=transit(of("transit")), binding=binding(grasps),
                       solve=solve(of("solve")), ik=ik(of("ik")), birrt=birrt(of("birrt")),
-                      follow=follow(of("follow")), validate=validate(of("validate")))
+                      follow=follow(of("follow")), validate=validate(of("validate")),
+                      slip=slip(of("slip")), slip_holds=slip_holds(of("slip")),
+                      torque_points=torque_points(of("validate")))
 
 
 def _canon(d: Any) -> str:

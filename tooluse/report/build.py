@@ -29,7 +29,8 @@ __all__ = ["build_report", "load_records"]
 
 # which figure follows which table on the page and in report.md
 _FIGURE_AFTER = {"fig_6_7": "fig_6_7_data", "fig_layers": "table_6_3_",
-                 "fig_timing": "table_6_6", "fig_binding": "binding"}
+                 "fig_timing": "table_6_6", "fig_binding": "binding", "fig_slip": "slip",
+                 "fig_torque_model": "validate"}
 
 
 def load_records(store_root: Path) -> tuple[list[TrialRecord], list[dict[str, Any]]]:

@@ -10,7 +10,11 @@
   times as black crosses;
 - :func:`fig_binding`: the fraction of grasps passing C0, C2 and All against the wrench scale
   with 95 % Wilson bands; a log axis that is linear below the smallest positive scale, so a
-  scale of 0 has its place.
+  scale of 0 has its place;
+- :func:`fig_torque_model`: C2's predicted torques against the torques held in dynamics at
+  the action waypoints of the ``validate`` plans, per task, as fractions of the limits;
+- :func:`fig_slip`: each grasp model's limit-surface value against the slip measured in
+  friction contact, one point per grasp and wrench level, the quadrants its confusion table.
 
 Each writes ``<out_dir>/<key>.png`` atomically and returns its path, or returns None (writing
 nothing) when the store has no records of its experiment.
@@ -39,7 +43,9 @@ __all__ = [
     "fig_6_7",
     "fig_binding",
     "fig_layers",
+    "fig_slip",
     "fig_timing",
+    "fig_torque_model",
     "render_png",
 ]
 
@@ -265,11 +271,92 @@ def fig_binding(agg: Aggregates, out_dir: Path) -> Path | None:
     return _save(fig, out_dir, "fig_binding")
 
 
+_TASK_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+_SLIP_FLOOR_DEG = 1e-3
+"""Slips below this (degrees) are drawn at it (a log axis has no 0)."""
+
+
+def fig_slip(agg: Aggregates, out_dir: Path) -> Path | None:
+    """Per grasp model, the limit-surface value (log x; < 1 predicted stable) against the
+    rotation of the tool in the hand measured in friction contact (log y), one point per grasp
+    and wrench level, red where the hold slipped; the value 1 and the slip threshold drawn, so
+    the four quadrants are the confusion table's cells; ``fig_slip.png``."""
+    holds = agg.slip_holds
+    if not holds:
+        return None
+    models = list(dict.fromkeys(m for h in holds for m in h.values))
+    tasks = list(dict.fromkeys(h.task for h in holds))
+    threshold = next((r.slip_deg for r in agg.slip if r.slip_deg is not None), None)
+    fig = Figure(figsize=(4.4 * len(models), 3.9))  # one row: the models side by side
+    axes = fig.subplots(1, len(models), squeeze=False).ravel().tolist()
+    _margins(fig)
+    for ax, model in zip(axes, models, strict=True):
+        for k, task in enumerate(tasks):
+            for slipped, colour in ((False, "#55a868"), (True, "#c44e52")):
+                pts = [(max(h.values[model], 1e-6), max(h.slip_deg, _SLIP_FLOOR_DEG))
+                       for h in holds if h.task == task and h.slipped is slipped
+                       and model in h.values]
+                if pts:
+                    xs, ys = zip(*pts, strict=True)
+                    ax.scatter(xs, ys, s=14, marker=_TASK_MARKERS[k % len(_TASK_MARKERS)],
+                               color=colour, alpha=0.7, linewidths=0,
+                               label=task if slipped is False else None)
+        ax.axvline(1.0, color="black", lw=0.8)
+        if threshold is not None:
+            ax.axhline(threshold, color="black", lw=0.8, ls="--")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"{model}: limit-surface value (< 1 stable)")
+        ax.set_ylabel("tool rotation in the hand, degrees")
+        row = next((r for r in agg.slip if r.task == "all" and r.model == model), None)
+        if row is not None:
+            ax.set_title(f"{model}: {row.stable_slipped} stable but slipped, "
+                         f"{row.slips_held} slips but held", fontsize=9)
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=7, title="task (red: slipped)", title_fontsize=7)
+    fig.suptitle("Grasp models against friction-contact simulation (one point per grasp "
+                 "and wrench level)", fontsize=11)
+    return _save(fig, out_dir, "fig_slip")
+
+
+def fig_torque_model(agg: Aggregates, out_dir: Path) -> Path | None:
+    """Per task, every joint's torque held in dynamics against C2's prediction at the action
+    waypoints of the ``validate`` plans (both / τ_lim, signed), the line of agreement, and the
+    largest |held − predicted| / τ_lim in the title; ``fig_torque_model.png``."""
+    rows = [t for t in agg.torque_points if t.joint]
+    if not rows:
+        return None
+    fig, axes = _grid(len(rows), width=4.2, height=3.8)
+    colours = ["#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3",
+               "#8c8c8c", "#ccb974"]
+    for ax, t in zip(axes, rows, strict=True):
+        for k in sorted(set(t.joint)):
+            xs = [p for j, p in zip(t.joint, t.predicted, strict=True) if j == k]
+            ys = [h for j, h in zip(t.joint, t.held, strict=True) if j == k]
+            ax.scatter(xs, ys, s=8, color=colours[k % len(colours)], alpha=0.6, linewidths=0,
+                       label=f"joint {k + 1}")
+        lo = min(min(t.predicted), min(t.held), -0.05)
+        hi = max(max(t.predicted), max(t.held), 0.05)
+        ax.plot([lo, hi], [lo, hi], color="black", lw=0.7)
+        worst = max(abs(h - p) for p, h in zip(t.predicted, t.held, strict=True))
+        ax.set_title(f"{t.task}: {len(t.joint)} joint torques, max |error| "
+                     f"{worst * 100:.3f} % of τ_lim", fontsize=9)
+        ax.set_xlabel("predicted by C2's model, τ / τ_lim")
+        ax.set_ylabel("held in dynamics, τ / τ_lim")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6, ncol=2)
+    fig.suptitle("Torque model against PyBullet's dynamics (quasi-static holds of the action "
+                 "waypoints)", fontsize=11)
+    return _save(fig, out_dir, "fig_torque_model")
+
+
 FIGURES: dict[str, tuple[str, Callable[[Aggregates, Path], Path | None]]] = {
     "fig_6_7": ("Figure 6.7: time to a complete plan by stage", fig_6_7),
     "fig_layers": ("Table 6.3 as curves: IK solutions per layer by wrench level", fig_layers),
     "fig_timing": ("Table 6.6 as boxes: time to evaluate each grasp constraint", fig_timing),
     "fig_binding": ("Binding sweep: grasps passing vs wrench scale", fig_binding),
+    "fig_slip": ("Grasp models against friction-contact slip", fig_slip),
+    "fig_torque_model": ("Torque model against dynamics", fig_torque_model),
 }
 """Every figure: key -> (title, function)."""
 

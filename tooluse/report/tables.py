@@ -23,6 +23,7 @@ from tooluse.report.aggregate import (
     Rate,
     Spread,
     Tally,
+    best_grasp_model,
     ordered_tasks,
 )
 from tooluse.report.table import Table
@@ -40,6 +41,7 @@ __all__ = [
     "follow_table",
     "ik_table",
     "provenance_table",
+    "slip_table",
     "table_6_1",
     "table_6_3",
     "table_6_6",
@@ -194,6 +196,12 @@ def table_6_1(agg: Aggregates) -> Table:
             if o:
                 r.update(_rate_raw(c, o.rate(c)))
             r[f"thesis_{c}"] = th[c] if th else None
+        thesis_c0 = o.counts.get("C0:one_pad") if o else None
+        cells.append((fmt_rate(o.rate("C0:one_pad")) if thesis_c0 is not None and o else DASH)
+                     + " / " + (f"{th['C0']} ({_pct(th['C0'] / TABLE_6_1.n)} %)" if th
+                                else DASH))
+        if o and thesis_c0 is not None:
+            r.update(_rate_raw("C0_eq_4_1", o.rate("C0:one_pad")))
         if o:
             bad = [f"{v} {name}" for v, name in ((o.errors, "error"), (o.timeouts, "timeout"),
                                                   (o.n - o.measured - o.errors - o.timeouts,
@@ -207,14 +215,16 @@ def table_6_1(agg: Aggregates) -> Table:
         r["thesis_n"] = TABLE_6_1.n if th else None
         rows.append(cells)
         raw.append(r)
-    notes = [_MEASURED_NOTE, "Kin. = C1 ∩ C3, Force = C0 ∩ C2, All = all four.",
+    notes = [_MEASURED_NOTE, "Kin. = C1 ∩ C3, Force = C0 ∩ C2, All = all four. C0 is judged "
+             "by the grasp model of the robot spec (gripper.friction_model); "
+             "'C0 eq. 4.1' is C0 on the same grasps by the thesis's eq. 4.1 (N, one pad).",
              f"Thesis: {TABLE_6_1.source}."]
     if not agg.table_6_1:
         notes.insert(0, _empty_note("grasps"))
     return Table("table_6_1", "Table 6.1: grasps satisfying each constraint (ours / thesis)",
                  ["Task", "Grasps (ours / thesis)",
                   *[f"{_CONSTRAINT_NAMES[c]} (ours / thesis)" for c in CONSTRAINTS],
-                  "Not measured"], rows, notes, raw)
+                  "C0 eq. 4.1 (ours / thesis)", "Not measured"], rows, notes, raw)
 
 
 def table_6_3(agg: Aggregates) -> list[Table]:
@@ -456,23 +466,74 @@ def validate_table(agg: Aggregates) -> Table:
         worst = max(range(len(v.torque_error)), key=v.torque_error.__getitem__, default=0)
         err = (f"{max(v.torque_error) * 100:.4f} % (worst joint {worst + 1}; "
                f"{v.waypoints_held} waypoints)" if v.torque_error else DASH)
-        rows.append([v.task, v.variant, load, fmt_rate(v.planned), fmt_rate(v.faults), joints,
-                     err, _tally_cell(v.tally)])
+        planned = fmt_rate(v.planned, ci=False) + (
+            " (none: " + ", ".join(f"{c} {k}" for c, k in v.no_plan.items()) + ")"
+            if v.no_plan else "")
+        rows.append([v.task, v.variant, load, v.contact, planned, fmt_rate(v.faults, ci=False),
+                     fmt_rate(v.slips, ci=False) if v.slips is not None else DASH, joints, err,
+                     _tally_cell(v.tally)])
         raw.append({"task": v.task, "variant": v.variant, "load_scale": v.load_scale,
-                    **_rate_raw("planned", v.planned), **_rate_raw("faults", v.faults),
+                    "contact": v.contact, **_rate_raw("planned", v.planned),
+                    **_rate_raw("faults", v.faults),
+                    **(_rate_raw("slips", v.slips) if v.slips is not None else {}),
+                    "no_plan": json.dumps(v.no_plan),
                     "fault_joints": json.dumps(v.fault_joints),
                     "max_torque_error_over_limit": max(v.torque_error) if v.torque_error
                     else None, **_tally_raw(v.tally)})
-    notes = ["Each trial: a plan for the load (torque_on: the skeleton as written; torque_off: "
-             "torque and C2 taken out), executed in PyBullet's dynamics with the joint motors "
-             "capped at their limits; a fault is a motor saturating. Faults are out of the plans "
-             "executed. Torque error: the largest |τ_held − τ_predicted| / τ_lim over the "
-             "action's waypoints held still under their wrench, over all plans and joints."]
+    notes = ["Each trial: a plan for the load, executed in PyBullet's dynamics with the joint "
+             "motors capped at their limits; a fault is a motor saturating. torque_on: the "
+             "skeleton without the grasp checks (C0, stable); torque_off: without torque and C2 "
+             "too; both executed with the tool held by a fixed constraint. grasp_on: the "
+             "skeleton as written; grasp_off: without C0 and stable; both executed with the "
+             "pads holding the tool by friction, a slip the tool moving more than 2 mm or 2 "
+             "degrees in the hand. Faults and slips are out of the plans executed; 'none' says "
+             "which constraint the trials without a plan failed on. Torque error: the largest "
+             "|τ_held − τ_predicted| / τ_lim over the action's waypoints held still under their "
+             "wrench, over all plans and joints."]
     if not agg.validate:
         notes.insert(0, _empty_note("validate"))
-    return Table("validate", "Execution in dynamics: torque faults and the torque model",
-                 ["Task", "Variant", "Load", "Planned", "Torque faults", "Fault joints",
-                  "Torque model error", "Trials"], rows, notes, raw)
+    return Table("validate", "Execution in dynamics: torque faults, slips and the torque model",
+                 ["Task", "Variant", "Load", "Grasp in execution", "Planned", "Torque faults",
+                  "Slips", "Fault joints", "Torque model error", "Trials"], rows, notes, raw)
+
+
+_MODEL_NAMES = {"one_pad": "eq. 4.1 (N, thesis)", "two_pads": "eq. 4.1 with 2N (two pads)",
+                "soft_fingers": "soft fingers (all six components)"}
+
+
+def _g(x: float | None) -> str:
+    return DASH if x is None else f"{x:g}"
+
+
+def slip_table(agg: Aggregates) -> Table:
+    """Each grasp model's verdict against slip in friction-contact simulation: the confusion
+    table per task and over all tasks, and which model it makes best."""
+    rows, raw = [], []
+    for r in agg.slip:
+        rows.append([r.task, _MODEL_NAMES.get(r.model, r.model), str(r.stable_held),
+                     str(r.stable_slipped), str(r.slips_held), str(r.slips_slipped),
+                     fmt_rate(r.accuracy, ci=r.task == "all"), _tally_cell(r.tally)])
+        raw.append({"task": r.task, "model": r.model, "stable_held": r.stable_held,
+                    "stable_slipped": r.stable_slipped, "slips_held": r.slips_held,
+                    "slips_slipped": r.slips_slipped, **_rate_raw("accuracy", r.accuracy),
+                    **_tally_raw(r.tally)})
+    best = best_grasp_model(agg.slip)
+    mm = next((r.slip_mm for r in agg.slip if r.slip_mm is not None), None)
+    deg = next((r.slip_deg for r in agg.slip if r.slip_deg is not None), None)
+    notes = ["Each trial: a grasp sampled from the task's grasp set, held by the pads in "
+             "friction contact at the action's first waypoint (an IK solution of it) under each "
+             "wrench level of the task (its weight and the task wrench); slipped: the tool moved "
+             f"more than {_g(mm)} mm or {_g(deg)} degrees in the hand. Each model judges "
+             "the same wrench at the same configuration (value < 1: stable). One count per "
+             "grasp and level."]
+    if best is not None:
+        notes.append(f"Best by this table (fewest called stable that slipped, then most "
+                     f"right): {_MODEL_NAMES.get(best, best)} ({best}).")
+    if not agg.slip:
+        notes.insert(0, _empty_note("slip"))
+    return Table("slip", "Grasp models against friction-contact simulation (confusion tables)",
+                 ["Task", "Model", "Stable, held", "Stable, slipped", "Slips, held",
+                  "Slips, slipped", "Right", "Trials"], rows, notes, raw)
 
 
 def _brief(d: Any, limit: int = 160) -> str:
@@ -521,7 +582,7 @@ def all_tables(agg: Aggregates, prov: dict[str, Any] | None = None) -> list[Tabl
     the trials by status and (given ``prov``) provenance."""
     out = [trials_table(agg), table_6_1(agg), *table_6_3(agg), table_6_6(agg),
            transit_table(agg), binding_table(agg), fig_6_7_table(agg), ik_table(agg),
-           birrt_table(agg), follow_table(agg), validate_table(agg)]
+           birrt_table(agg), follow_table(agg), validate_table(agg), slip_table(agg)]
     if prov is not None:
         out.append(provenance_table(prov))
     return out

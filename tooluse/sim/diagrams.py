@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from tooluse.atomic import save_figure
-from tooluse.constraints.stability import grasp_wrenches, limit_surface_value, pad_width
+from tooluse.constraints.stability import c0_values, grasp_wrenches, pad_width
 from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.geometry.se3 import invert
 from tooluse.model.samplers import sample_grasp
@@ -82,12 +82,7 @@ def grasp_set_figure(loaded: LoadedTask, path: Path, n: int = 60, seed: int = 0)
 def grasp_model_values(loaded: LoadedTask, plan: PlanFile) -> dict[str, float]:
     """The worst limit-surface value over the plan's action waypoints under each grasp model
     (``one_pad``, ``two_pads``, ``soft_fingers``; < 1 holds), the spec's grip as it stands."""
-    pa = planned_action(plan, loaded)
-    w = grasp_wrenches(loaded, pa.action, pa.action.reference)
-    g = loaded.robot.gripper
-    mu, width = loaded.friction_coefficient(), pad_width(loaded, pa.T_ee_tool)
-    return {m: max(limit_surface_value(x, g.grip_force_n, mu, g.pad_radius_m, m, width)
-                   for x in w) for m in ("one_pad", "two_pads", "soft_fingers")}
+    return c0_values(loaded, planned_action(plan, loaded).action)
 
 
 def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path:
@@ -109,7 +104,8 @@ def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path
     ax.plot_wireframe(np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v),
                       color="#9999cc", lw=0.4)
     inside = np.sum(pts**2, axis=1) < 1.0
-    ax.scatter(*pts[inside].T, color="#2ca02c", s=18, label="waypoints inside (holds)")
+    if inside.any():
+        ax.scatter(*pts[inside].T, color="#2ca02c", s=18, label="waypoints inside (holds)")
     if (~inside).any():
         ax.scatter(*pts[~inside].T, color="#d62728", s=18, label="outside (slips)")
     ax.set_xlabel("f_x / μN'")
@@ -121,8 +117,10 @@ def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path
     ax.set_zlim(-r, r)
     ax.legend(fontsize=7, loc="upper left")
     ignored = float(np.max(np.hypot(w[:, 3], w[:, 5])))
-    ax.set_title(f"{plan.task}: eq. 4.1 limit surface, grip {grip.grip_force_n:g} N, μ {mu:g}, "
-                 f"{grip.friction_model}; {len(pts)} waypoints at level {plan.wrench_level}\n"
-                 f"moments eq. 4.1 ignores: |(m_x, m_z)| up to {ignored:.2f} N·m "
-                 f"(k μ N' = {cap_m:.2f} N·m)", fontsize=8)
+    soft = c0_values(loaded, action, ("soft_fingers",))["soft_fingers"]
+    ax.set_title(f"{plan.task}: eq. 4.1 limit surface (N' = {n_eff:g} N), grip "
+                 f"{grip.grip_force_n:g} N, μ {mu:g}; {len(pts)} waypoints at level "
+                 f"{plan.wrench_level}\nmoments eq. 4.1 ignores: |(m_x, m_z)| up to "
+                 f"{ignored:.2f} N·m (k μ N' = {cap_m:.2f} N·m); soft-finger value, all six "
+                 f"components: {soft:.2f} (< 1 holds)", fontsize=8)
     return save_figure(fig, Path(path))

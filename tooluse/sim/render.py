@@ -11,6 +11,8 @@ robot's base, the tool's rest pose and the action's start from a fixed yaw and p
 from __future__ import annotations
 
 import io
+import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,6 +22,7 @@ from numpy.typing import NDArray
 
 from tooluse.atomic import save_figure, write_atomic
 from tooluse.engine.plan_file import PathValue, PlanFile, planned_action
+from tooluse.errors import ToolUseError
 from tooluse.sim.diagrams import grasp_model_values, grasp_set_figure, limit_surface_figure
 from tooluse.spec.resolve import load_task
 from tooluse.spec.scene import MeshShape
@@ -88,10 +91,10 @@ def _frames(plan: PlanFile) -> tuple[list[Frame], dict[str, int]]:
 
 
 class _Scene:
-    def __init__(self, plan: PlanFile, size: tuple[int, int]) -> None:
+    def __init__(self, plan: PlanFile, size: tuple[int, int], gui: bool = False) -> None:
         self.plan = plan
         self.loaded = load_task(Path(plan.task_file))
-        self.world = World(self.loaded)
+        self.world = World(self.loaded, gui=gui)
         self.size = size
         w, c = self.world, self.world.client
         for f in self.loaded.scene.fixtures:
@@ -170,6 +173,39 @@ def _grid(images: list[NDArray[np.uint8]], titles: list[str], path: Path, title:
     fig.suptitle(title, fontsize=10)
     fig.subplots_adjust(left=0.01, right=0.99, top=0.92, bottom=0.01, wspace=0.02, hspace=0.1)
     save_figure(fig, path)
+
+
+def play_in_gui(plan: PlanFile, *, seconds_per_frame: float = 0.05, loops: int = 0) -> int:
+    """Play the plan's configurations in PyBullet's GUI (kinematically: the key frames'
+    sequence of :func:`render_plan`, the tool where the plan puts it), ``seconds_per_frame``
+    apart, again and again until the window is closed (``loops`` > 0: that many times).
+    Needs a display: a ToolUseError when ``DISPLAY`` (or ``WAYLAND_DISPLAY``) is unset.
+    Returns the number of frames shown."""
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ToolUseError("--gui: no display (DISPLAY is unset); PyBullet's GUI needs one. "
+                           "The PNG and GIF of `tooluse render` work headless")
+    seq, _ = _frames(plan)
+    scene = _Scene(plan, (640, 480), gui=True)
+    c = scene.world.client
+    shown, k = 0, 0
+    try:
+        c.configureDebugVisualizer(c.COV_ENABLE_GUI, 0)
+        c.resetDebugVisualizerCamera(1.6, 35.0, -25.0, [0.4, 0.0, 0.3])
+        while c.isConnected() and (loops <= 0 or k < loops):
+            for f in seq:
+                if not c.isConnected():
+                    break
+                scene.put(f)
+                shown += 1
+                time.sleep(seconds_per_frame)
+            k += 1
+    except scene.world._p.error:  # the window was closed in the middle of a call
+        if c.isConnected():
+            raise
+    finally:
+        if c.isConnected():
+            scene.close()
+    return shown
 
 
 def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,

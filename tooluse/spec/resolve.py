@@ -6,13 +6,16 @@ between them, and returns a :class:`LoadedTask` with resolved absolute file path
 
 from __future__ import annotations
 
+import dataclasses
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from tooluse.errors import ToolUseError
 from tooluse.spec.load import Parsed, parse_spec
 from tooluse.spec.problems import Problem, SpecError
 from tooluse.spec.robot import RobotSpec
@@ -22,7 +25,7 @@ from tooluse.spec.tool import ToolSpec
 from tooluse.spec.urdf import UrdfInfo, read_urdf, resolve_urdf_path
 from tooluse.spec.vocabulary import constraint_vocabulary
 
-__all__ = ["LoadedTask", "check_file", "load_task", "resolve_ref"]
+__all__ = ["LoadedTask", "check_file", "load_task", "resolve_ref", "without_constraints"]
 
 _KIND_DIRS = {"robot": "robots", "tool": "tools", "scene": "scenes"}
 
@@ -43,6 +46,9 @@ class LoadedTask:
     tool_mesh_file: Path
     fixture_mesh_files: dict[str, Path]
     urdf: UrdfInfo
+    removed_constraints: tuple[str, ...] = ()
+    """Constraints taken out of the skeleton as written (:func:`without_constraints`: an
+    ablation), recorded in every plan made from it."""
 
     def torque_limits(self) -> np.ndarray:
         """Torque limit of each arm joint (N·m), from the URDF effort unless overridden."""
@@ -52,6 +58,26 @@ class LoadedTask:
         """The pad-to-handle friction coefficient: the tool's, else the gripper's."""
         mu = self.tool.finger_friction
         return mu if mu is not None else self.robot.gripper.friction_coefficient
+
+
+def without_constraints(loaded: LoadedTask, names: Iterable[str]) -> LoadedTask:
+    """A copy of ``loaded`` whose skeleton lists none of ``names`` on any variable (an
+    ablation: plan without a check). Raises ToolUseError for a name the skeleton does not
+    list, with those it does."""
+    names = tuple(dict.fromkeys(names))
+    sk = loaded.task.skeleton
+    listed = list(dict.fromkeys(c for v in sk.variables for c in v.constraints))
+    unknown = [n for n in names if n not in listed]
+    if unknown:
+        raise ToolUseError(f"{loaded.task_file}: --without {unknown[0]}: the skeleton lists no "
+                           f"constraint of that name; it lists {', '.join(listed)}")
+    variables = [v.model_copy(update={"constraints": [c for c in v.constraints
+                                                      if c not in names]})
+                 for v in sk.variables]
+    task = loaded.task.model_copy(update={"skeleton": sk.model_copy(
+        update={"variables": variables})})
+    removed = tuple(dict.fromkeys((*loaded.removed_constraints, *names)))
+    return dataclasses.replace(loaded, task=task, removed_constraints=removed)
 
 
 def torque_limits(robot: RobotSpec, urdf: UrdfInfo) -> np.ndarray:

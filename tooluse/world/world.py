@@ -58,16 +58,18 @@ another fixture deeper than this (m) is a scene error."""
 class World:
     """PyBullet world of one task: robot, tool and fixtures, with kinematics and collisions."""
 
-    def __init__(self, loaded: LoadedTask, *, finger_opening_m: float | None = None) -> None:
+    def __init__(self, loaded: LoadedTask, *, finger_opening_m: float | None = None,
+                 gui: bool = False) -> None:
         """Load the task's robot, tool (resting in its holder) and fixtures.
 
-        ``finger_opening_m`` is the distance between the pads (default: fully open).
+        ``finger_opening_m`` is the distance between the pads (default: fully open); ``gui``
+        connects PyBullet's GUI instead of DIRECT (it needs a display).
         """
         with quiet_stdout():  # PyBullet prints its build time on import, argv on connect
             import pybullet
             from pybullet_utils.bullet_client import BulletClient
 
-            self.client = BulletClient(connection_mode=pybullet.DIRECT)
+            self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self.loaded = loaded
         robot = loaded.robot
         self._p = pybullet

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Regenerate everything in results/ from the committed code, one step after another (the
+# commands results/README.md lists). Run from a clean checkout with tooluse installed
+# (`pip install -e '.[test]'`, and `pip install --no-deps pybullet-planning` for the second
+# BiRRT); about an hour on a 2-core machine. The old store is moved aside, not deleted.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
+    echo "the tree has uncommitted changes: results must come from a commit" >&2
+    exit 2
+fi
+TU=${TOOLUSE:-tooluse}
+PY=${PYTHON:-python}
+stamp=$(date -u +%Y%m%dT%H%M%SZ)
+if [ -e results/trials.jsonl ]; then
+    mkdir -p "/tmp/tooluse-results-$stamp"
+    mv results/trials.jsonl results/runs.jsonl "/tmp/tooluse-results-$stamp/"
+fi
+
+# the bench all store (every experiment at its full size) and its report
+$TU bench all --workers 2
+rm -rf results/report
+$TU report results
+
+# the single benches
+$TU bench work --out results/bench_work.json
+$TU bench ik --targets 1000 --solvers fast,dls,pybullet --out results/bench_ik.json
+$TU bench follow --runs 20 --out results/bench_follow.json
+$TU bench birrt --runs 20 --planners tooluse,pybullet-planning --out results/bench_birrt.json
+$TU bench solve --trials 25 --out results/bench_solve.json
+$TU bench solve --trials 25 --engines adaptive,adaptive:retries=2 \
+    --out results/bench_solve_retries.json
+
+# the independent referee over 60 plans
+plans=$(mktemp -d)
+for task in hammer_pulling screw_driving wrench_turning knife_cutting; do
+    for seed in 0 1 2 3 4 5 6 7 8 9; do
+        $TU plan "specs/$task.yaml" --seed "$seed" --engine adaptive \
+            --out "$plans/${task}_adaptive_$seed.json" --json > /dev/null
+    done
+    for seed in 0 1 2 3 4; do
+        $TU plan "specs/$task.yaml" --seed "$seed" --engine rejection \
+            --out "$plans/${task}_rejection_$seed.json" --json > /dev/null
+    done
+done
+$PY -m tests.referee --out results/referee.json "$plans"/*.json
+
+# thesis §6.4's domain change (Fig. 6.5) and the drawings
+$TU plan specs/knife_cutting.yaml --level hard --without C0 --without stable \
+    --out "$plans/knife_hard.json" --json > /dev/null
+$TU simulate "$plans/knife_hard.json" --wrench-scale 1 --wrench-scale 10 \
+    --figure results/fig_6_5_knife.png || true  # exit 1: the deeper cut faults, as it should
+rm -rf results/render_knife
+$TU render "$plans/knife_hard.json" --out results/render_knife
+$TU plan specs/hammer_pulling.yaml --seed 0 --out "$plans/hammer.json" --json > /dev/null
+rm -rf results/render_hammer
+$TU render "$plans/hammer.json" --out results/render_hammer
+echo "done: results/ regenerated at $(git rev-parse --short HEAD)"

@@ -1,0 +1,108 @@
+"""Experiment ``slip``: each grasp model's verdict against slip in friction-contact simulation
+(issue 12: the confusion tables that choose the default grasp model).
+
+One trial is one grasp G drawn from the task's grasp set with the trial's seed, held at the
+first waypoint of the action (where the tool meets the part) for a tool start pose T drawn from
+the same seed: up to ``n_tool_poses`` poses are tried until the hand pose of that waypoint has
+an IK solution (the one with the lowest torque ratio at the reference level is held); a grasp
+with none for any T is redrawn, up to ``MAX_DRAWS`` times. At that configuration q, for each
+wrench level of the task, the external wrench on the tool (its weight and the level's task
+wrench, :func:`~tooluse.constraints.stability.grasp_wrenches` with the hand at FK(q)) is given
+to every grasp model (:data:`~tooluse.constraints.stability.MODELS`), and the same load is put
+on the tool held by the pads in friction contact
+(:func:`~tooluse.sim.execute.friction_hold_slip`: the task wrench ramped on at the action
+frame, gravity on the tool, the pads squeezing with the grip force). The grasp
+slipped when the tool moved more than ``SLIP_MM`` or ``SLIP_DEG`` in the hand. Every model
+sees the wrench the simulation applies, at the same configuration, so the table compares the
+models and nothing else.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from tooluse.bench.experiment import (
+    Context,
+    Draft,
+    Outcome,
+    Selection,
+    Sized,
+    TrialFailed,
+    register,
+)
+from tooluse.bench.record import TrialSpec
+from tooluse.constraints.stability import MODELS, model_values, pad_width
+from tooluse.constraints.table import WaypointTable
+from tooluse.model.action import ActionProblem
+from tooluse.model.samplers import sample_grasp, sample_tool_start
+from tooluse.sim.execute import SLIP_DEG, SLIP_MM, friction_hold_slip
+
+__all__ = ["MAX_DRAWS", "SlipExperiment"]
+
+MAX_DRAWS = 20
+"""Grasps drawn per trial before it fails for want of a configuration that holds one."""
+_GRASP_STREAM, _TOOL_POSE_STREAM, _IK_STREAM = 0, 1, 2
+
+
+class SlipExperiment:
+    name = "slip"
+    description = ("Grasp models against friction-contact simulation: per task, sampled "
+                   "grasps held under each wrench level; each model's stable/slips verdict "
+                   "against whether the tool slipped in the pads (the confusion tables)")
+    time_limit_s = 120.0
+    size = Sized(full=25, quick=1)
+
+    def drafts(self, sel: Selection) -> list[Draft]:
+        n = self.size.count(sel)
+        return [Draft(str(t), "", i, {"models": list(MODELS), "slip_mm": SLIP_MM,
+                                      "slip_deg": SLIP_DEG})
+                for t in sel.tasks for i in range(n)]
+
+    def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
+        compiled = ctx.compiled(spec.task_file)
+        problem = compiled.problem
+        loaded = problem.loaded
+        n_poses = int(spec.params.get("n_tool_poses", problem.params.n_tool_poses))
+        levels = list(loaded.task.wrench.levels)
+        reference = "hard" if "hard" in levels else loaded.task.wrench.default
+        found = None
+        for draw in range(MAX_DRAWS):
+            grasp = sample_grasp(loaded, np.random.default_rng([spec.seed, _GRASP_STREAM, draw]))
+            for i in range(n_poses):
+                T = sample_tool_start(loaded, np.random.default_rng(
+                    [spec.seed, _TOOL_POSE_STREAM, draw, i]))
+                action = ActionProblem(loaded, grasp.T_ee_tool, T, reference)
+                table = WaypointTable(problem, grasp, action, int(spec.seed % 2**31))
+                with problem.world.holding(grasp.T_ee_tool):
+                    row = table.row(0)
+                if len(row.solutions):
+                    found = (draw, i, grasp, T, row.solutions[int(np.argmin(row.ratio))])
+                    break
+            if found is not None:
+                break
+        if found is None:
+            raise TrialFailed(f"no grasp of {MAX_DRAWS} drawn has an IK solution at the "
+                              "action's first waypoint", "C1")
+        draw, pose_index, grasp, T, q = found
+        T_world_ee = problem.world.fk(q)
+        T_tool_action = loaded.tool.action_frames[
+            loaded.task.tool_start.action_frame].pose.matrix()
+        holds: dict[str, Any] = {}
+        for level in levels:
+            action = ActionProblem(loaded, grasp.T_ee_tool, T, level)
+            values = model_values(loaded, action, T_world_ee, MODELS)
+            mm, deg = friction_hold_slip(loaded, q, grasp.T_ee_tool, T_tool_action[:3, 3],
+                                         action.wrenches[0])
+            holds[level] = {"values": {m: round(v, 6) for m, v in values.items()},
+                            "predicted_stable": {m: bool(v < 1.0) for m, v in values.items()},
+                            "slip_mm": round(mm, 4), "slip_deg": round(deg, 4),
+                            "slipped": bool(mm > SLIP_MM or deg > SLIP_DEG)}
+        return Outcome({"grasp": grasp.family, "draws": draw + 1, "tool_pose": pose_index,
+                        "q": np.round(q, 6).tolist(),
+                        "grip_width_m": round(pad_width(loaded, grasp.T_ee_tool), 6),
+                        "levels": holds})
+
+
+register(SlipExperiment())
