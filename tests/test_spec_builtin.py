@@ -11,10 +11,11 @@ import pytest
 import trimesh
 import yaml
 
+from tooluse.geometry.mass import mass_properties
 from tooluse.geometry.se3 import invert
 from tooluse.spec import load_task, parse_spec, validate_paths
 from tooluse.spec.schema import json_schema, markdown_reference
-from tooluse.tools.build import features, mass_properties
+from tooluse.tools.build import features
 
 from .conftest import ROOT, SPECS, TASKS
 
@@ -147,3 +148,47 @@ def test_wrench_jaw_is_coaxial_with_the_bolt() -> None:
     nut = loaded.scene.frame_pose("bolt_base.nut_center")
     np.testing.assert_allclose(T_wa[:3, 3], nut[:3, 3], atol=1e-9)
     np.testing.assert_allclose(T_wa[:3, 2], [0, 0, 1], atol=1e-9)
+
+
+def test_builtin_tasks_are_found_by_name_from_any_directory(tmp_path: Path,
+                                                            monkeypatch: pytest.MonkeyPatch
+                                                            ) -> None:
+    """`tooluse plan screw_driving` away from the checkout plans the built-in task, and the
+    bench commands' default tasks are absolute paths."""
+    from typer.testing import CliRunner
+
+    from tooluse.cli import app
+    from tooluse.cli.common import BUILTIN_TASKS
+    from tooluse.spec.builtin import builtin_specs, task_file
+
+    monkeypatch.chdir(tmp_path)
+    assert task_file("knife_cutting") == builtin_specs() / "knife_cutting.yaml"
+    assert task_file("knife_cutting.yaml").is_file()
+    assert task_file("./mine.yaml") == Path("./mine.yaml")  # a path stays a path
+    assert all(p.is_absolute() and p.is_file() for p in BUILTIN_TASKS)
+    res = CliRunner().invoke(app, ["plan", "screw_driving", "--out", "plan.json", "--json"])
+    assert res.exit_code == 0, res.output
+    assert json.loads((tmp_path / "plan.json").read_text())["task"] == "screw_driving"
+    res = CliRunner().invoke(app, ["plan", "screwdriving", "--out", "plan.json"])
+    assert res.exit_code == 2 and "file not found" in res.output
+
+
+def test_the_wheel_ships_the_builtin_specs_and_their_meshes(tmp_path: Path) -> None:
+    """pyproject.toml's force-include puts specs/ and tools_stl/ in the wheel under
+    tooluse/_builtin/, side by side as in the checkout (the specs' mesh paths are relative)."""
+    import subprocess
+    import sys
+    import zipfile
+
+    proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w",
+                           str(tmp_path), str(ROOT)], capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (wheel,) = tmp_path.glob("tooluse-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for task in TASKS:
+        assert f"tooluse/_builtin/specs/{task}.yaml" in names
+    for p in (ROOT / "tools_stl").glob("*.stl"):
+        assert f"tooluse/_builtin/tools_stl/{p.name}" in names
+    for p in (ROOT / "specs").rglob("*.yaml"):
+        assert f"tooluse/_builtin/specs/{p.relative_to(ROOT / 'specs')}" in names

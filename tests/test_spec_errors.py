@@ -29,7 +29,7 @@ CASES = [
     Breakage("unknown-key", "tools/hammer.yaml", "mesh_scale: 0.001", "mesh_scal: 0.001",
              "mesh_scal", ("unknown field 'mesh_scal'", "valid fields:", "mesh_scale")),
     Breakage("wrong-type", "robots/panda.yaml", "grip_force_n: 70.0", "grip_force_n: strong",
-             "gripper.grip_force_n", ("valid number", "got 'strong'")),
+             "gripper.grip_force_n", ("valid number", "got the string 'strong'")),
     Breakage("missing-mesh-file", "tools/hammer.yaml", "mesh: ../../tools_stl/hammer.stl",
              "mesh: ../../tools_stl/hamer.stl", "mesh", ("file not found", "hamer.stl")),
     Breakage("tsr-lower-above-upper", "hammer_pulling.yaml",

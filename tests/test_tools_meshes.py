@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from tooluse.geometry.mass import mass_properties
 from tooluse.tools import build, checks, models
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -370,23 +371,23 @@ def test_mass_properties_of_a_cube() -> None:
     a_mm = 10.0
     cube = trimesh.creation.box(extents=(a_mm, a_mm, a_mm))
     cube.apply_translation((5.0, 7.0, 9.0))
-    mp = build.mass_properties(cube, density_kg_m3=1000.0)
+    mp = mass_properties(cube, density_kg_m3=1000.0)
     assert mp.mass_kg == pytest.approx(1e-3, rel=1e-9)
     assert mp.volume_m3 == pytest.approx(1e-6, rel=1e-9)
     np.testing.assert_allclose(mp.com_m, [5e-3, 7e-3, 9e-3], rtol=0, atol=1e-12)
     a = a_mm * 1e-3
     expected = mp.mass_kg * (a**2 + a**2) / 12.0
     np.testing.assert_allclose(mp.inertia_kg_m2, np.eye(3) * expected, rtol=0, atol=1e-15)
-    half = build.mass_properties(cube, density_kg_m3=1000.0, infill=0.5)
+    half = mass_properties(cube, density_kg_m3=1000.0, infill=0.5)
     assert half.mass_kg == pytest.approx(0.5e-3)
     assert half.volume_m3 == pytest.approx(1e-6)
     with pytest.raises(ValueError):
-        build.mass_properties(cube, density_kg_m3=1000.0, infill=0.0)
+        mass_properties(cube, density_kg_m3=1000.0, infill=0.0)
 
 
 @pytest.mark.parametrize("tool", build.TOOL_NAMES)
 def test_tool_mass_properties_are_plausible(stl: dict[str, trimesh.Trimesh], tool: str) -> None:
-    mp = build.mass_properties(stl[tool], density_kg_m3=1240.0)
+    mp = mass_properties(stl[tool], density_kg_m3=1240.0)
     assert 0.05 < mp.mass_kg < 0.5
     assert np.all(np.linalg.eigvalsh(mp.inertia_kg_m2) > 0.0)
     assert np.abs(mp.com_m).max() < 0.1

@@ -1,5 +1,6 @@
 """The ``tooluse`` command line: thin typer commands that parse, call one core function,
-render with rich and map errors to exit codes (0 ok, 1 no result, 2 bad input).
+render with rich and map errors to exit codes (0 ok, 1 no result, 2 bad input, 3 an internal
+error: :func:`~tooluse.cli.common.user_errors` is the one boundary).
 
 One module per group of commands: :mod:`~tooluse.cli.spec` (validate, schema, tools build),
 :mod:`~tooluse.cli.plan` (plan), :mod:`~tooluse.cli.bench` (bench ik, birrt, follow, solve,
@@ -10,13 +11,14 @@ work), :mod:`~tooluse.cli.results` (bench all, bench replay, report), :mod:`~too
 
 from __future__ import annotations
 
+import os
 from typing import Annotated
 
 import typer
 
 from tooluse import __version__
 from tooluse.cli import bench, plan, results, sim, spec  # noqa: F401  (register the commands)
-from tooluse.cli.common import app
+from tooluse.cli.common import DEBUG, app
 
 __all__ = ["app"]
 
@@ -32,8 +34,11 @@ def main(
     version: Annotated[
         bool, typer.Option("--version", callback=_version, is_eager=True, help="print the version")
     ] = False,
+    debug: Annotated[bool, typer.Option("--debug", help="show the traceback of an internal "
+                                        "error (exit code 3) instead of one line")] = False,
 ) -> None:
     """Benchmark and planner for robot tool use under force and motion constraints."""
+    DEBUG["on"] = debug or bool(os.environ.get("TOOLUSE_DEBUG"))
 
 
 if __name__ == "__main__":  # pragma: no cover

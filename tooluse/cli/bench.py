@@ -9,7 +9,6 @@ import typer
 from rich.table import Table
 
 from tooluse.cli.common import (
-    BUILTIN_TASKS,
     DEFAULT_TASK,
     BenchOutOption,
     JsonOption,
@@ -18,9 +17,11 @@ from tooluse.cli.common import (
     bench_app,
     run_bench,
     show,
+    task_files,
     user_errors,
 )
 from tooluse.errors import ToolUseError
+from tooluse.spec.builtin import task_file
 
 
 @bench_app.command("ik")
@@ -28,7 +29,7 @@ from tooluse.errors import ToolUseError
 def bench_ik(
     task: Annotated[Path, typer.Option(help="task whose robot is benchmarked")] = DEFAULT_TASK,
     targets: Annotated[int, typer.Option(min=1, help="random reachable targets")] = 1000,
-    seed: Annotated[int, typer.Option(help="seed of the targets and the solvers")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="seed of the targets and the solvers")] = 0,
     solvers: Annotated[str, typer.Option(help="comma-separated solver names; the first is "
                                          "compared with the last")] = "fast,pybullet",
     solutions: Annotated[int, typer.Option(min=1, help="solutions asked for when counting "
@@ -48,6 +49,7 @@ def bench_ik(
     names = [s.strip() for s in solvers.split(",") if s.strip()]
     if not names:
         raise ToolUseError("--solvers: expected at least one solver name")
+    task = task_file(task)
     with World(load_task(task)) as world:
         report = run_bench("ik", "IK", targets * len(names), seed, output, lambda advance:
                             run_ik_bench(world, names, targets, seed, max_solutions=solutions,
@@ -74,7 +76,7 @@ def bench_ik(
 def bench_birrt(
     task: TasksOption = None,
     runs: Annotated[int, typer.Option(min=1, help="runs per problem and planner")] = 10,
-    seed: Annotated[int, typer.Option(help="master seed of problems and runs")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="master seed of problems and runs")] = 0,
     planners: Annotated[str | None, typer.Option(help="comma-separated: tooluse, "
                                                  "pybullet-planning (default: those "
                                                  "installed)")] = None,
@@ -89,7 +91,7 @@ def bench_birrt(
     """
     from tooluse.bench.birrt import available_planners, run_birrt_bench
 
-    tasks = task or BUILTIN_TASKS
+    tasks = task_files(task)
     names = [p.strip() for p in planners.split(",")] if planners else available_planners()
     report = run_bench("birrt", "BiRRT", len(tasks) * 3 * len(names) * runs, seed, output,
                         lambda advance: run_birrt_bench(tasks, runs, seed, names, advance),
@@ -130,7 +132,7 @@ def bench_follow(
     """
     from tooluse.bench.follow import run_follow_bench
 
-    tasks = task or BUILTIN_TASKS
+    tasks = task_files(task)
     report = run_bench("follow", "path following", len(tasks) * runs, seed, output,
                         lambda advance: run_follow_bench(tasks, runs, seed, advance),
                         tasks=[str(t) for t in tasks])
@@ -164,7 +166,7 @@ def bench_solve(
     """
     from tooluse.bench.solve import run_solve_bench
 
-    tasks = task or BUILTIN_TASKS
+    tasks = task_files(task)
     names = [e.strip() for e in engines.split(",") if e.strip()]
     report = run_bench("solve", "plans", len(tasks) * len(names) * trials, seed, output,
                         lambda advance: run_solve_bench(tasks, names, trials, seed, advance))
@@ -199,6 +201,7 @@ def bench_work(
     """
     from tooluse.bench.work import run_work_bench
 
+    task = task_file(task)
     report = run_bench("work", "operations", 6, seed, output, lambda advance:
                        run_work_bench(task, configurations, seed, advance), task=str(task))
     table = Table("operation", "median (ms)", "weight (ms)", "weight / median",

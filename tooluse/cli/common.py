@@ -4,6 +4,8 @@ writes and the benchmark runner."""
 from __future__ import annotations
 
 import json
+import math
+import os
 from collections.abc import Callable
 from functools import wraps
 from pathlib import Path
@@ -11,9 +13,11 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from tooluse.atomic import write_atomic
 from tooluse.errors import ToolUseError
+from tooluse.spec.builtin import builtin_tasks, task_file
 
 app = typer.Typer(
     name="tooluse",
@@ -35,30 +39,112 @@ bench_app = typer.Typer(
 app.add_typer(bench_app, name="bench")
 
 out = Console()
-err = Console(stderr=True)
+err = Console(stderr=True, soft_wrap=True)  # an error is one line, piped or not
+DEBUG = {"on": bool(os.environ.get("TOOLUSE_DEBUG"))}
+"""``tooluse --debug`` (or ``TOOLUSE_DEBUG=1``): an internal error shows its traceback."""
+INTERNAL_EXIT = 3
+"""The exit code of an internal error (a bug in tooluse, not the user's input)."""
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 JsonOption = Annotated[bool, typer.Option("--json", help="print one JSON object on stdout")]
 TasksOption = Annotated[list[Path] | None, typer.Option(
-    "--task", help="task file (repeat for several); default: the four built-in tasks")]
-SeedOption = Annotated[int, typer.Option("--seed", help="master seed")]
+    "--task", help="task file or built-in task name (repeat for several); default: the four "
+    "built-in tasks")]
+SeedOption = Annotated[int, typer.Option("--seed", min=0, help="master seed")]
 BenchOutOption = Annotated[Path | None, typer.Option(
     "--out", help="also write the results (with provenance) to this JSON file")]
 
 
+def _passed_through() -> tuple[type[BaseException], ...]:
+    """What the boundary lets through: typer's exits and usage errors (its own click, or
+    click, whichever this typer uses) and Ctrl-C."""
+    out: list[type[BaseException]] = [KeyboardInterrupt]
+    out += [t for t in (getattr(typer, n, None) for n in ("Exit", "Abort", "TyperException"))
+            if isinstance(t, type)]
+    try:
+        import click
+
+        out += [click.exceptions.ClickException, click.exceptions.Exit, click.exceptions.Abort]
+    except ImportError:  # typer >= 0.2x vendors click
+        pass
+    return tuple(out)
+
+
+_PASS_THROUGH = _passed_through()
+
+
+def _error_json(exc: BaseException, code: int, kind: str, message: str) -> str:
+    body: dict[str, Any] = {"kind": kind, "exit_code": code, "message": message}
+    problems = getattr(exc, "problems", None)
+    if kind == "input" and problems:
+        body["problems"] = [{"file": str(p.file), "line": p.line, "column": p.column,
+                             "field": p.field, "message": p.message} for p in problems]
+    return json.dumps({"error": body})
+
+
 def user_errors(func: F) -> F:
-    """Turn a :class:`ToolUseError` into its message on stderr and its exit code."""
+    """The one error boundary of every command. A :class:`ToolUseError` (the user's mistake)
+    becomes its message on stderr and its exit code (2); anything else is an internal error:
+    a one-line message naming it and exit code 3 (``--debug``: the traceback). Under
+    ``--json`` the error is also one JSON object on stdout (``{"error": {...}}``)."""
 
     @wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        as_json = bool(kwargs.get("as_json"))
         try:
             return func(*args, **kwargs)
+        except _PASS_THROUGH:
+            raise
         except ToolUseError as exc:
-            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False)
+            if as_json:
+                print(_error_json(exc, exc.exit_code, "input", str(exc)))
+            err.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False)
             raise typer.Exit(exc.exit_code) from None
+        except Exception as exc:  # the boundary: nothing else may escape
+            if DEBUG["on"]:
+                raise
+            what = str(exc).splitlines()[0][:300] if str(exc) else ""
+            message = (f"internal error: {type(exc).__name__}" + (f": {what}" if what else "")
+                       + " (a bug in tooluse, not in your input; `tooluse --debug ...` shows "
+                       "the traceback)")
+            if as_json:
+                print(_error_json(exc, INTERNAL_EXIT, "internal", message))
+            err.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False)
+            raise typer.Exit(INTERNAL_EXIT) from None
 
     return wrapper  # type: ignore[return-value]
+
+
+def positive_finite(name: str) -> Callable[[float | None], float | None]:
+    """A typer callback refusing a number that is not finite and > 0 for option ``name``."""
+
+    def check(value: float | None) -> float | None:
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise typer.BadParameter(f"expected a finite number > 0, got {value}",
+                                     param_hint=name)
+        return value
+
+    return check
+
+
+def check_output(path: Path, option: str = "--out") -> Path:
+    """Refuse, before any work, an output path that cannot be written: empty, a directory,
+    or under a file. Raises ToolUseError naming ``option``."""
+    text = str(path)
+    if not text.strip() or text.endswith(("/", "\\")):
+        raise ToolUseError(f"{option} {text!r}: expected a file path")
+    p = Path(path)
+    if p.is_dir():
+        raise ToolUseError(f"{option} {p}: is a directory; expected a file path")
+    parent = p.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ToolUseError(f"{option} {p}: cannot write there: {parent} is not a directory")
+    if not os.access(parent, os.W_OK):
+        raise ToolUseError(f"{option} {p}: cannot write there: {parent} is not writable")
+    return p
 
 
 def write_text(path: Path, text: str) -> None:
@@ -105,6 +191,12 @@ def show(report: dict[str, Any], as_json: bool, output: Path | None,
 
 
 
-DEFAULT_TASK = Path("specs/hammer_pulling.yaml")
-BUILTIN_TASKS = [Path(f"specs/{t}.yaml") for t in
-                 ("hammer_pulling", "screw_driving", "wrench_turning", "knife_cutting")]
+BUILTIN_TASKS = builtin_tasks()
+"""The built-in task files (absolute: the commands find them from any directory)."""
+DEFAULT_TASK = BUILTIN_TASKS[0]
+
+
+def task_files(given: list[Path] | None) -> list[Path]:
+    """The task files of ``--task`` options (paths or built-in names), else the built-in
+    tasks."""
+    return [task_file(t) for t in given] if given else list(BUILTIN_TASKS)

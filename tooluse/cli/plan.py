@@ -9,22 +9,35 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from tooluse.cli.common import JsonOption, app, err, out, user_errors, write_text
+from tooluse.cli.common import (
+    JsonOption,
+    app,
+    check_output,
+    err,
+    out,
+    positive_finite,
+    user_errors,
+    write_text,
+)
 
 
 @app.command()
 @user_errors
 def plan(
-    spec: Annotated[Path, typer.Argument(help="task spec file")],
-    seed: Annotated[int, typer.Option(help="seed: the same seed gives the same plan")] = 0,
+    spec: Annotated[Path, typer.Argument(help="task spec file, or the name of a built-in task "
+                                         "(hammer_pulling, screw_driving, wrench_turning, "
+                                         "knife_cutting)")],
+    seed: Annotated[int, typer.Option(min=0, help="seed: the same seed gives the same "
+                                      "plan")] = 0,
     engine: Annotated[str, typer.Option(help="engine: rejection, adaptive or an entry point's "
                                         "name, with options as name:option=value (e.g. "
                                         "adaptive:retries=2)")] = "adaptive",
     level: Annotated[str | None, typer.Option(help="wrench level (default: the task's)")] = None,
-    time_budget: Annotated[float | None, typer.Option(help="seconds (default: the task's "
-                                                      "planner.time_budget_s)")] = None,
-    max_samples: Annotated[int | None, typer.Option(help="(G, T) samples (default: the "
-                                                    "task's planner.max_samples)")] = None,
+    time_budget: Annotated[float | None, typer.Option(
+        callback=positive_finite("--time-budget"),
+        help="seconds (default: the task's planner.time_budget_s)")] = None,
+    max_samples: Annotated[int | None, typer.Option(min=1, help="(G, T) samples (default: "
+                                                    "the task's planner.max_samples)")] = None,
     output: Annotated[Path, typer.Option("--out", help="where to write the plan")] = Path(
         "plan.json"),
     without: Annotated[list[str] | None, typer.Option(
@@ -41,8 +54,10 @@ def plan(
     Example: tooluse plan specs/hammer_pulling.yaml --seed 3 --engine adaptive --out plan.json
     """
     from tooluse.engine.solve import solve_task
+    from tooluse.spec.builtin import task_file
 
-    outcome = solve_task(spec, seed=seed, engine=engine, level=level,
+    check_output(output)
+    outcome = solve_task(task_file(spec), seed=seed, engine=engine, level=level,
                          time_budget_s=time_budget, max_samples=max_samples,
                          without=tuple(without or ()))
     write_text(output, json.dumps(outcome.record) + "\n")

@@ -13,13 +13,13 @@ import typer
 from rich.table import Table
 
 from tooluse.cli.common import (
-    BUILTIN_TASKS,
     JsonOption,
     TasksOption,
     app,
     bench_app,
     err,
     out,
+    task_files,
     user_errors,
 )
 from tooluse.errors import ToolUseError
@@ -86,7 +86,7 @@ def bench_all(
     from tooluse.report.aggregate import table_6_1
 
     names = resolve_names(experiment)
-    tasks = tuple(task or BUILTIN_TASKS)
+    tasks = tuple(task_files(task))
     for t in tasks:
         if not t.is_file():
             raise ToolUseError(f"--task {t}: no such file")

@@ -18,6 +18,7 @@ a plan found in the memo costs nothing and is not counted again.
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
@@ -82,6 +83,9 @@ class Search:
         self.action_index = self.graph.position(self.graph.the("action").name)
         self.learn: Callable[[Check, Verdict], None] | None = None
         """Called with every verdict computed (not those found in the memo)."""
+        self.frontier: Counter[tuple[int, str]] = Counter()
+        """Failures by (how far the assignment had got: the graph position of its last
+        assigned variable or of the variable being drawn, constraint or variable name)."""
 
     # -- budget ---------------------------------------------------------------------------
 
@@ -127,7 +131,7 @@ class Search:
             return None
         self.plan.count(f"{node.name}_draws")
         self.plan.count(f"{node.name}_blocked")
-        self.plan.failures[node.name] += 1
+        self._failed(a, node.name, node.name)
         return Drawn(None, why, blocked=True)
 
     def draw(self, a: Assignment, node: VariableNode, *, table: bool = False,
@@ -148,7 +152,7 @@ class Search:
         if d.reused:
             self.plan.count("paths_reused")
         if not d.ok:
-            self.plan.failures[node.name] += 1
+            self._failed(a, node.name, node.name)
         else:
             b = a.assign(node.name, d.value)
             for name in node.constraints:
@@ -167,10 +171,17 @@ class Search:
             self.plan.spend(kind, v.seconds)
             self.plan.count(f"{check.constraint}_checks")
             if not v.ok:
-                self.plan.failures[check.constraint] += 1
+                self._failed(a, check.variable, check.constraint)
             if self.learn is not None:
                 self.learn(check, v)
         return v
+
+    def _failed(self, a: Assignment, variable: str, name: str) -> None:
+        """Count a failure of ``name`` (a constraint, or a variable whose draw failed), at
+        the furthest point the assignment had reached."""
+        self.plan.failures[name] += 1
+        reached = max((self.graph.position(n) for n in [*a, variable]), default=0)
+        self.frontier[(reached, name)] += 1
 
     # -- ending ---------------------------------------------------------------------------
 
@@ -189,11 +200,21 @@ class Search:
         plan.spend("total", time.perf_counter() - self.t0)
         tried = plan.counts.get("samples", 0)
         budget = "sample" if tried >= self.budget.samples else "time"
-        worst, n = plan.failures.most_common(1)[0] if plan.failures else ("budget", 0)
-        plan.failed_constraint = worst
         summary = ", ".join(f"{k}: {v}" for k, v in plan.failures.most_common())
+        worst, blocked = "budget", ""
+        if self.frontier:
+            far = max(p for p, _ in self.frontier)
+            there = Counter({k: v for (p, k), v in self.frontier.items() if p == far})
+            worst, k = there.most_common(1)[0]
+            var = self.graph.order[far].name
+            blocked = (f"blocked by {worst} at {var}, the furthest any sample got ({worst} "
+                       f"failed there {k} times"
+                       + ("; also " + ", ".join(f"{c} {m}" for c, m in there.most_common()[1:])
+                          if len(there) > 1 else "") + "); ")
+        plan.failed_constraint = worst
+        most, n = plan.failures.most_common(1)[0] if plan.failures else ("budget", 0)
         plan.reason = (f"no plan within {self.budget.seconds:g} s / {self.budget.samples} "
                        f"samples ({budget} budget reached): {tried} (G, T) samples of "
-                       f"{plan.counts.get('grasps', 0)} grasps; failures {summary or 'none'}; "
-                       f"{worst} failed most ({n})")
+                       f"{plan.counts.get('grasps', 0)} grasps; {blocked}failures "
+                       f"{summary or 'none'}; {most} failed most ({n})")
         return plan

@@ -14,6 +14,7 @@ the provenance's ``utc``.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -26,10 +27,13 @@ from tooluse.engine.engines import make_engine
 from tooluse.engine.plan_file import plan_record
 from tooluse.engine.problem import Budget, Compiled, Plan, compile_task
 from tooluse.engine.recheck import Recheck, recheck
+from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import matrix_to_rpy
 from tooluse.model.action import action_problem
 from tooluse.model.values import Grasp, JointPath, ToolPose
+from tooluse.spec.problems import SpecError
 from tooluse.spec.resolve import load_task, without_constraints
+from tooluse.world.start import start_problems
 from tooluse.world.world import World
 
 __all__ = ["SolveOutcome", "solve_task", "summarise"]
@@ -108,9 +112,17 @@ def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
     own = world is None
     world = world or World(loaded)
     try:
+        start = start_problems(world)
+        if start:
+            raise SpecError(start)
         compiled = compile_task(loaded, world, level)
         params = loaded.task.planner
-        budget = Budget(time_budget_s or params.time_budget_s, max_samples or params.max_samples)
+        seconds = params.time_budget_s if time_budget_s is None else time_budget_s
+        samples = params.max_samples if max_samples is None else max_samples
+        if not (math.isfinite(seconds) and seconds > 0) or samples < 1:
+            raise ToolUseError(f"budget: expected a time budget > 0 s and at least one sample, "
+                               f"got {seconds} s and {samples} samples")
+        budget = Budget(seconds, samples)
         solver = make_engine(engine)
         t0 = time.perf_counter()
         plan = solver.solve(compiled, budget, np.random.default_rng(seed))

@@ -310,7 +310,7 @@ def fig_slip(agg: Aggregates, out_dir: Path) -> Path | None:
         ax.set_ylabel("tool rotation in the hand, degrees")
         row = next((r for r in agg.slip if r.task == "all" and r.model == model), None)
         if row is not None:
-            ax.set_title(f"{model}: {row.stable_slipped} stable but slipped, "
+            ax.set_title(f"{model}\n{row.stable_slipped} stable but slipped, "
                          f"{row.slips_held} slips but held", fontsize=9)
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=7, title="task (red: slipped)", title_fontsize=7)
@@ -339,7 +339,7 @@ def fig_torque_model(agg: Aggregates, out_dir: Path) -> Path | None:
         hi = max(max(t.predicted), max(t.held), 0.05)
         ax.plot([lo, hi], [lo, hi], color="black", lw=0.7)
         worst = max(abs(h - p) for p, h in zip(t.predicted, t.held, strict=True))
-        ax.set_title(f"{t.task}: {len(t.joint)} joint torques, max |error| "
+        ax.set_title(f"{t.task}\n{len(t.joint)} joint torques, max |error| "
                      f"{worst * 100:.3f} % of τ_lim", fontsize=9)
         ax.set_xlabel("predicted by C2's model, τ / τ_lim")
         ax.set_ylabel("held in dynamics, τ / τ_lim")

@@ -5,8 +5,10 @@ All lengths are metres, angles radians, forces newtons, torques newton-metres, m
 
 from __future__ import annotations
 
+import types
+import typing
 from collections.abc import Sequence
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -32,10 +34,72 @@ def require_distinct(names: Sequence[str]) -> None:
         raise ValueError(f"expected distinct names, got {', '.join(dupes)} twice")
 
 
-class StrictModel(BaseModel):
-    """Base of every spec model: unknown keys are errors, values are immutable."""
+def _numeric(tp: Any) -> str | None:
+    """``"scalar"`` when values of annotation ``tp`` are numbers (int or float, however
+    constrained), ``"items"`` when they are containers whose leaves are, else None."""
+    while typing.get_origin(tp) is Annotated:
+        tp = typing.get_args(tp)[0]
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        kinds = {_numeric(a) for a in typing.get_args(tp) if a is not type(None)}
+        return kinds.pop() if len(kinds) == 1 else None
+    if tp in (float, int):
+        return "scalar"
+    if origin in (list, tuple):
+        args = [a for a in typing.get_args(tp) if a is not Ellipsis]
+        return "items" if args and all(_numeric(a) for a in args) else None
+    if origin is dict:
+        args = typing.get_args(tp)
+        return "items" if len(args) == 2 and _numeric(args[1]) else None
+    return None
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+class _Rejected:
+    """Stands in for a boolean or string given where a number goes, so that the field's own
+    validation fails at its exact place (``wrench[1]``) and says what was given."""
+
+    def __init__(self, value: bool | str) -> None:
+        self.value = value
+
+    def __repr__(self) -> str:
+        if isinstance(self.value, bool):
+            return f"the boolean {str(self.value).lower()}"
+        return f"the string {self.value!r} (numbers are written unquoted)"
+
+
+def _reject_non_numbers(value: Any) -> Any:
+    """``value`` with every boolean or string leaf replaced by a :class:`_Rejected` (pydantic's
+    lax mode would turn ``true`` into 1.0 and parse ``"0.08"``)."""
+    if isinstance(value, bool | str):
+        return _Rejected(value)
+    if isinstance(value, list | tuple):
+        return [_reject_non_numbers(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _reject_non_numbers(v) for k, v in value.items()}
+    return value
+
+
+class StrictModel(BaseModel):
+    """Base of every spec model: unknown keys are errors, values are immutable, and numbers
+    are numbers: no NaN or infinity, no booleans or strings where a number goes."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True,
+                              allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _numbers_are_numbers(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        out = None
+        for name, f in cls.model_fields.items():
+            key = f.alias if f.alias in data else name
+            if key in data and _numeric(f.annotation) is not None:
+                fixed = _reject_non_numbers(data[key])
+                if fixed is not data[key]:
+                    out = out if out is not None else dict(data)
+                    out[key] = fixed
+        return data if out is None else out
 
 
 Vec3 = Annotated[tuple[float, float, float], Field(description="three numbers [x, y, z]")]

@@ -53,6 +53,9 @@ def parse_spec(path: Path) -> tuple[Parsed | None, list[Problem]]:
     valid = ", ".join(SPEC_KINDS)
     if kind is None:
         return None, [located.problem((), f"missing field 'kind'; expected one of {valid}")]
+    if not isinstance(kind, str):
+        return None, [located.problem(("kind",), f"expected one of {valid}, got "
+                                      f"{type(kind).__name__} {kind!r}"[:200])]
     if kind not in SPEC_KINDS:
         return None, [located.problem(("kind",), f"unknown kind {kind!r}; valid: {valid}")]
     model = SPEC_KINDS[kind]

@@ -7,6 +7,7 @@ between them, and returns a :class:`LoadedTask` with resolved absolute file path
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -16,7 +17,10 @@ from typing import Any
 import numpy as np
 
 from tooluse.errors import ToolUseError
+from tooluse.geometry.grip import grip_width
+from tooluse.spec.builtin import builtin_specs
 from tooluse.spec.load import Parsed, parse_spec
+from tooluse.spec.meshes import check_mesh, mass_mismatch
 from tooluse.spec.problems import Problem, SpecError
 from tooluse.spec.robot import RobotSpec
 from tooluse.spec.scene import MeshShape, SceneSpec
@@ -25,9 +29,12 @@ from tooluse.spec.tool import ToolSpec
 from tooluse.spec.urdf import UrdfInfo, read_urdf, resolve_urdf_path
 from tooluse.spec.vocabulary import constraint_vocabulary
 
-__all__ = ["LoadedTask", "check_file", "load_task", "resolve_ref", "without_constraints"]
+__all__ = ["BUILTIN_MESH_PREFIX", "LoadedTask", "check_file", "load_task", "mesh_file",
+           "resolve_ref", "without_constraints"]
 
 _KIND_DIRS = {"robot": "robots", "tool": "tools", "scene": "scenes"}
+BUILTIN_MESH_PREFIX = "tooluse:"
+"""A mesh path with this prefix names a built-in mesh (:func:`mesh_file`)."""
 
 
 @dataclass(frozen=True)
@@ -93,26 +100,46 @@ def torque_limits(robot: RobotSpec, urdf: UrdfInfo) -> np.ndarray:
 def resolve_ref(from_file: Path, ref: str, kind: str) -> tuple[Path | None, str]:
     """The file a task's ``robot``/``tool``/``scene`` field names, or None and a message.
 
-    A name resolves to ``<dir of from_file>/<kind>s/<name>.yaml``; a value ending in .yaml/.yml
+    A name resolves to ``<dir of from_file>/<kind>s/<name>.yaml``, else to the built-in spec
+    of that name (:func:`~tooluse.spec.builtin.builtin_specs`); a value ending in .yaml/.yml
     is a path relative to ``from_file``.
     """
     base = from_file.parent
-    if ref.endswith((".yaml", ".yml")):
-        path = (base / ref).resolve()
-        return (path, "") if path.is_file() else (None, f"file not found: {path}")
-    folder = base / _KIND_DIRS[kind]
-    path = folder / f"{ref}.yaml"
-    if path.is_file():
-        return path.resolve(), ""
-    names = sorted(p.stem for p in folder.glob("*.yaml")) if folder.is_dir() else []
+    try:
+        if ref.endswith((".yaml", ".yml")):
+            path = (base / ref).resolve()
+            return (path, "") if path.is_file() else (None, f"file not found: {path}")
+        folder = base / _KIND_DIRS[kind]
+        path = folder / f"{ref}.yaml"
+        if path.is_file():
+            return path.resolve(), ""
+        builtin = builtin_specs() / _KIND_DIRS[kind] / f"{ref}.yaml"
+        if builtin.is_file():  # a built-in robot, tool or scene, from any task's directory
+            return builtin.resolve(), ""
+    except (OSError, RuntimeError) as exc:  # a symlink loop, a name too long
+        return None, f"cannot read {base / ref}: {exc}"
+    names = sorted({p.stem for d in (folder, builtin_specs() / _KIND_DIRS[kind]) if d.is_dir()
+                    for p in d.glob("*.yaml")})
     valid = ", ".join(names) if names else f"none: no {folder} directory with .yaml files"
     return None, f"unknown {kind} {ref!r}; valid names: {valid}"
 
 
+def mesh_file(spec_file: Path, ref: str) -> Path:
+    """The mesh file a spec's ``mesh`` field names: a path relative to the spec file, or
+    ``tooluse:<name>`` for one of the built-in meshes (``tools_stl/`` beside the built-in
+    specs: e.g. ``tooluse:holder_screwdriver.stl`` in a scene of your own)."""
+    if ref.startswith(BUILTIN_MESH_PREFIX):
+        return builtin_specs().parent / "tools_stl" / ref.removeprefix(BUILTIN_MESH_PREFIX)
+    return Path(spec_file).parent / ref
+
+
 def _file_problem(parsed: Parsed, loc: tuple[Any, ...], ref: str, base: Path) -> Problem | None:
-    path = (base / ref).resolve()
-    if path.is_file():
-        return None
+    try:
+        path = mesh_file(base / "spec.yaml", ref).resolve()
+        if path.is_file():
+            return None
+    except (OSError, RuntimeError) as exc:  # a symlink loop
+        return parsed.source.problem(loc, f"cannot read {ref}: {exc}")
     return parsed.source.problem(loc, f"file not found: expected a file at {path}")
 
 
@@ -126,7 +153,7 @@ def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
         return None, [src.problem(("urdf",), f"file not found: expected a URDF at {urdf_path}")]
     try:
         info = read_urdf(urdf_path)
-    except (OSError, ET.ParseError) as exc:
+    except (OSError, ET.ParseError, ValueError) as exc:
         return None, [src.problem(("urdf",), f"cannot read URDF {urdf_path}: {exc}")]
     problems: list[Problem] = []
     missing = [m for m in info.mesh_files if not m.is_file()]
@@ -169,26 +196,47 @@ def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
         if j.effort is None and name not in robot.torque_limits_nm:
             problems.append(src.problem(("torque_limits_nm",), f"joint {name} has no effort "
                                         "limit in the URDF: give it here"))
+        elif j.effort is not None and j.effort <= 0 and name not in robot.torque_limits_nm:
+            problems.append(src.problem(("urdf",), f"joint {name}: URDF effort {j.effort:g} "
+                                        f"in {urdf_path.name}; expected a positive torque "
+                                        "limit (or give one in torque_limits_nm)"))
     return info, problems
 
 
 def check_tool(parsed: Parsed) -> list[Problem]:
-    """Check that a tool's mesh exists."""
+    """Check that a tool's mesh exists and is a closed mesh, and (``source: mesh``) that the
+    mass properties are the mesh's."""
     tool = parsed.spec
     assert isinstance(tool, ToolSpec)
     p = _file_problem(parsed, ("mesh",), tool.mesh, parsed.source.file.parent)
-    return [p] if p else []
+    if p:
+        return [p]
+    got = check_mesh(mesh_file(parsed.source.file, tool.mesh), closed=True)
+    if got.mesh is None:
+        return [parsed.source.problem(("mesh",), got.problem)]
+    if tool.mass.source == "mesh":
+        m = tool.mass
+        bad = mass_mismatch(got.mesh, tool.mesh_scale, tool.material.density_kg_m3,
+                            tool.material.infill, m.mass_kg, np.asarray(m.com_m),
+                            np.asarray(m.inertia_kg_m2))
+        if bad:
+            return [parsed.source.problem(("mass",), bad)]
+    return []
 
 
 def check_scene(parsed: Parsed) -> list[Problem]:
-    """Check that every mesh fixture's file exists."""
+    """Check that every mesh fixture's file exists and is a mesh."""
     scene = parsed.spec
     assert isinstance(scene, SceneSpec)
     out = []
     for i, f in enumerate(scene.fixtures):
         if isinstance(f.shape, MeshShape):
-            p = _file_problem(parsed, ("fixtures", i, "shape", "mesh"), f.shape.mesh,
-                              parsed.source.file.parent)
+            loc = ("fixtures", i, "shape", "mesh")
+            p = _file_problem(parsed, loc, f.shape.mesh, parsed.source.file.parent)
+            if p is None:
+                got = check_mesh(mesh_file(parsed.source.file, f.shape.mesh), closed=False)
+                if got.mesh is None:
+                    p = parsed.source.problem(loc, got.problem)
             if p:
                 out.append(p)
     return out
@@ -259,9 +307,10 @@ def _load_task(parsed: Parsed) -> tuple[LoadedTask | None, list[Problem]]:
         task_file=src.file.resolve(), robot_file=refs["robot"].source.file.resolve(),
         tool_file=refs["tool"].source.file.resolve(),
         scene_file=refs["scene"].source.file.resolve(),
-        urdf_file=urdf.path, tool_mesh_file=(refs["tool"].source.file.parent / tool.mesh).resolve(),
+        urdf_file=urdf.path,
+        tool_mesh_file=mesh_file(refs["tool"].source.file, tool.mesh).resolve(),
         fixture_mesh_files={
-            f.name: (refs["scene"].source.file.parent / f.shape.mesh).resolve()
+            f.name: mesh_file(refs["scene"].source.file, f.shape.mesh).resolve()
             for f in scene.fixtures if isinstance(f.shape, MeshShape)
         },
         urdf=urdf,
@@ -302,13 +351,34 @@ def _task_references(parsed: Parsed, robot: RobotSpec, tool: ToolSpec, scene: Sc
                                            f"unknown body {body!r}; valid: {', '.join(bodies)}, "
                                            "or robot.<link>"))
     out += _skeleton_constraints(parsed)
-    # the handle must fit between the pads one way or the other
-    width = min(tool.handle.size_m[0], tool.handle.size_m[1])
-    if width > robot.gripper.max_opening_m:
-        out.append(src.problem(("tool",), f"handle of tool {tool.name!r} is {width} m across at "
-                               f"its narrowest; expected at most the gripper opening "
-                               f"{robot.gripper.max_opening_m} m"))
+    # the handle must fit between the pads for every grasp of every family
+    for gi, family in enumerate(task.grasp_set):
+        width = _widest_grip(tool, family.chain)
+        if width > robot.gripper.max_opening_m + 1e-9:
+            opening = robot.gripper.max_opening_m * 1e3
+            out.append(src.problem(("grasp_set", gi), f"grasp family {family.name!r} closes "
+                                   f"the pads across {width * 1e3:.1f} mm of the handle of tool "
+                                   f"{tool.name!r}; the gripper opens {opening:g} mm at most"))
     return out
+
+
+def _widest_grip(tool: ToolSpec, chain: list[Any]) -> float:
+    """The widest the handle is between the pads over a grasp TSR chain: at the middle of
+    every bound and at the corners of each TSR's rotation bounds (m)."""
+    T_tool_handle = tool.handle.pose.matrix()
+    tsrs = [t.to_geometry() for t in chain]
+    mids = [0.5 * (t.lower + t.upper) for t in tsrs]
+    widest = 0.0
+    for k, t in enumerate(tsrs):
+        for corner in itertools.product(*[(t.lower[i], t.upper[i]) for i in (3, 4, 5)]):
+            ds = [m.copy() for m in mids]
+            ds[k][3:] = corner
+            T_handle_ee = np.eye(4)
+            for tsr, d in zip(tsrs, ds, strict=True):
+                T_handle_ee = T_handle_ee @ tsr.pose(d)
+            T_ee_tool = np.linalg.inv(T_tool_handle @ T_handle_ee)
+            widest = max(widest, grip_width(T_tool_handle, tool.handle.size_m, T_ee_tool))
+    return widest
 
 
 def _skeleton_constraints(parsed: Parsed) -> list[Problem]:

@@ -25,12 +25,16 @@ class GripperSpec(StrictModel):
     finger_joints: list[str] = Field(
         min_length=1, description="URDF names of the finger joints (kept open/closed, not planned)"
     )
-    max_grip_force_n: PositiveFloat = Field(description="largest grip force the gripper holds, N")
+    max_grip_force_n: PositiveFloat = Field(le=10_000.0, description="largest grip force the "
+                                            "gripper holds, N")
     grip_force_n: PositiveFloat = Field(description="commanded grip force N of eq. 4.1, N")
-    max_opening_m: PositiveFloat = Field(description="largest distance between the pads, m")
-    pad_radius_m: PositiveFloat = Field(description="radius r of the circular pad patch, m")
+    max_opening_m: PositiveFloat = Field(le=1.0, description="largest distance between the "
+                                         "pads, m")
+    pad_radius_m: PositiveFloat = Field(le=0.1, description="radius r of the circular pad "
+                                        "patch, m")
     friction_coefficient: PositiveFloat = Field(
-        description="pad-to-tool friction coefficient mu, used unless the tool gives its own"
+        le=2.0, description="pad-to-tool friction coefficient mu, used unless the tool gives "
+        "its own (at most 2: dry rubber on smooth solids is 0.5-1.5)"
     )
     friction_model: Literal["one_pad", "two_pads", "soft_fingers"] = Field(
         description="one_pad: N of eq. 4.1 as in the thesis; two_pads: 2N (both pads carry N); "
@@ -39,6 +43,12 @@ class GripperSpec(StrictModel):
     source: str = Field(
         min_length=1, description="where the numbers come from (datasheet, measurement, reasoning)"
     )
+
+    @field_validator("finger_joints")
+    @classmethod
+    def _distinct_fingers(cls, names: list[str]) -> list[str]:
+        require_distinct(names)
+        return names
 
     @model_validator(mode="after")
     def _force_within_max(self) -> GripperSpec:
@@ -96,3 +106,11 @@ class RobotSpec(StrictModel):
     def _distinct_joints(cls, arm_joints: list[str]) -> list[str]:
         require_distinct(arm_joints)
         return arm_joints
+
+    @model_validator(mode="after")
+    def _fingers_apart_from_the_arm(self) -> RobotSpec:
+        both = [j for j in self.gripper.finger_joints if j in self.arm_joints]
+        if both:
+            raise ValueError(f"gripper.finger_joints: {', '.join(both)} is also an arm joint; "
+                             "a joint is planned (arm_joints) or opens the gripper, not both")
+        return self

@@ -16,7 +16,8 @@ class MeshShape(StrictModel):
     """A fixture shaped by a mesh file (STL), e.g. a printed holder or part rig."""
 
     type: Literal["mesh"]
-    mesh: str = Field(description="mesh file relative to the scene file")
+    mesh: str = Field(description="mesh file relative to the scene file, or tooluse:<name> "
+                      "for a built-in mesh (e.g. tooluse:holder_screwdriver.stl)")
     scale: PositiveFloat = Field(0.001, description="metres per mesh unit (0.001 for mm)")
     collision: Literal["exact", "convex_hull"] = Field(
         "exact", description="collision geometry: exact (the triangle mesh, concavities and "

@@ -123,6 +123,12 @@ class Skeleton(StrictModel):
         require_distinct([v.name for v in variables])
         return variables
 
+    @field_validator("stages")
+    @classmethod
+    def _unique_stages(cls, stages: list[Stage]) -> list[Stage]:
+        require_distinct([s.name for s in stages])
+        return stages
+
     @model_validator(mode="after")
     def _consistent(self) -> Skeleton:
         names = [v.name for v in self.variables]

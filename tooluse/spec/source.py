@@ -7,6 +7,7 @@ validation error on ``("tool_start", "chain", 0, "Bw")`` can point at the line o
 
 from __future__ import annotations
 
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,7 +16,7 @@ import yaml
 
 from tooluse.spec.problems import Problem, format_field
 
-__all__ = ["Located", "read_yaml"]
+__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "Located", "read_yaml"]
 
 Loc = tuple[str | int, ...]
 
@@ -48,37 +49,98 @@ class Located:
                        message)
 
 
+MAX_BYTES = 1_000_000
+"""The largest spec file read, bytes (the built-in ones are under 10 kB)."""
+MAX_NODES = 100_000
+"""The most YAML nodes a spec may have with its aliases expanded (a billion-laughs file has
+billions)."""
+MAX_DEPTH = 64
+"""The deepest nesting of mappings and sequences a spec may have."""
+
+
 def read_yaml(path: Path) -> tuple[Located | None, list[Problem]]:
-    """Parse ``path``; return the located data, or None and the problems that stopped it."""
+    """Parse ``path``; return the located data, or None and the problems that stopped it.
+    Refuses what is not a regular file, files over :data:`MAX_BYTES`, NUL and other
+    characters YAML forbids, nesting deeper than :data:`MAX_DEPTH`, aliases that contain
+    themselves and aliases that expand past :data:`MAX_NODES` nodes."""
+    def stop(message: str, field: str = "(file)", line: int = 1,
+             col: int = 1) -> tuple[None, list[Problem]]:
+        return None, [Problem(path, line, col, field, message)]
+
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        return stop("file not found")
+    except OSError as exc:  # a symlink loop, a permission, a name too long
+        return stop(f"cannot read file: {exc.strerror or exc}")
+    if not stat.S_ISREG(st.st_mode):
+        return stop("not a regular file (a directory, FIFO or device): expected a YAML file")
+    if st.st_size > MAX_BYTES:
+        return stop(f"file too large: {st.st_size:,} bytes; a spec file has at most "
+                    f"{MAX_BYTES:,}")
     try:
         text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        return None, [Problem(path, 1, 1, "(file)", "file not found")]
     except (OSError, UnicodeDecodeError) as exc:
-        return None, [Problem(path, 1, 1, "(file)", f"cannot read file: {exc}")]
-    loader = yaml.SafeLoader(text)
+        return stop(f"cannot read file: {exc}")
+    loader: yaml.SafeLoader | None = None
     try:
+        loader = yaml.SafeLoader(text)
         node = loader.get_single_node()
         if node is None:
-            return None, [Problem(path, 1, 1, "(top level)", "expected a mapping, got an empty "
-                                  "file")]
+            return stop("expected a mapping, got an empty file", "(top level)")
+        shape = _check_shape(node)
+        if shape is not None:
+            line, col, message = shape
+            return stop(message, "(yaml)", line, col)
         problems = _duplicate_keys(node, (), path)
         data = loader.construct_document(node)  # flattens merge keys (<<) in place
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
         what = " ".join(s for s in (exc.context, exc.problem) if s)
-        return None, [Problem(path, line, col, "(yaml)", f"malformed YAML: {what}")]
-    except yaml.YAMLError as exc:
-        return None, [Problem(path, 1, 1, "(yaml)", f"malformed YAML: {exc}")]
+        return stop(f"malformed YAML: {what}", "(yaml)", line, col)
+    except yaml.YAMLError as exc:  # the reader's errors (NUL, control characters) too
+        return stop(f"malformed YAML: {exc}".replace("\n", " "), "(yaml)")
+    except RecursionError:
+        return stop(f"nested too deeply: a spec nests at most {MAX_DEPTH} levels", "(yaml)")
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     located = Located(path, data)
     _record(node, (), located)
     if not isinstance(data, dict):
         problems.append(Problem(path, 1, 1, "(top level)",
                                 f"expected a mapping of fields, got {type(data).__name__}"))
     return (None if problems else located), problems
+
+
+def _check_shape(root: yaml.Node) -> tuple[int, int, str] | None:
+    """(line, column, message) of the first node that breaks the limits, or None: nesting
+    deeper than :data:`MAX_DEPTH`, an alias to a node that contains it, more than
+    :data:`MAX_NODES` nodes counting every alias expanded."""
+    count = 0
+    stack: list[tuple[yaml.Node, int, frozenset[int]]] = [(root, 0, frozenset())]
+    while stack:
+        node, depth, above = stack.pop()
+        count += 1
+        mark = node.start_mark
+        where = (mark.line + 1, mark.column + 1)
+        if count > MAX_NODES:
+            return (*where, f"too many nodes: over {MAX_NODES:,} with its aliases expanded "
+                    "(an alias bomb?)")
+        if depth > MAX_DEPTH:
+            return (*where, f"nested too deeply: a spec nests at most {MAX_DEPTH} levels")
+        if id(node) in above:
+            return (*where, "an alias refers to a node that contains it (a cycle)")
+        if isinstance(node, yaml.MappingNode):
+            inner = above | {id(node)}
+            for k, v in node.value:
+                stack.append((k, depth + 1, inner))
+                stack.append((v, depth + 1, inner))
+        elif isinstance(node, yaml.SequenceNode):
+            inner = above | {id(node)}
+            stack.extend((item, depth + 1, inner) for item in node.value)
+    return None
 
 
 def _duplicate_keys(node: yaml.Node, loc: Loc, file: Path) -> list[Problem]:

@@ -64,8 +64,20 @@ class ToolStart(StrictModel):
                              "frame at the start of the tool path")
 
 
+MAX_STEPS = 1000
+"""The most increments a tool path may have (each waypoint is a layer of the path-following
+graph; 1000 take minutes to follow)."""
+
+
+def _nonzero(v: tuple[float, float, float], what: str) -> tuple[float, float, float]:
+    if float(np.linalg.norm(v)) < 1e-9:
+        raise ValueError(f"expected a nonzero {what} vector, got {list(v)}")
+    return v
+
+
 class _Steps(StrictModel):
-    steps: PositiveInt = Field(10, description="number of increments; waypoints = steps + 1")
+    steps: PositiveInt = Field(10, le=MAX_STEPS,
+                               description="number of increments; waypoints = steps + 1")
 
 
 class WaypointsPath(StrictModel):
@@ -88,6 +100,8 @@ class ArcPath(_Steps):
     point: Vec3 = Field(description="a point on the pivot line in the start frame, m")
     angle_rad: float = Field(description="signed rotation angle (right-hand rule), rad")
 
+    _axis = field_validator("axis")(classmethod(lambda cls, v: _nonzero(v, "axis")))
+
     def poses(self) -> np.ndarray:
         return arc_path(self.axis, self.point, self.angle_rad, self.steps)
 
@@ -97,7 +111,11 @@ class LinePath(_Steps):
 
     type: Literal["line"]
     direction: Vec3 = Field(description="direction in the start frame (normalised on use)")
-    length_m: PositiveFloat = Field(description="distance travelled, m")
+    length_m: PositiveFloat = Field(le=2.0, description="distance travelled, m (at most 2 m: "
+                                    "an arm's reach)")
+
+    _direction = field_validator("direction")(classmethod(
+        lambda cls, v: _nonzero(v, "direction")))
 
     def poses(self) -> np.ndarray:
         return line_path(self.direction, self.length_m, self.steps)
@@ -112,6 +130,8 @@ class ScrewPath(_Steps):
     angle_rad: float = Field(description="signed rotation angle (right-hand rule), rad")
     pitch_m: float = Field(description="advance along the axis per full turn (2*pi rad), m; "
                            "signed")
+
+    _axis = field_validator("axis")(classmethod(lambda cls, v: _nonzero(v, "axis")))
 
     def poses(self) -> np.ndarray:
         advance = self.pitch_m * self.angle_rad / (2.0 * np.pi)
@@ -128,6 +148,8 @@ class RollPath(_Steps):
     contact: Vec3 = Field(description="point of the profile touching the part at the start, "
                           "start frame, m")
     angle_rad: float = Field(description="signed rolling angle about the axis, rad")
+
+    _axis = field_validator("axis")(classmethod(lambda cls, v: _nonzero(v, "axis")))
 
     def poses(self) -> np.ndarray:
         return roll_path(self.axis, self.center, self.contact, self.angle_rad, self.steps)
@@ -172,41 +194,46 @@ class WrenchSpec(StrictModel):
 class PlannerParams(StrictModel):
     """Planner parameters; the defaults are the thesis's values where it states them."""
 
-    n_tool_poses: PositiveInt = Field(10, description="tool poses T drawn per grasp: the "
+    n_tool_poses: PositiveInt = Field(10, le=1000, description="tool poses T drawn per grasp: the "
                                       "constraints that read T hold for a grasp when they "
                                       "hold for one of them (thesis §6.1: 'for up to 10 "
                                       "samples of T'); T is that one")
-    ik_solutions_per_layer: PositiveInt = Field(10, description="IK solutions per layer of the "
-                                                "path-following graph (§6.2)")
-    birrt_timeout_s: PositiveFloat = Field(10.0, description="BiRRT planning budget, s "
-                                           "(thesis §6.5)")
+    ik_solutions_per_layer: PositiveInt = Field(10, le=1000, description="IK solutions per "
+                                                "layer of the path-following graph (§6.2)")
+    birrt_timeout_s: PositiveFloat = Field(10.0, le=3600.0, description="BiRRT planning "
+                                           "budget, s (thesis §6.5)")
     birrt_max_iterations: PositiveInt = Field(
-        1000, description="BiRRT iterations (Algorithm 1's loop) before it gives up, whichever "
-        "of this and birrt_timeout_s comes first: a budget that ends the same way on any "
-        "machine (tooluse bench birrt reports the iterations its problems take)")
-    shortcut_timeout_s: NonNegativeFloat = Field(1.0, description="shortcutting budget, s")
-    birrt_step_rad: PositiveFloat = Field(0.05, description="BiRRT Extend step, rad")
+        1000, le=1_000_000, description="BiRRT iterations (Algorithm 1's loop) before it "
+        "gives up, whichever of this and birrt_timeout_s comes first: a budget that ends "
+        "the same way on any machine (tooluse bench birrt reports the iterations its "
+        "problems take)")
+    shortcut_timeout_s: NonNegativeFloat = Field(1.0, le=3600.0,
+                                                 description="shortcutting budget, s")
+    birrt_step_rad: float = Field(0.05, ge=1e-3, le=1.0, description="BiRRT Extend step, "
+                                  "rad (1 mrad to 1 rad)")
     goal_sample_probability: float = Field(0.1, ge=0.0, le=1.0,
                                            description="P_sample of Algorithm 1")
     clearance_m: PositiveFloat = Field(
-        1e-4, description="the least distance (m) a path keeps between bodies that may not "
-        "touch (collision geometry; a pair that both move, robot links or the held tool and "
-        "the arm, twice this); every edge is certified to keep it "
+        1e-4, le=0.05, description="the least distance (m) a path keeps between bodies that "
+        "may not touch (collision geometry; a pair that both move, robot links or the held "
+        "tool and the arm, twice this); every edge is certified to keep it "
         "(docs/architecture.md, 'certified edges')")
-    frechet_tolerance_m: PositiveFloat = Field(0.01, description="largest accepted discrete "
-                                               "Fréchet deviation of the tool's action frame "
-                                               "along xi_a from the tool path, sampled at "
-                                               "joint steps of at most 0.005 rad, m")
-    grasp_approach_m: NonNegativeFloat = Field(0.05, description="the hand approaches and "
+    frechet_tolerance_m: PositiveFloat = Field(0.01, le=0.5, description="largest accepted "
+                                               "discrete Fréchet deviation of the tool's "
+                                               "action frame along xi_a from the tool path, "
+                                               "sampled at joint steps of at most 0.005 rad, m")
+    grasp_approach_m: NonNegativeFloat = Field(0.05, le=0.5, description="the hand approaches and "
                                                "leaves a grasp along its approach axis (z) over "
                                                "this distance, m")
-    tool_approach_m: NonNegativeFloat = Field(0.02, description="the tool approaches T and "
+    tool_approach_m: NonNegativeFloat = Field(0.02, le=0.5, description="the tool approaches T and "
                                               "leaves the action's end along the action frame's "
                                               "z (out of the part) over this distance, m")
     include_arm_gravity: bool = Field(True, description="C2 adds the arm's own gravity g(q) "
                                       "to J^T w (false: the thesis's J^T w alone)")
-    max_samples: PositiveInt = Field(500, description="largest number of (G, T) samples per plan")
-    time_budget_s: PositiveFloat = Field(60.0, description="wall-time budget of one plan, s")
+    max_samples: PositiveInt = Field(500, le=1_000_000,
+                                     description="largest number of (G, T) samples per plan")
+    time_budget_s: PositiveFloat = Field(60.0, le=86_400.0,
+                                         description="wall-time budget of one plan, s")
 
 
 class TaskSpec(StrictModel):

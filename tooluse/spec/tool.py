@@ -23,7 +23,8 @@ class Material(StrictModel):
 class MassProperties(StrictModel):
     """Mass, centre of mass and inertia of the tool, in the tool frame (SI units)."""
 
-    mass_kg: PositiveFloat = Field(description="mass, kg")
+    mass_kg: PositiveFloat = Field(le=100.0, description="mass, kg (a hand tool: at most "
+                                   "100 kg)")
     com_m: Vec3 = Field(description="centre of mass in the tool frame, m")
     inertia_kg_m2: tuple[
         tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]
@@ -43,6 +44,16 @@ class MassProperties(StrictModel):
                     raise ValueError(f"expected a symmetric matrix, got [{i}][{j}] != [{j}][{i}]")
             if I[i][i] <= 0:
                 raise ValueError(f"expected positive diagonal entries, got [{i}][{i}] = {I[i][i]}")
+        # a rigid body's principal moments obey the triangle inequality (each at most the sum
+        # of the other two: I_x + I_y = integral of x^2 + y^2 + 2 z^2 dm >= I_z, and so on)
+        import numpy as np
+
+        moments = np.linalg.eigvalsh(np.asarray(I, dtype=float))
+        a, b, c = sorted(float(m) for m in moments)
+        if a <= 0 or c > (a + b) * (1 + 1e-6):
+            raise ValueError(f"not the inertia of a rigid body: principal moments {a:.4g}, "
+                             f"{b:.4g}, {c:.4g} kg·m^2 break the triangle inequality (each at "
+                             "most the sum of the other two) or are not all positive")
         return inertia
 
 
@@ -74,7 +85,8 @@ class ToolSpec(StrictModel):
     kind: Literal["tool"] = Field(description="file kind; always 'tool' here")
     name: Identifier = Field(description="the name tasks use to refer to this tool")
     description: str = Field("", description="free text")
-    mesh: str = Field(description="mesh file (STL) relative to this file, in the tool frame")
+    mesh: str = Field(description="mesh file (STL) relative to this file, in the tool frame, "
+                      "or tooluse:<name> for a built-in mesh")
     mesh_scale: PositiveFloat = Field(
         0.001, description="metres per mesh unit (0.001: the STL is in millimetres)"
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -87,32 +88,51 @@ def spec_path_text(path: Path, base: Path) -> str:
     return str(path)
 
 
+def _number(text: str, elem: ET.Element, key: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v):
+        raise ValueError(f"<{elem.tag}> {key}={text!r} is not a finite number")
+    return v
+
+
 def _float(elem: ET.Element | None, key: str) -> float | None:
     if elem is None or elem.get(key) is None:
         return None
-    return float(elem.get(key, "nan"))
+    return _number(elem.get(key, ""), elem, key)
 
 
 def _vec(elem: ET.Element | None, key: str, default: Vec3) -> Vec3:
     if elem is None or elem.get(key) is None:
         return default
-    x, y, z = (float(v) for v in elem.get(key, "").split())
+    parts = elem.get(key, "").split()
+    if len(parts) != 3:
+        raise ValueError(f"<{elem.tag}> {key}={elem.get(key)!r}: expected three numbers")
+    x, y, z = (_number(v, elem, key) for v in parts)
     return (x, y, z)
 
 
 def read_urdf(path: Path) -> UrdfInfo:
     """Parse links, joints (types, limits, origins, axes) and inertials.
 
-    Raises OSError or ET.ParseError (or ValueError for malformed numbers).
+    Only the robot's own ``<link>`` and ``<joint>`` elements count (a ``<transmission>``'s
+    ``<joint>`` names one, it is not one). Raises OSError or ET.ParseError, or ValueError for
+    a number that is not a finite number (naming the element and attribute).
     """
     root = ET.parse(path).getroot()
-    links = tuple(e.get("name", "") for e in root.iter("link"))
+    links = tuple(e.get("name", "") for e in root.findall("link"))
     joints: dict[str, UrdfJoint] = {}
-    for e in root.iter("joint"):
+    for e in root.findall("joint"):
         limit = e.find("limit")
         origin = e.find("origin")
         parent, child = e.find("parent"), e.find("child")
         name = e.get("name", "")
+        try:
+            _float(limit, "effort")
+        except ValueError as exc:
+            raise ValueError(f"joint {name}: {exc}") from None
         joints[name] = UrdfJoint(
             name, e.get("type", ""), _float(limit, "lower"), _float(limit, "upper"),
             _float(limit, "effort"),
@@ -123,7 +143,7 @@ def read_urdf(path: Path) -> UrdfInfo:
             axis=_vec(e.find("axis"), "xyz", (1.0, 0.0, 0.0)),
         )
     inertials: dict[str, UrdfInertial] = {}
-    for link in root.iter("link"):
+    for link in root.findall("link"):
         inertial = link.find("inertial")
         if inertial is None:
             continue

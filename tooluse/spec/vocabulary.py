@@ -44,9 +44,10 @@ BUILTIN_CONSTRAINTS: dict[str, ConstraintInfo] = {c.name: c for c in (
         "C0", _GT, _GT, False,
         "Grasp stability (thesis §4.1, eq. 4.1): at every waypoint of the tool path from T, the "
         "tool's weight at its centre of mass and the task wrench at the action frame, moved to "
-        "the contact frame, lie inside the pads' ellipsoidal limit surface "
-        "f_x²/(μN')² + f_z²/(μN')² + m_y²/(kμN')² < 1 (k = 0.6 r; N' = N or 2N as the robot's "
-        "friction_model says)."),
+        "the contact frame, lie inside the pads' limit surface (the robot's friction_model: "
+        "one_pad and two_pads, eq. 4.1's ellipsoid f_x²/(μN')² + f_z²/(μN')² + m_y²/(kμN')² "
+        "< 1, k = 0.6 r, N' = N or 2N; soft_fingers, two such patches the handle's width "
+        "apart, bounding all six components)."),
     ConstraintInfo(
         "C1", _GT, _GT, False,
         "Kinematic feasibility (§4.2): every waypoint of the end-effector path xi_T(T)·G has an "
@@ -78,7 +79,8 @@ BUILTIN_CONSTRAINTS: dict[str, ConstraintInfo] = {c.name: c for c in (
     ConstraintInfo(
         "stable", ("action",), ("self", "grasp", "tool_pose"), False,
         "At every configuration of the action path, with the hand where the configuration "
-        "puts it, the limit surface of eq. 4.1 holds the tool's weight and the task wrench."),
+        "puts it, the pads' limit surface (as C0's) holds the tool's weight and the task "
+        "wrench."),
 )}
 """The built-in constraints, by name."""
 

@@ -9,7 +9,6 @@ millimetres, in that part's own frame.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from pathlib import Path
 
 import manifold3d as mf
@@ -111,48 +110,6 @@ def compare_with(out_dir: Path, meshes: dict[str, trimesh.Trimesh] | None = None
 def features() -> dict[str, dict[str, object]]:
     """Key points / directions / poses of every part, mm, in each part's own frame."""
     return _build()[1]
-
-
-@dataclass(frozen=True)
-class MassProperties:
-    """Rigid-body properties in SI units, expressed in the mesh frame (converted mm → m).
-
-    ``inertia_kg_m2`` is the 3×3 inertia tensor about the centre of mass ``com_m``, with axes
-    parallel to the mesh frame.
-    """
-
-    mass_kg: float
-    com_m: np.ndarray
-    inertia_kg_m2: np.ndarray
-    volume_m3: float
-
-
-def mass_properties(
-    mesh_mm: trimesh.Trimesh, density_kg_m3: float, infill: float = 1.0
-) -> MassProperties:
-    """Mass, COM and inertia of a closed mesh given in millimetres.
-
-    ``infill`` (0, 1] scales the density uniformly (a crude model of a partly filled print that
-    ignores shells). ``volume_m3`` is the geometric (solid) volume.
-    """
-    if density_kg_m3 <= 0.0:
-        raise ValueError("density must be positive")
-    if not 0.0 < infill <= 1.0:
-        raise ValueError("infill must be in (0, 1]")
-    if not mesh_mm.is_volume:
-        raise ValueError("mesh is not a closed, consistently wound volume")
-    props = trimesh.triangles.mass_properties(mesh_mm.triangles, density=1.0)
-    volume_mm3 = float(props.volume)
-    if volume_mm3 <= 0.0:
-        raise ValueError("mesh has non-positive volume (inverted winding?)")
-    rho = density_kg_m3 * infill
-    inertia = np.asarray(props.inertia, dtype=float) * 1e-15 * rho
-    return MassProperties(
-        mass_kg=volume_mm3 * 1e-9 * rho,
-        com_m=np.asarray(props.center_mass, dtype=float) * 1e-3,
-        inertia_kg_m2=0.5 * (inertia + inertia.T),
-        volume_m3=volume_mm3 * 1e-9,
-    )
 
 
 if __name__ == "__main__":  # pragma: no cover

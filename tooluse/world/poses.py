@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numpy as np
+from tooluse.geometry.grip import grip_width
 
 __all__ = ["compose_xyzw", "grip_width"]
 
@@ -29,13 +29,3 @@ def compose_xyzw(p: Sequence[float], q: Sequence[float], p2: Sequence[float],
              w * y2 - x * z2 + y * w2 + z * x2,
              w * z2 + x * y2 - y * x2 + z * w2,
              w * w2 - x * x2 - y * y2 - z * z2])
-
-
-def grip_width(T_tool_handle: np.ndarray, handle_size_m: Sequence[float],
-               T_ee_tool: np.ndarray) -> float:
-    """The handle's width between the pads (m) for grasp ``T_ee_tool`` (the tool frame in the
-    end-effector frame): the extent of the handle box (``handle_size_m`` along its axes, at
-    ``T_tool_handle`` in the tool frame) along the end effector's y, the closing direction."""
-    T_handle_ee = np.linalg.inv(np.asarray(T_tool_handle, dtype=float)) @ np.linalg.inv(
-        np.asarray(T_ee_tool, dtype=float))
-    return float(np.abs(T_handle_ee[:3, 1]) @ np.asarray(handle_size_m, dtype=float))

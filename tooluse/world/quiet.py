@@ -23,25 +23,31 @@ except OSError:  # pragma: no cover - non-POSIX
 
 def _flush() -> None:
     sys.stdout.flush()
+    sys.stderr.flush()
     if _libc is not None:
         _libc.fflush(None)
 
 
 @contextlib.contextmanager
-def quiet_stdout() -> Iterator[None]:
-    """Silence fd 1 (C and Python writes alike) inside the block."""
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # captured stdout (pytest, CliRunner)
-        fd = 1
+def quiet_stdout(stderr: bool = False) -> Iterator[None]:
+    """Silence fd 1 (C and Python writes alike) inside the block; with ``stderr``, fd 2 too
+    (PyBullet's build-time banner goes there on import)."""
+    fds = []
+    for stream, default in ((sys.stdout, 1), *(((sys.stderr, 2),) if stderr else ())):
+        try:
+            fds.append(stream.fileno())
+        except (AttributeError, OSError, ValueError):  # captured (pytest, CliRunner)
+            fds.append(default)
     _flush()
-    saved = os.dup(fd)
+    saved = [os.dup(fd) for fd in fds]
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(devnull, fd)
+        for fd in fds:
+            os.dup2(devnull, fd)
         yield
     finally:
         _flush()
-        os.dup2(saved, fd)
-        os.close(saved)
+        for fd, s in zip(fds, saved, strict=True):
+            os.dup2(s, fd)
+            os.close(s)
         os.close(devnull)

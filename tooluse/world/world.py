@@ -65,7 +65,7 @@ class World:
         ``finger_opening_m`` is the distance between the pads (default: fully open); ``gui``
         connects PyBullet's GUI instead of DIRECT (it needs a display).
         """
-        with quiet_stdout():  # PyBullet prints its build time on import, argv on connect
+        with quiet_stdout(stderr=True):  # PyBullet's build time on import, argv on connect
             import pybullet
             from pybullet_utils.bullet_client import BulletClient
 

@@ -1,0 +1,212 @@
+"""A corpus of bad input: broken spec files and bad command lines, each with the exit code it
+must give and words its message must contain (tests/test_bad_input.py runs them).
+
+A case edits a scratch copy of ``specs/`` and ``tools_stl/`` (``edits``: replace ``old`` by
+``new`` in a file; ``files``: write a file, or a symlink, FIFO or copied directory), then runs
+``argv`` with ``{specs}`` and ``{tmp}`` filled in. Exit 2 is the user's mistake, said clearly;
+no case may end in a traceback or an internal error (exit 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+__all__ = ["CASES", "Bad"]
+
+
+@dataclass(frozen=True)
+class Bad:
+    id: str
+    argv: tuple[str, ...]
+    words: tuple[str, ...]
+    edits: tuple[tuple[str, str, str], ...] = ()
+    files: tuple[tuple[str, str], ...] = field(default=())
+    code: int = 2
+
+
+V = ("validate", "{specs}")  # every spec file of the copy
+KNIFE_HARD = "wrench: [-14.0, 0.0, 28.0, 0.0, 0.0, 0.0]"
+PLAN = ("plan", "{specs}/screw_driving.yaml", "--out", "{tmp}/plan.json")
+
+
+def _spec(id: str, file: str, old: str, new: str, *words: str) -> Bad:
+    return Bad(id, V, tuple(words), edits=((file, old, new),))
+
+
+CASES: list[Bad] = [
+    # -- numbers that are not numbers -------------------------------------------------------
+    _spec("nan-in-wrench", "knife_cutting.yaml", KNIFE_HARD,
+          "wrench: [-14.0, .nan, 28.0, 0.0, 0.0, 0.0]", "wrench[1]", "finite number"),
+    _spec("inf-in-pose", "scenes/screw_bench.yaml", "pose: {xyz: [0.35, 0.0, -0.0205]}",
+          "pose: {xyz: [.inf, 0.0, -0.0205]}", "xyz[0]", "finite number"),
+    _spec("nan-in-bw", "screw_driving.yaml", "[-3.141592654, 3.141592654]]",
+          "[-3.141592654, .nan]]", "Bw", "finite number"),
+    _spec("nan-in-inertia", "tools/screwdriver.yaml", "[2.06218e-04, 0.0, 0.0]",
+          "[.nan, 0.0, 0.0]", "inertia_kg_m2", "finite number"),
+    _spec("nan-angle", "screw_driving.yaml", "angle_rad: -1.570796327", "angle_rad: .nan",
+          "angle_rad", "finite number"),
+    _spec("negative-inf-length", "knife_cutting.yaml", "length_m: 0.05009", "length_m: -.inf",
+          "length_m"),
+    _spec("boolean-opening", "robots/panda.yaml", "max_opening_m: 0.08",
+          "max_opening_m: true", "max_opening_m", "the boolean true"),
+    _spec("boolean-in-wrench", "knife_cutting.yaml", KNIFE_HARD,
+          "wrench: [-14.0, no, 28.0, 0.0, 0.0, 0.0]", "wrench[1]", "the boolean false"),
+    _spec("quoted-number", "robots/panda.yaml", "grip_force_n: 70.0", 'grip_force_n: "70"',
+          "grip_force_n", "the string '70'"),
+    _spec("boolean-steps", "screw_driving.yaml", "steps: 10", "steps: yes", "steps",
+          "the boolean true"),
+    _spec("string-start-configuration", "robots/panda.yaml",
+          "start_configuration: [0.0, -0.785,", "start_configuration: [zero, -0.785,",
+          "start_configuration[0]", "the string 'zero'"),
+    # -- numbers outside what physics and the machine allow ----------------------------------
+    _spec("zero-roll-axis", "hammer_pulling.yaml", "axis: [0.0, 1.0, 0.0]",
+          "axis: [0.0, 0.0, 0.0]", "tool_path.axis", "zero"),
+    _spec("zero-line-direction", "knife_cutting.yaml", "direction: [50.0, 0.0, -3.0]",
+          "direction: [0.0, 0.0, 0.0]", "tool_path.direction", "zero"),
+    _spec("zero-screw-axis", "screw_driving.yaml", "axis: [0.0, 0.0, 1.0]",
+          "axis: [0.0, 0.0, 0.0]", "tool_path.axis", "zero"),
+    _spec("huge-steps", "screw_driving.yaml", "steps: 10", "steps: 100000", "steps",
+          "less than or equal to 1000"),
+    _spec("steps-1e8", "screw_driving.yaml", "steps: 10", "steps: 1e8", "steps"),
+    _spec("tiny-birrt-step", "screw_driving.yaml", "birrt_timeout_s: 10.0",
+          "birrt_timeout_s: 10.0\n  birrt_step_rad: 1.0e-9", "birrt_step_rad",
+          "greater than or equal to 0.001"),
+    _spec("huge-time-budget", "screw_driving.yaml", "birrt_timeout_s: 10.0",
+          "birrt_timeout_s: 1.0e+12", "birrt_timeout_s", "less than or equal"),
+    _spec("huge-ik-solutions", "screw_driving.yaml", "ik_solutions_per_layer: 10",
+          "ik_solutions_per_layer: 100000000", "ik_solutions_per_layer", "less than or equal"),
+    _spec("negative-mass", "tools/screwdriver.yaml", "mass_kg: 0.099070", "mass_kg: -0.1",
+          "mass_kg"),
+    _spec("zero-friction", "robots/panda.yaml", "friction_coefficient: 0.5",
+          "friction_coefficient: 0.0", "friction_coefficient", "greater than 0"),
+    _spec("absurd-friction", "robots/panda.yaml", "friction_coefficient: 0.5",
+          "friction_coefficient: 500.0", "friction_coefficient", "less than or equal to 2"),
+    _spec("negative-grip", "robots/panda.yaml", "grip_force_n: 70.0", "grip_force_n: -70.0",
+          "grip_force_n", "greater than 0"),
+    _spec("zero-pad-radius", "robots/panda.yaml", "pad_radius_m: 0.010", "pad_radius_m: 0",
+          "pad_radius_m", "greater than 0"),
+    _spec("mass-far-from-mesh", "tools/screwdriver.yaml", "mass_kg: 0.099070",
+          "mass_kg: 99.07", "mass", "mesh", "99.07"),
+    _spec("inertia-not-physical", "tools/screwdriver.yaml", "[0.0, 0.0, 9.8482e-06]",
+          "[0.0, 0.0, 9.8482e-03]", "inertia_kg_m2", "triangle inequality"),
+    _spec("negative-density", "tools/screwdriver.yaml", "density_kg_m3: 1240.0",
+          "density_kg_m3: -1240.0", "density_kg_m3"),
+    _spec("probability-above-one", "screw_driving.yaml", "n_tool_poses: 10",
+          "n_tool_poses: 10\n  goal_sample_probability: 2.0", "goal_sample_probability"),
+    # -- consistency ---------------------------------------------------------------------------
+    _spec("finger-joint-twice", "robots/panda.yaml",
+          "finger_joints: [panda_finger_joint1, panda_finger_joint2]",
+          "finger_joints: [panda_finger_joint1, panda_finger_joint1]", "finger_joints",
+          "distinct"),
+    _spec("finger-joint-is-arm-joint", "robots/panda.yaml",
+          "finger_joints: [panda_finger_joint1, panda_finger_joint2]",
+          "finger_joints: [panda_finger_joint1, panda_joint7]", "finger_joints",
+          "panda_joint7", "arm joint"),
+    _spec("arm-joint-twice", "robots/panda.yaml", "panda_joint6, panda_joint7]",
+          "panda_joint6, panda_joint6]", "arm_joints", "distinct"),
+    _spec("start-configuration-too-short", "robots/panda.yaml",
+          "start_configuration: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]",
+          "start_configuration: [0.0, -0.785, 0.0]", "start_configuration", "7"),
+    _spec("start-outside-limits", "robots/panda.yaml",
+          "start_configuration: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]",
+          "start_configuration: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 9.0]",
+          "start_configuration[6]", "expected a value in"),
+    _spec("duplicate-stage", "screw_driving.yaml", "    - name: move\n",
+          "    - name: grasp\n", "stages", "distinct"),
+    _spec("handle-wider-than-the-gripper", "robots/panda.yaml", "max_opening_m: 0.08",
+          "max_opening_m: 0.025", "handle", "opens"),
+    _spec("transit-from-start-to-start", "screw_driving.yaml",
+          "from: start, to: grasp,", "from: start, to: start,", "expected two different"),
+    _spec("kind-is-a-list", "tools/screwdriver.yaml", "kind: tool", "kind: [tool]", "kind",
+          "expected one of"),
+    _spec("kind-is-a-mapping", "tools/screwdriver.yaml", "kind: tool", "kind: {a: 1}", "kind",
+          "expected one of"),
+    _spec("name-is-a-number", "tools/screwdriver.yaml", "name: screwdriver", "name: 42",
+          "name"),
+    # -- files: YAML that is not a spec, files that are not files ------------------------------
+    Bad("nul-byte", V, ("malformed YAML",), files=(("tools/nul.yaml", "kind: tool\0\n"),)),
+    Bad("alias-bomb", V, ("too many nodes",), files=(("tools/lol.yaml", "@lol"),)),
+    Bad("self-alias", V, ("alias refers to a node that contains it",),
+        files=(("tools/self.yaml", "kind: tool\nx: &a [1, *a]\n"),)),
+    Bad("deep-nesting", V, ("nested too deeply",),
+        files=(("tools/deep.yaml", "kind: tool\nx: " + "[" * 3000 + "]" * 3000 + "\n"),)),
+    Bad("huge-file", V, ("file too large",), files=(("tools/big.yaml", "@big"),)),
+    Bad("fifo", ("validate", "{specs}/fifo.yaml"), ("not a regular file",),
+        files=(("fifo.yaml", "@fifo"),)),
+    Bad("empty-file", V, ("empty file",), files=(("tools/empty.yaml", ""),)),
+    Bad("top-level-list", V, ("expected a mapping",), files=(("tools/list.yaml", "- 1\n"),)),
+    Bad("reference-symlink-loop", V, ("robots/loop.yaml", "cannot read"),
+        edits=(("screw_driving.yaml", "robot: panda", "robot: robots/loop.yaml"),),
+        files=(("robots/loop.yaml", "@symlink-loop"),)),
+    Bad("tool-mesh-is-text", V, ("mesh", "not a mesh"),
+        files=(("../tools_stl/screwdriver.stl", "this is not an STL file\n"),)),
+    Bad("fixture-mesh-is-text", V, ("screw_block.stl", "not a mesh"),
+        files=(("../tools_stl/screw_block.stl", "solid nothing\nendsolid\n"),)),
+    Bad("tool-mesh-empty", V, ("screwdriver.stl", "mesh"),
+        files=(("../tools_stl/screwdriver.stl", ""),)),
+    Bad("tool-mesh-not-watertight", V, ("screwdriver.stl", "watertight"),
+        files=(("../tools_stl/screwdriver.stl", "@open-box"),)),
+    Bad("fixture-mesh-missing", V, ("holder_screwdriver.stl", "file not found"),
+        files=(("../tools_stl/holder_screwdriver.stl", "@delete"),)),
+    Bad("urdf-effort-not-a-number", V, ("effort", "lots"),
+        edits=(("robots/panda.yaml", "urdf: pybullet_data:franka_panda/panda.urdf",
+                "urdf: franka_panda/panda.urdf"),),
+        files=(("robots/franka_panda", "@panda-effort=lots"),)),
+    Bad("urdf-effort-negative", V, ("effort", "-87"),
+        edits=(("robots/panda.yaml", "urdf: pybullet_data:franka_panda/panda.urdf",
+                "urdf: franka_panda/panda.urdf"),),
+        files=(("robots/franka_panda", "@panda-effort=-87"),)),
+    # -- a start that cannot work, found before planning --------------------------------------
+    Bad("start-in-collision", PLAN, ("start configuration collides", "table",
+                                     "start_configuration"),
+        edits=(("robots/panda.yaml", "base_pose: {xyz: [0.0, 0.0, 0.0]",
+                "base_pose: {xyz: [0.0, 0.0, -0.01]"),)),
+    Bad("rest-pose-in-a-fixture", PLAN, ("rest pose", "penetrates", "table", "tool_rest"),
+        edits=(("scenes/screw_bench.yaml", "pose: {xyz: [0.0, 0.0, 0.176]",
+                "pose: {xyz: [0.0, 0.0, 0.02]"),)),
+    # -- command lines ------------------------------------------------------------------------
+    Bad("plan-negative-seed", (*PLAN, "--seed", "-1"),
+        ("--seed", "greater than or equal to 0")),
+    Bad("bench-ik-negative-seed", ("bench", "ik", "--seed", "-1"), ("--seed",)),
+    Bad("bench-solve-negative-seed", ("bench", "solve", "--seed", "-1"), ("--seed",)),
+    Bad("bench-birrt-negative-seed", ("bench", "birrt", "--seed", "-1"), ("--seed",)),
+    Bad("bench-follow-negative-seed", ("bench", "follow", "--seed", "-1"), ("--seed",)),
+    Bad("engine-option-not-a-number", (*PLAN, "--engine", "adaptive:retries=abc"),
+        ("retries", "integer", "abc")),
+    Bad("engine-option-fraction", (*PLAN, "--engine", "adaptive:retries=1.5"),
+        ("retries", "integer", "1.5")),
+    Bad("engine-option-negative", (*PLAN, "--engine", "adaptive:retries=-5"),
+        ("retries", "-5")),
+    Bad("engine-option-unknown", (*PLAN, "--engine", "adaptive:t_retries=1"),
+        ("t_retries", "retries")),
+    Bad("engine-unknown", (*PLAN, "--engine", "greedy"), ("greedy", "adaptive", "rejection")),
+    Bad("out-empty", ("plan", "{specs}/screw_driving.yaml", "--out", ""), ("--out",)),
+    Bad("out-in-a-file", ("plan", "{specs}/screw_driving.yaml", "--out",
+                          "{specs}/screw_driving.yaml/plan.json"), ("--out", "cannot write")),
+    Bad("time-budget-zero", (*PLAN, "--time-budget", "0"), ("--time-budget",)),
+    Bad("time-budget-negative", (*PLAN, "--time-budget", "-1"), ("--time-budget",)),
+    Bad("time-budget-nan", (*PLAN, "--time-budget", "nan"), ("--time-budget",)),
+    Bad("max-samples-zero", (*PLAN, "--max-samples", "0"), ("--max-samples",)),
+    Bad("unknown-level", (*PLAN, "--level", "brutal"), ("brutal", "none", "easy", "hard")),
+    Bad("without-unknown", (*PLAN, "--without", "C9"), ("C9", "C0", "stable")),
+    Bad("plan-a-directory", ("plan", "{specs}", "--out", "{tmp}/p.json"),
+        ("not a regular file",)),
+    Bad("plan-a-robot-file", ("plan", "{specs}/robots/panda.yaml", "--out", "{tmp}/p.json"),
+        ("task",)),
+    Bad("plan-missing-file", ("plan", "{specs}/nope.yaml", "--out", "{tmp}/p.json"),
+        ("file not found",)),
+    Bad("plan-json-error-object", ("plan", "{specs}/nope.yaml", "--out", "{tmp}/p.json",
+                                   "--json"), ('"error"', '"kind": "input"')),
+    Bad("simulate-not-json", ("simulate", "{specs}/screw_driving.yaml"),
+        ("not a tooluse.plan/2 file",)),
+    Bad("simulate-missing", ("simulate", "{tmp}/nope.json"), ("cannot read",)),
+    Bad("render-too-few-frames", ("render", "{tmp}/nope.json", "--frames", "1"),
+        ("--frames",)),
+    Bad("report-no-store", ("report", "{tmp}/nostore"), ("no results store",)),
+    Bad("replay-bad-id", ("bench", "replay", "nonsense", "--out", "{tmp}/store"),
+        ("nonsense",)),
+    Bad("bench-all-unknown-experiment", ("bench", "all", "--experiment", "nope", "--out",
+                                         "{tmp}/store"), ("nope", "grasps", "slip")),
+    Bad("bench-birrt-unknown-planner", ("bench", "birrt", "--planners", "nope"), ("nope",)),
+    Bad("validate-missing", ("validate", "{tmp}/nothing.yaml"), ("file not found",)),
+]

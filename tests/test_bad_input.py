@@ -1,0 +1,110 @@
+"""Bad input never crashes: every case of the corpus (tests/bad_inputs.py) exits with its code
+and says what is wrong in words a user can act on; none ends in a traceback or an internal
+error. Cases that hand a mesh to a C++ library run in a subprocess, so that an abort there
+fails its case instead of the test session."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from tests.bad_inputs import CASES, Bad
+from tooluse.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+_OPEN_BOX = "solid open\n" + "".join(  # a unit box without its top: not watertight
+    f"facet normal 0 0 0\nouter loop\nvertex {a}\nvertex {b}\nvertex {c}\nendloop\nendfacet\n"
+    for a, b, c in [("0 0 0", "1 1 0", "1 0 0"), ("0 0 0", "0 1 0", "1 1 0"),
+                    ("0 0 0", "1 0 0", "1 0 1"), ("0 0 0", "1 0 1", "0 0 1"),
+                    ("0 1 0", "0 1 1", "1 1 1"), ("0 1 0", "1 1 1", "1 1 0"),
+                    ("0 0 0", "0 0 1", "0 1 1"), ("0 0 0", "0 1 1", "0 1 0"),
+                    ("1 0 0", "1 1 0", "1 1 1"), ("1 0 0", "1 1 1", "1 0 1")]) + "endsolid\n"
+
+
+def _alias_bomb() -> str:
+    lines = ["kind: tool", "a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    prev = "a"
+    for i in range(9):
+        name = chr(ord("b") + i)
+        lines.append(f"{name}: &{name} [" + ", ".join([f"*{prev}"] * 9) + "]")
+        prev = name
+    return "\n".join(lines) + "\n"
+
+
+def _write(path: Path, content: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.exists() or path.is_symlink():
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+    if content == "@delete":
+        return
+    if content == "@fifo":
+        os.mkfifo(path)
+    elif content == "@symlink-loop":
+        path.symlink_to(path.name)
+    elif content == "@lol":
+        path.write_text(_alias_bomb())
+    elif content == "@big":
+        path.write_text("kind: tool\n" + "# padding\n" * 200_000)
+    elif content == "@open-box":
+        path.write_text(_OPEN_BOX)
+    elif content.startswith("@panda-effort="):
+        import pybullet_data
+
+        shutil.copytree(Path(pybullet_data.getDataPath()) / "franka_panda", path)
+        urdf = path / "panda.urdf"
+        urdf.write_text(urdf.read_text().replace('effort="87"', f'effort="{content[14:]}"', 1))
+    else:
+        path.write_text(content)
+
+
+def _prepare(case: Bad, specs: Path) -> None:
+    for file, old, new in case.edits:
+        p = specs / file
+        text = p.read_text()
+        assert old in text, f"corpus out of date: {old!r} not in {file}"
+        p.write_text(text.replace(old, new, 1))
+    for file, content in case.files:
+        _write(specs / file, content)
+
+
+def _run(case: Bad, argv: list[str]) -> tuple[int, str, str]:
+    if "mesh" in case.id:
+        tooluse = Path(sys.executable).parent / "tooluse"
+        proc = subprocess.run([str(tooluse), *argv], capture_output=True, text=True,
+                              timeout=120, cwd=ROOT)
+        return proc.returncode, proc.stdout, proc.stderr
+    res = CliRunner().invoke(app, argv)
+    if res.exception is not None and not isinstance(res.exception, SystemExit):
+        raise res.exception  # a traceback: the very thing the corpus forbids
+    return res.exit_code, res.stdout, res.stderr
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_bad_input_exits_with_its_code_and_says_what_is_wrong(case: Bad, spec_copy: Path,
+                                                              tmp_path: Path) -> None:
+    _prepare(case, spec_copy)
+    argv = [a.replace("{specs}", str(spec_copy)).replace("{tmp}", str(tmp_path))
+            for a in case.argv]
+    code, stdout, stderr = _run(case, argv)
+    text = stdout + stderr
+    assert "Traceback" not in text and "internal error" not in text, text[-3000:]
+    assert code == case.code, text[-3000:]
+    for w in case.words:
+        assert w in text, f"{w!r} not in: {text[-2000:]}"
+    if "--json" in argv:  # one JSON object on stdout, even for an error
+        json.loads(stdout)
+
+
+def test_the_corpus_is_large_and_its_ids_are_distinct() -> None:
+    assert len(CASES) >= 60
+    assert len({c.id for c in CASES}) == len(CASES)

@@ -1,0 +1,44 @@
+"""The built-in specs (``specs/``, with the meshes of ``tools_stl/`` beside them), found from
+anywhere: in a checkout, the repository's directories; in an installed wheel, the copies it
+ships under ``tooluse/_builtin/`` (pyproject.toml's ``force-include``), laid out the same so
+that the specs' relative mesh paths hold. A task may then be named instead of given as a
+path: ``tooluse plan hammer_pulling``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["BUILTIN_TASK_NAMES", "builtin_specs", "builtin_tasks", "task_file"]
+
+BUILTIN_TASK_NAMES = ("hammer_pulling", "screw_driving", "wrench_turning", "knife_cutting")
+"""The built-in tasks, in the thesis's order."""
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+
+def builtin_specs() -> Path:
+    """The directory of the built-in specs: the checkout's ``specs/`` when tooluse runs from
+    one (an editable install), else the wheel's ``tooluse/_builtin/specs``."""
+    checkout = _PACKAGE.parent / "specs"
+    if (checkout / f"{BUILTIN_TASK_NAMES[0]}.yaml").is_file() and (
+            _PACKAGE.parent / "tools_stl").is_dir():
+        return checkout
+    return _PACKAGE / "_builtin" / "specs"
+
+
+def builtin_tasks() -> list[Path]:
+    """The built-in task files, absolute, in the thesis's order."""
+    return [builtin_specs() / f"{name}.yaml" for name in BUILTIN_TASK_NAMES]
+
+
+def task_file(given: Path | str) -> Path:
+    """The task file ``given`` names: the path itself when it exists (or looks like a path),
+    else the built-in task of that name (``hammer_pulling`` or ``hammer_pulling.yaml``); a
+    name that is neither is returned as given, for the loader to say it is not found."""
+    p = Path(given)
+    if p.exists() or len(p.parts) > 1:
+        return p
+    name = p.name.removesuffix(".yaml").removesuffix(".yml")
+    if name in BUILTIN_TASK_NAMES:
+        return builtin_specs() / f"{name}.yaml"
+    return p

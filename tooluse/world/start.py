@@ -1,0 +1,67 @@
+"""Checks of a task's start, before any planning: a start that is already in collision, or a
+tool whose rest pose sits in another fixture, makes every plan fail for a reason no
+constraint names. Each is a :class:`~tooluse.spec.problems.Problem` located at the spec field
+to change."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from tooluse.spec.load import parse_spec
+from tooluse.spec.problems import Problem
+from tooluse.world.contacts import ROBOT, Contact
+from tooluse.world.world import REST_PENETRATION_M, World
+
+__all__ = ["start_problems"]
+
+
+def start_problems(world: World) -> list[Problem]:
+    """What is wrong with ``world``'s start: the tool at its rest pose in a fixture other than
+    its holder (deeper than ``REST_PENETRATION_M``), the robot at its start configuration
+    touching anything it may not (fixtures, the resting tool, itself beyond its allowed
+    pairs), named by bodies and links with the depth; empty when the start is sound."""
+    loaded = world.loaded
+    out: list[Problem] = []
+    if world.rest_contacts:
+        where = _locate(loaded.scene_file, ("tool_rest", "pose"))
+        pairs = "; ".join(str(c) for c in world.rest_contacts)
+        out.append(where(f"the tool at its rest pose on {loaded.scene.tool_rest.fixture!r} "
+                         f"penetrates {pairs}: move the rest pose or the fixture"))
+    q0 = loaded.robot.start_configuration
+    with world.holding(None):
+        hits = [c for c in world.contacts(q0, tolerance=REST_PENETRATION_M)
+                if c.a.startswith(ROBOT) or c.b.startswith(ROBOT)]
+    hits += _base_contacts(world)  # static on static: Bullet's contact pass skips these
+    if hits:
+        where = _locate(loaded.robot_file, ("start_configuration",))
+        pairs = "; ".join(str(c) for c in hits)
+        out.append(where(f"the robot at its start configuration collides: {pairs} "
+                         f"(in the scene {loaded.scene.name!r}): change start_configuration, "
+                         "the robot's base_pose or the fixtures"))
+    return out
+
+
+def _base_contacts(world: World) -> list[Contact]:
+    """The robot's base link in a fixture: both are static, so PyBullet's collision detection
+    never pairs them; its closest-point query does. Depths as :meth:`World.contacts` (the
+    robot's hull margin added back)."""
+    c, rid = world.client, world.robot_id
+    margin = world._margin.get(rid, 0.0)
+    base = world._name(rid, -1)
+    out = []
+    for name, fid in world.fixture_ids.items():
+        pts = c.getClosestPoints(rid, fid, 0.0, linkIndexA=-1)
+        depth = min((p[8] + margin for p in pts), default=0.0)
+        if depth < -REST_PENETRATION_M:
+            p = min(pts, key=lambda p: p[8])
+            out.append(Contact(base, name, float(depth), tuple(p[5])))
+    return out
+
+
+def _locate(file: Path, loc: tuple[str, ...]) -> Callable[[str], Problem]:
+    """A function making the problem of ``message`` at field ``loc`` of spec ``file``."""
+    parsed, _ = parse_spec(file)
+    if parsed is None:
+        return lambda message: Problem(file, 1, 1, ".".join(loc), message)
+    return lambda message: parsed.source.problem(loc, message)
