@@ -46,6 +46,7 @@ from tooluse.model.values import ToolPose
 from tooluse.planners.birrt import birrt, certify
 from tooluse.planners.space import Space, path_length
 from tooluse.spec.resolve import LoadedTask, load_task
+from tooluse.world.quiet import quiet_stdout
 from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
@@ -141,7 +142,8 @@ def _ours(world: World, loaded: LoadedTask, problem: MotionProblem,
 
 def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionProblem,
                        rng: np.random.Generator) -> dict[str, Any]:
-    from pybullet_planning.motion_planners import birrt as pp_birrt
+    with quiet_stdout(stderr=True):  # it imports pybullet, whose banner goes to stderr
+        from pybullet_planning.motion_planners import birrt as pp_birrt
 
     p = loaded.task.planner
     space = _setup(world, problem, p.clearance_m)
@@ -181,7 +183,8 @@ PLANNERS: dict[str, Callable[..., dict[str, Any]]] = {
 def available_planners() -> list[str]:
     """Planners that can run here (pybullet-planning only when it is installed)."""
     try:
-        import pybullet_planning.motion_planners  # noqa: F401
+        with quiet_stdout(stderr=True):
+            import pybullet_planning.motion_planners  # noqa: F401
     except ImportError:
         return ["tooluse"]
     return ["tooluse", "pybullet-planning"]
