@@ -48,8 +48,9 @@ def validate(
             n = len(report.files)
             out.print(f"[green]✓[/] {n} spec file{'s' if n > 1 else ''} valid")
         else:
-            err.print(f"[red]✗[/] {len(report.problems)} problems in {bad} of "
-                      f"{len(report.files)} files")
+            n = len(report.problems)
+            err.print(f"[red]✗[/] {n} problem{'s' if n > 1 else ''} in {bad} of "
+                      f"{len(report.files)} file{'s' if len(report.files) > 1 else ''}")
     if not report.ok:
         raise typer.Exit(2)
 
