@@ -435,6 +435,7 @@ class RefereeWorld:
         self.fingers = [joints[n] for n in robot["gripper"]["finger_joints"]]
         self.finger_links = sorted(self.link_names[j] for j in self.fingers)
         self.ee = self.link_index[robot["end_effector_link"]]
+        self.T_link_ee = yaml_pose(robot.get("end_effector_offset"))  # the grasp frame (TCP)
         self.fixtures: dict[str, int] = {}
         for fx in specs.scene["fixtures"]:
             shape, T = fx["shape"], yaml_pose(fx.get("pose"))
@@ -477,7 +478,7 @@ class RefereeWorld:
             p.resetJointState(self.robot, j, float(v), physicsClientId=self.c)
         for j in self.fingers:
             p.resetJointState(self.robot, j, opening / 2, physicsClientId=self.c)
-        T_ee = self.link_pose(self.ee)
+        T_ee = self.link_pose(self.ee) @ self.T_link_ee
         T = self.specs.rest_pose() if T_tool_ee is None else T_ee @ inv(T_tool_ee)
         self.T_world_tool = T
         p.resetBasePositionAndOrientation(self.tool, T[:3, 3].tolist(), matrix_quat(T[:3, :3]),

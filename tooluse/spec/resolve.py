@@ -18,6 +18,7 @@ import numpy as np
 
 from tooluse.errors import ToolUseError
 from tooluse.geometry.grip import grip_width
+from tooluse.geometry.se3 import matrix_to_rpy
 from tooluse.spec.builtin import builtin_specs
 from tooluse.spec.load import Parsed, parse_spec
 from tooluse.spec.meshes import check_mesh, mass_mismatch
@@ -26,7 +27,7 @@ from tooluse.spec.robot import RobotSpec
 from tooluse.spec.scene import MeshShape, SceneSpec
 from tooluse.spec.task import TaskSpec
 from tooluse.spec.tool import ToolSpec
-from tooluse.spec.urdf import UrdfInfo, read_urdf, resolve_urdf_path
+from tooluse.spec.urdf import TCP_LINK, UrdfInfo, read_urdf, resolve_urdf_path, with_tcp
 from tooluse.spec.vocabulary import constraint_vocabulary
 
 __all__ = ["BUILTIN_MESH_PREFIX", "LoadedTask", "check_file", "load_task", "mesh_file",
@@ -60,6 +61,13 @@ class LoadedTask:
     def torque_limits(self) -> np.ndarray:
         """Torque limit of each arm joint (N·m), from the URDF effort unless overridden."""
         return torque_limits(self.robot, self.urdf)
+
+    @property
+    def ee_link(self) -> str:
+        """The URDF link of the grasp frame: the robot's ``end_effector_link``, or the link
+        tooluse adds for its ``end_effector_offset``."""
+        return TCP_LINK if self.robot.end_effector_offset is not None \
+            else self.robot.end_effector_link
 
     def friction_coefficient(self) -> float:
         """The pad-to-handle friction coefficient: the tool's, else the gripper's."""
@@ -176,6 +184,11 @@ def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
     if robot.end_effector_link not in links:
         problems.append(src.problem(("end_effector_link",), f"unknown link "
                                     f"{robot.end_effector_link!r}; valid: {', '.join(info.links)}"))
+    elif robot.end_effector_offset is not None:
+        T = robot.end_effector_offset.matrix()
+        info = with_tcp(info, robot.end_effector_link, tuple(T[:3, 3]),
+                        tuple(matrix_to_rpy(T[:3, :3])))
+        links = set(info.links)
     for i, pair in enumerate(robot.allowed_collisions):
         for k, link in enumerate(pair):
             if link not in links:

@@ -78,6 +78,10 @@ class RobotSpec(StrictModel):
         description="URDF link whose frame is the grasp (contact) frame: origin between the pads, "
         "y along the closing direction, z the approach direction"
     )
+    end_effector_offset: Pose | None = Field(
+        None, description="the grasp (contact) frame as a pose in end_effector_link, when the "
+        "URDF has no link there (a TCP offset): origin between the pads, y along the closing "
+        "direction, z the approach direction; tooluse adds it as a fixed link (tooluse_tcp)")
     gripper: GripperSpec
     torque_limits_nm: dict[str, PositiveFloat] = Field(
         default_factory=dict,

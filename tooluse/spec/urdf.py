@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -9,11 +10,13 @@ from pathlib import Path
 
 __all__ = [
     "PYBULLET_DATA_PREFIX",
+    "TCP_LINK",
     "UrdfInertial",
     "UrdfInfo",
     "UrdfJoint",
     "read_urdf",
     "resolve_urdf_path",
+    "with_tcp",
 ]
 
 PYBULLET_DATA_PREFIX = "pybullet_data:"
@@ -165,3 +168,17 @@ def mesh_path(filename: str, urdf_dir: Path) -> Path:
     """The file a URDF ``<mesh filename>`` names, as PyBullet finds it: ``package://`` dropped,
     relative to the URDF's directory."""
     return (urdf_dir / filename.removeprefix("package://")).resolve()
+
+
+TCP_LINK = "tooluse_tcp"
+"""The link tooluse adds for a robot spec's ``end_effector_offset``."""
+
+
+def with_tcp(info: UrdfInfo, parent: str, xyz: Vec3, rpy: Vec3) -> UrdfInfo:
+    """``info`` with one more link, :data:`TCP_LINK`, fixed to ``parent`` at ``xyz`` (m) /
+    ``rpy`` (rad): the grasp frame of a URDF that has no link there. The file is unchanged
+    (World loads a copy with the same link, :func:`tooluse.world.loading.robot_urdf`)."""
+    joint = UrdfJoint(f"{TCP_LINK}_joint", "fixed", None, None, None, parent=parent,
+                      child=TCP_LINK, origin_xyz=tuple(xyz), origin_rpy=tuple(rpy))  # type: ignore[arg-type]
+    return dataclasses.replace(info, links=(*info.links, TCP_LINK),
+                               joints={**info.joints, joint.name: joint})

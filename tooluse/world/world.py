@@ -39,7 +39,7 @@ from tooluse.spec.resolve import LoadedTask
 from tooluse.world.clearance import ROBOT_HULL_MARGIN_M, Clearance, link_radii
 from tooluse.world.contacts import ROBOT, TOOL, Contact, pair_allowed
 from tooluse.world.kinematics import KinematicModel, Payload
-from tooluse.world.loading import load_fixture, load_tool
+from tooluse.world.loading import load_fixture, load_tool, robot_urdf
 from tooluse.world.meter import Meter
 from tooluse.world.poses import compose_xyzw, grip_width
 from tooluse.world.quiet import quiet_stdout
@@ -84,7 +84,7 @@ class World:
         c.setGravity(0.0, 0.0, -9.81)
         T_base = robot.base_pose.matrix()
         self.robot_id = c.loadURDF(
-            str(loaded.urdf_file), basePosition=T_base[:3, 3].tolist(),
+            str(robot_urdf(loaded)), basePosition=T_base[:3, 3].tolist(),
             baseOrientation=matrix_to_quat_xyzw(T_base[:3, :3]).tolist(), useFixedBase=True,
             flags=pybullet.URDF_USE_SELF_COLLISION)
         self.joint_index: dict[str, int] = {}
@@ -105,7 +105,7 @@ class World:
             fixed_positions=dict(zip(robot.gripper.finger_joints, self.finger_positions,
                                      strict=True)))
         self._models = {tuple(round(v, 9) for v in self.finger_positions): self.kinematics}
-        self.ee_link = robot.end_effector_link
+        self.ee_link = loaded.ee_link
         self._ee_index = self.link_index[self.ee_link]
         inertial = loaded.urdf.inertials.get(self.ee_link) if loaded.urdf.inertials else None
         self._ee_com_inv = invert(make_pose(inertial.com_xyz, rpy_to_matrix(inertial.com_rpy))) \
