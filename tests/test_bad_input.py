@@ -108,3 +108,21 @@ def test_bad_input_exits_with_its_code_and_says_what_is_wrong(case: Bad, spec_co
 def test_the_corpus_is_large_and_its_ids_are_distinct() -> None:
     assert len(CASES) >= 60
     assert len({c.id for c in CASES}) == len(CASES)
+
+
+def test_the_time_budget_is_a_deadline_inside_the_checks(spec_copy: Path, tmp_path: Path
+                                                         ) -> None:
+    """A tool path of 1000 steps with 1000 IK solutions per layer: one C1 check alone takes
+    longer than the budget; the solve still ends at its budget (the deadline reaches every
+    collision, clearance and IK query), a failed plan that says so."""
+    task = spec_copy / "screw_driving.yaml"
+    text = task.read_text()
+    task.write_text(text.replace("  steps: 10\n", "  steps: 1000\n").replace(
+        "ik_solutions_per_layer: 10", "ik_solutions_per_layer: 1000"))
+    res = CliRunner().invoke(app, ["plan", str(task), "--time-budget", "2", "--out",
+                                   str(tmp_path / "plan.json"), "--json"])
+    assert res.exit_code == 1, res.output
+    s = json.loads(res.stdout)
+    assert s["status"] == "failed" and "time budget reached" in s["reason"]
+    assert s["counts"].get("deadline_stops") == 1
+    assert 2.0 <= s["wall_seconds"] < 4.0  # unbounded, the one C1 check takes ~7 s here

@@ -116,12 +116,12 @@ class RejectionEngine:
         at: dict[int, list[Check]] = {i: [] for i in range(len(s.graph))}
         for c in s.checks:  # skeleton order; motion-planning checks after the action (§6.5)
             at[max(c.point, s.action_index) if c.plans else c.point].append(c)
-        while s.time_left():
+
+        def attempt() -> Assignment | None:
             a, seed = s.root()
-            done = self._walk(s, a, seed, at)
-            if done is not None:
-                return s.succeed(done)
-        return s.fail()
+            return self._walk(s, a, seed, at)
+
+        return s.run(attempt)
 
     @staticmethod
     def _walk(s: Search, a: Assignment, seed: int,
@@ -188,13 +188,14 @@ class AdaptiveEngine:
         s = Search(self.name, compiled, budget, rng)
         stats = _Stats()
         s.learn = lambda c, v: stats.record(c.constraint, v.work, v.ok)
-        while s.time_left():
+
+        def attempt() -> Assignment | None:
             a, seed = s.root()
             at, early = self._placement(s, stats)
             r = self._dfs(s, stats, at, early, 0, a, seed)
-            if isinstance(r, Assignment):
-                return s.succeed(r)
-        return s.fail()
+            return r if isinstance(r, Assignment) else None
+
+        return s.run(attempt)
 
     @staticmethod
     def _placement(s: Search, stats: _Stats) -> tuple[dict[int, list[Check]], list[Check]]:

@@ -35,6 +35,7 @@ from tooluse.model.graph import VariableNode
 from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.model.seeds import content_rng
 from tooluse.model.values import ToolPose
+from tooluse.world.meter import OutOfTime
 
 __all__ = ["CATEGORY", "Check", "Search"]
 
@@ -185,6 +186,25 @@ class Search:
 
     # -- ending ---------------------------------------------------------------------------
 
+    def run(self, attempt: Callable[[], Assignment | None]) -> Plan:
+        """Call ``attempt`` (one root sample and the search below it; a complete assignment
+        or None) while the budget lasts; the solved or failed plan. The time budget is also a
+        deadline inside the queries (:meth:`~tooluse.world.meter.Meter.tick`): a check or a
+        path that runs past it ends the search at once, as a failed plan."""
+        meter = self.problem.world.meter
+        meter.deadline = self.t0 + self.budget.seconds
+        try:
+            while self.time_left():
+                done = attempt()
+                if done is not None:
+                    meter.deadline = None  # the final verdicts are not cut short
+                    return self.succeed(done)
+        except OutOfTime:
+            self.plan.count("deadline_stops")
+        finally:
+            meter.deadline = None
+        return self.fail()
+
     def succeed(self, a: Assignment) -> Plan:
         """The solved plan of the complete assignment ``a``."""
         plan = self.plan
@@ -199,7 +219,8 @@ class Search:
         plan = self.plan
         plan.spend("total", time.perf_counter() - self.t0)
         tried = plan.counts.get("samples", 0)
-        budget = "sample" if tried >= self.budget.samples else "time"
+        budget = "sample" if tried >= self.budget.samples and not plan.counts.get(
+            "deadline_stops") else "time"
         summary = ", ".join(f"{k}: {v}" for k, v in plan.failures.most_common())
         worst, blocked = "budget", ""
         if self.frontier:

@@ -40,6 +40,7 @@ class CountingIK:
 
     def solve(self, T_target: np.ndarray, rng: np.random.Generator,
               seed: np.ndarray | None = None, max_solutions: int = 1) -> IKResult:
+        self.meter.tick()
         self.meter.ik_solves += 1
         return self.inner.solve(T_target, rng, seed=seed, max_solutions=max_solutions)
 

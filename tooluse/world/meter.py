@@ -15,9 +15,10 @@ the same counts give the same units anywhere.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, fields
 
-__all__ = ["WORK_MS", "Meter"]
+__all__ = ["WORK_MS", "Meter", "OutOfTime"]
 
 WORK_MS: dict[str, float] = {
     "collision_queries": 0.018,
@@ -31,6 +32,10 @@ WORK_MS: dict[str, float] = {
 """Relative cost of one operation (ms on the project machine; see the module docstring)."""
 
 
+class OutOfTime(Exception):  # noqa: N818 - a budget, not an error
+    """A solve's time budget ran out inside a query (raised by :meth:`Meter.tick`)."""
+
+
 @dataclass
 class Meter:
     """Operation counts of one World (and of the IK solver counting into it)."""
@@ -42,6 +47,18 @@ class Meter:
     fk_configurations: int = 0  # beyond the first of each call
     torque_calls: int = 0
     torque_configurations: int = 0  # beyond the first of each call
+
+    def __post_init__(self) -> None:
+        self.deadline: float | None = None
+        """``time.perf_counter()`` past which :meth:`tick` raises :class:`OutOfTime` (a plan's
+        time budget, set by the engine for the length of a solve; None: no deadline)."""
+
+    def tick(self) -> None:
+        """Raise :class:`OutOfTime` when past the deadline: called by every collision,
+        clearance and IK query, so a budget reaches the innermost loops (a C1 check over a
+        thousand waypoints, a BiRRT run) instead of waiting for them to end."""
+        if self.deadline is not None and time.perf_counter() > self.deadline:
+            raise OutOfTime("the plan's time budget ran out")
 
     def units(self) -> float:
         """The counts weighted by :data:`WORK_MS` (estimated ms on the reference machine)."""

@@ -385,6 +385,7 @@ class World:
         :mod:`tooluse.world.clearance`."""
         if q is not None:
             self.set_configuration(q)
+        self.meter.tick()
         self.meter.clearance_queries += 1
         ok, _ = self._allowed_ids(tuple(allowed))
         return self._clearance(ok, cap)
@@ -429,6 +430,7 @@ class World:
         the tool's state does, so a planner's many queries of one stage pay once."""
         if q is not None:
             self.set_configuration(q)
+        self.meter.tick()
         self.meter.collision_queries += 1
         ok, skip = self._allowed_ids(allowed)
         if skip != self._disabled:
