@@ -34,7 +34,7 @@ from tooluse.constraints.base import evaluate
 from tooluse.constraints.feasibility import c2_from_table
 from tooluse.constraints.stability import MODELS, c0_stable, c0_values
 from tooluse.constraints.table import WaypointTable, ik_table
-from tooluse.model.action import ActionProblem
+from tooluse.model.action import ActionProblem, action_problem
 from tooluse.model.assignment import Assignment
 from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.model.values import ToolPose
@@ -106,8 +106,7 @@ class GraspsExperiment:
                 loaded, np.random.default_rng([spec.seed, _TOOL_POSE_STREAM, i])), i)
             a = Assignment(graph, memo=memo).assign(g_name, grasp).assign(t_name, T)
             pairs.append(a)
-            values = c0_values(loaded, ActionProblem(loaded, grasp.T_ee_tool, T.T_world_tool,
-                                                     problem.level), MODELS)
+            values = c0_values(loaded, action_problem(problem, a), MODELS)  # C0's, memoised
             c0_by_model = {m: c0_by_model[m] or values[m] < 1.0 for m in MODELS}
             for name in ("C0", "C1", "C2"):
                 if held[name]:

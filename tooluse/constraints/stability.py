@@ -30,7 +30,7 @@ from tooluse.spec.resolve import LoadedTask
 from tooluse.world.poses import grip_width
 
 __all__ = ["C0", "GRAVITY", "MODELS", "Stable", "c0_stable", "c0_values", "grasp_wrenches",
-           "limit_surface_value", "limit_surface_verdict", "model_values"]
+           "limit_surface_value", "limit_surface_verdict", "model_values", "surface_values"]
 
 Array = NDArray[np.float64]
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world frame
@@ -119,6 +119,17 @@ def pad_width(loaded: LoadedTask, T_ee_tool: Array) -> float:
     return grip_width(handle.pose.matrix(), handle.size_m, T_ee_tool)
 
 
+def surface_values(loaded: LoadedTask, w_contact: Array, width_m: float | None,
+                   model: str | None = None) -> list[float]:
+    """The limit-surface value of each contact wrench of ``w_contact`` (m, 6) under the
+    robot's grip and ``model`` (default: the robot spec's ``friction_model``)."""
+    g = loaded.robot.gripper
+    mu = loaded.friction_coefficient()
+    m = model or g.friction_model
+    return [limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, m, width_m)
+            for w in np.atleast_2d(w_contact)]
+
+
 def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array,
                           width_m: float | None = None) -> Verdict:
     """The verdict of the limit surface on contact wrenches ``w_contact`` (m, 6), one per
@@ -128,8 +139,7 @@ def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array,
     max_value``, and the grip parameters used."""
     g = loaded.robot.gripper
     mu = loaded.friction_coefficient()
-    values = [limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, g.friction_model,
-                                  width_m) for w in w_contact]
+    values = surface_values(loaded, w_contact, width_m)
     worst = int(np.argmax(values))
     vmax = float(values[worst])
     ok = vmax < 1.0
@@ -148,12 +158,9 @@ def model_values(loaded: LoadedTask, action: ActionProblem, T_world_ee: Array,
     """The worst limit-surface value (< 1 holds) of the external wrench on the tool of
     ``action``'s grasp and level, the hand at each pose of ``T_world_ee`` ((4, 4) or
     (k, 4, 4)), under each grasp model of ``models``, whatever the robot spec chose."""
-    g = loaded.robot.gripper
-    mu = loaded.friction_coefficient()
     width = pad_width(loaded, action.T_ee_tool)
     W = grasp_wrenches(loaded, action, T_world_ee)
-    return {m: max(limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, m, width)
-                   for w in W) for m in models}
+    return {m: max(surface_values(loaded, W, width, m)) for m in models}
 
 
 def c0_values(loaded: LoadedTask, action: ActionProblem,
@@ -198,14 +205,10 @@ class Stable(Builtin):
     def vertex_filter(self, problem: Problem, assignment: Assignment,
                       variable: str) -> VertexFilter:
         action = action_problem(problem, assignment)
-        g = problem.loaded.robot.gripper
-        mu = problem.loaded.friction_coefficient()
         width = pad_width(problem.loaded, action.T_ee_tool)
 
         def stable(q: np.ndarray, i: int) -> str:
-            w = grasp_wrenches(problem.loaded, action, problem.world.fk(q))[0]
-            value = limit_surface_value(w, g.grip_force_n, mu, g.pad_radius_m, g.friction_model,
-                                        width)
-            return "" if value < 1.0 else "stable"
+            w = grasp_wrenches(problem.loaded, action, problem.world.fk(q))
+            return "" if surface_values(problem.loaded, w, width)[0] < 1.0 else "stable"
 
         return stable

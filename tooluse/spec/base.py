@@ -5,6 +5,7 @@ All lengths are metres, angles radians, forces newtons, torques newton-metres, m
 
 from __future__ import annotations
 
+import functools
 import types
 import typing
 from collections.abc import Sequence
@@ -79,6 +80,14 @@ def _reject_non_numbers(value: Any) -> Any:
     return value
 
 
+@functools.cache
+def _numeric_fields(cls: type[BaseModel]) -> tuple[tuple[str, str | None], ...]:
+    """(name, alias) of the fields of ``cls`` whose values are numbers (computed once per
+    model class: every spec model validates through it)."""
+    return tuple((name, f.alias) for name, f in cls.model_fields.items()
+                 if _numeric(f.annotation) is not None)
+
+
 class StrictModel(BaseModel):
     """Base of every spec model: unknown keys are errors, values are immutable, and numbers
     are numbers: no NaN or infinity, no booleans or strings where a number goes."""
@@ -92,9 +101,9 @@ class StrictModel(BaseModel):
         if not isinstance(data, dict):
             return data
         out = None
-        for name, f in cls.model_fields.items():
-            key = f.alias if f.alias in data else name
-            if key in data and _numeric(f.annotation) is not None:
+        for name, alias in _numeric_fields(cls):
+            key = alias if alias in data else name
+            if key in data:
                 fixed = _reject_non_numbers(data[key])
                 if fixed is not data[key]:
                     out = out if out is not None else dict(data)

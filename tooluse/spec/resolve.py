@@ -141,14 +141,19 @@ def mesh_file(spec_file: Path, ref: str) -> Path:
     return Path(spec_file).parent / ref
 
 
-def _file_problem(parsed: Parsed, loc: tuple[Any, ...], ref: str, base: Path) -> Problem | None:
+def _read_mesh(parsed: Parsed, loc: tuple[Any, ...], ref: str,
+               closed: bool) -> tuple[Any, Problem | None]:
+    """The mesh a spec's field ``loc`` names (``ref``, see :func:`mesh_file`) and None, or
+    None and the problem: missing, unreadable, not a mesh (:func:`check_mesh`)."""
     try:
-        path = mesh_file(base / "spec.yaml", ref).resolve()
-        if path.is_file():
-            return None
+        path = mesh_file(parsed.source.file, ref).resolve()
+        found = path.is_file()
     except (OSError, RuntimeError) as exc:  # a symlink loop
-        return parsed.source.problem(loc, f"cannot read {ref}: {exc}")
-    return parsed.source.problem(loc, f"file not found: expected a file at {path}")
+        return None, parsed.source.problem(loc, f"cannot read {ref}: {exc}")
+    if not found:
+        return None, parsed.source.problem(loc, f"file not found: expected a file at {path}")
+    got = check_mesh(path, closed=closed)
+    return got.mesh, (None if got.mesh is not None else parsed.source.problem(loc, got.problem))
 
 
 def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
@@ -221,15 +226,12 @@ def check_tool(parsed: Parsed) -> list[Problem]:
     mass properties are the mesh's."""
     tool = parsed.spec
     assert isinstance(tool, ToolSpec)
-    p = _file_problem(parsed, ("mesh",), tool.mesh, parsed.source.file.parent)
+    mesh, p = _read_mesh(parsed, ("mesh",), tool.mesh, closed=True)
     if p:
         return [p]
-    got = check_mesh(mesh_file(parsed.source.file, tool.mesh), closed=True)
-    if got.mesh is None:
-        return [parsed.source.problem(("mesh",), got.problem)]
     if tool.mass.source == "mesh":
         m = tool.mass
-        bad = mass_mismatch(got.mesh, tool.mesh_scale, tool.material.density_kg_m3,
+        bad = mass_mismatch(mesh, tool.mesh_scale, tool.material.density_kg_m3,
                             tool.material.infill, m.mass_kg, np.asarray(m.com_m),
                             np.asarray(m.inertia_kg_m2))
         if bad:
@@ -244,12 +246,8 @@ def check_scene(parsed: Parsed) -> list[Problem]:
     out = []
     for i, f in enumerate(scene.fixtures):
         if isinstance(f.shape, MeshShape):
-            loc = ("fixtures", i, "shape", "mesh")
-            p = _file_problem(parsed, loc, f.shape.mesh, parsed.source.file.parent)
-            if p is None:
-                got = check_mesh(mesh_file(parsed.source.file, f.shape.mesh), closed=False)
-                if got.mesh is None:
-                    p = parsed.source.problem(loc, got.problem)
+            _, p = _read_mesh(parsed, ("fixtures", i, "shape", "mesh"), f.shape.mesh,
+                              closed=False)
             if p:
                 out.append(p)
     return out
