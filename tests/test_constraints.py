@@ -19,8 +19,8 @@ from tooluse.constraints.stability import c0_stable, grasp_wrenches, limit_surfa
 from tooluse.constraints.table import WaypointTable, ik_table
 from tooluse.constraints.verdict import Verdict
 from tooluse.engine.action import action_filters
-from tooluse.engine.problem import Compiled, compile_task
-from tooluse.model.action import ActionProblem, action_problem
+from tooluse.engine.compile import Compiled, compile_task
+from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 from tooluse.model.samplers import grasp_set, sample_grasp, sample_tool_start
@@ -154,7 +154,7 @@ def test_c0_knife_hard_depends_on_the_grasp_face() -> None:
     rng = np.random.default_rng(3)
     for family in grasp_set(loaded).names:
         grasp = _grasp(loaded, family, rng)
-        problem = ActionProblem(loaded, grasp.T_ee_tool, sample_tool_start(loaded, rng), "hard")
+        problem = ActionReference(loaded, grasp.T_ee_tool, sample_tool_start(loaded, rng), "hard")
         v = c0_stable(loaded, problem)
         assert isinstance(v, Verdict) and v.constraint == "C0"
         assert v.detail["margin"] == pytest.approx(1.0 - v.detail["max_value"])
@@ -166,7 +166,7 @@ def test_c0_knife_hard_depends_on_the_grasp_face() -> None:
         vs = c0_stable(soft, problem)
         assert not vs.ok and vs.detail["friction_model"] == "soft_fingers"
         # without any task load the tool's weight alone is held by every grasp
-        none = ActionProblem(loaded, grasp.T_ee_tool, problem.T_world_start @ np.linalg.inv(
+        none = ActionReference(loaded, grasp.T_ee_tool, problem.T_world_start @ np.linalg.inv(
             loaded.tool.action_frames[loaded.task.tool_start.action_frame].pose.matrix()),
             "none")
         assert c0_stable(loaded, none).ok
@@ -178,7 +178,7 @@ def test_c0_screw_driving_hard_passes_for_every_family() -> None:
     for family in grasp_set(loaded).names:
         for _ in range(3):
             grasp = _grasp(loaded, family, rng)
-            problem = ActionProblem(loaded, grasp.T_ee_tool, sample_tool_start(loaded, rng),
+            problem = ActionReference(loaded, grasp.T_ee_tool, sample_tool_start(loaded, rng),
                                     "hard")
             v = c0_stable(loaded, problem)
             assert v.ok, (family, v.reason)
@@ -349,7 +349,7 @@ def test_c1_and_c2_pass_for_some_tool_pose_and_fail_out_of_reach(knife) -> None:
             break
     c1, c2 = verdicts[-1]
     assert c1.ok and c2.ok, (c1.reason, c2.reason)
-    assert c1.detail["waypoints"] == len(action_problem(problem, a).reference)
+    assert c1.detail["waypoints"] == len(action_reference(problem, a).reference)
     assert 0.0 < c2.detail["max_torque_ratio"] <= 1.0
     far = a.tool_pose.T_world_tool.copy()
     far[:3, 3] += np.array([2.0, 0.0, 0.0])
@@ -383,7 +383,7 @@ def test_the_ik_table_is_a_function_of_the_grasp_and_tool_pose(knife) -> None:
         if first[1].ok:
             filters = action_filters(problem, compiled.constraints, a, act)
             table = ik_table(problem, a)
-            action = action_problem(problem, a)
+            action = action_reference(problem, a)
             for i in range(len(table)):
                 for q in table.passing(i, filters.vertex):
                     ratio = problem.torque_ratios(a.grasp, q, action.actions[i][:3, 3],
@@ -403,7 +403,7 @@ def test_the_limit_surface_in_moving_action_axes_matches_a_hand_computation(knif
     moving = dataclasses.replace(loaded, task=spec)
     rng = np.random.default_rng(3)
     grasp = sample_grasp(loaded, rng)
-    action = ActionProblem(moving, grasp.T_ee_tool, sample_tool_start(loaded, rng), "hard")
+    action = ActionReference(moving, grasp.T_ee_tool, sample_tool_start(loaded, rng), "hard")
     got = grasp_wrenches(moving, action, action.reference)
     w = np.asarray(loaded.task.wrench.levels["hard"].wrench)
     mass = loaded.tool.mass

@@ -86,7 +86,7 @@ def test_an_engine_from_the_entry_point_group_is_found_and_used(
     pkg = tmp_path / "site"
     (pkg / "dummy_engine_pkg").mkdir(parents=True)
     (pkg / "dummy_engine_pkg" / "__init__.py").write_text(textwrap.dedent("""
-        from tooluse.engine.problem import Plan
+        from tooluse.engine.compile import Plan
 
         class DummyEngine:
             name = "dummy"

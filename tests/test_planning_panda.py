@@ -10,8 +10,8 @@ import pytest
 from tooluse.bench.birrt import build_problems
 from tooluse.bench.follow import feasible_pair
 from tooluse.engine.action import follow_action
-from tooluse.engine.problem import Compiled, compile_task
-from tooluse.model.action import ActionProblem, action_problem
+from tooluse.engine.compile import Compiled, compile_task
+from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.planners.birrt import birrt
 from tooluse.spec import load_task
@@ -57,7 +57,7 @@ def _follow(compiled: Compiled, a: Assignment, seed: int):  # type: ignore[no-un
 def test_path_following_keeps_the_tool_on_its_path_within_torque_limits(knife) -> None:
     loaded, world, compiled = knife
     a = feasible_pair(compiled, np.random.default_rng(2))
-    action = action_problem(compiled.problem, a)
+    action = action_reference(compiled.problem, a)
     d = _follow(compiled, a, 3)
     assert d.ok, d.reason
     path = d.value
@@ -74,7 +74,7 @@ def test_a_wrench_beyond_the_wrist_limits_empties_a_layer_and_says_which(knife) 
     loaded, _, compiled = knife
     problem = compiled.problem
     a = feasible_pair(compiled, np.random.default_rng(2))
-    heavy = ActionProblem(loaded, a.grasp.T_ee_tool, a.tool_pose.T_world_tool, problem.level)
+    heavy = ActionReference(loaded, a.grasp.T_ee_tool, a.tool_pose.T_world_tool, problem.level)
     heavy.wrenches = heavy.wrenches * 0.0
     heavy.wrenches[4] = [0.0, 0.0, 400.0, 0.0, 0.0, 0.0]  # 400 N on waypoint 4 only
     b = Assignment(problem.graph, a.values)  # a memo of its own, holding the heavy action

@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tooluse.engine.problem import Compiled, Plan, compile_task
+from tooluse.engine.compile import Compiled, Plan, compile_task
 from tooluse.engine.recheck import Recheck, recheck
 from tooluse.engine.solve import solve_task
-from tooluse.model.action import action_problem
+from tooluse.model.action import action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.values import JointPath, Segment
 from tooluse.spec import load_task
@@ -163,7 +163,7 @@ def test_a_transfer_crossing_the_part_away_from_the_action_fails(knife: Solved) 
     assert a is not None
     xi_m: JointPath = a["xi_m"]
     free = free_segment(xi_m)
-    action = action_problem(problem, a)
+    action = action_reference(problem, a)
     with world.holding(a.grasp.T_ee_tool):
         T = action.reference[0].copy()
         across = action.actions[0][:3, 1]  # the action frame's y: across the cut
@@ -194,7 +194,7 @@ def test_the_action_deviation_is_measured_at_the_action_frame_between_waypoints(
     a = screw.plan.assignment
     assert a is not None
     xi_a: JointPath = a["xi_a"]
-    action = action_problem(problem, a)
+    action = action_reference(problem, a)
     tol = problem.params.frechet_tolerance_m
     ref = action.actions[:, :3, 3]
 

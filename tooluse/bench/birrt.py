@@ -36,10 +36,10 @@ from tooluse.bench.experiment import (
 )
 from tooluse.bench.record import TrialSpec, trial_seed
 from tooluse.constraints.motion import grasp_configuration, segment_space
+from tooluse.engine.compile import compile_task
 from tooluse.engine.connect import leg
-from tooluse.engine.problem import compile_task
 from tooluse.errors import ToolUseError
-from tooluse.model.action import action_problem
+from tooluse.model.action import action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.model.values import ToolPose
@@ -50,11 +50,11 @@ from tooluse.world.quiet import quiet_stdout
 from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
-__all__ = ["BirrtExperiment", "MotionProblem", "build_problems", "run_birrt_bench"]
+__all__ = ["BirrtExperiment", "MotionQuery", "build_problems", "run_birrt_bench"]
 
 
 @dataclass(frozen=True)
-class MotionProblem:
+class MotionQuery:
     """A start and goal configuration in a task's world, with what the hand holds."""
 
     name: str
@@ -65,7 +65,7 @@ class MotionProblem:
 
 
 def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
-                   attempts: int = 500) -> list[MotionProblem]:
+                   attempts: int = 500) -> list[MotionQuery]:
     """The transit, transfer and return problems of one task (raises if none can be built).
 
     BiRRT plans the free-space part of each path; the straight motions at its ends are the
@@ -95,7 +95,7 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
         gc = grasp_configuration(problem, a)
         assert gc.q is not None and gc.retreat is not None
         a = a.assign(graph.the("tool_pose").name, ToolPose(sample_tool_start(loaded, rng)))
-        action = action_problem(problem, a)
+        action = action_reference(problem, a)
         space = segment_space(problem, act.allowed)
         with world.holding(a.grasp.T_ee_tool):
             first = [q for q in problem.ik.solve(action.reference[0], rng,
@@ -110,22 +110,22 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
         name = loaded.task.name
         T_ee_tool = a.grasp.T_ee_tool
         return [
-            MotionProblem(f"{name}/transit", q0, gc.retreat[-1], None, ()),
-            MotionProblem(f"{name}/transfer", lifted[0][-1], onto[0][-1], T_ee_tool, ()),
-            MotionProblem(f"{name}/return", onto[0][-1], lifted[0][-1], T_ee_tool, ()),
+            MotionQuery(f"{name}/transit", q0, gc.retreat[-1], None, ()),
+            MotionQuery(f"{name}/transfer", lifted[0][-1], onto[0][-1], T_ee_tool, ()),
+            MotionQuery(f"{name}/return", onto[0][-1], lifted[0][-1], T_ee_tool, ()),
         ]
     raise ToolUseError(f"{loaded.task.name}: no grasp and tool pose with collision-free IK "
                        f"and approach motions in {attempts} samples")
 
 
-def _setup(world: World, problem: MotionProblem, clearance: float) -> Space:
+def _setup(world: World, problem: MotionQuery, clearance: float) -> Space:
     """The problem's space (edges certified), the arm at its start (the caller holds the tool
     as the problem says)."""
     world.set_configuration(problem.start)
     return configuration_space(world, problem.allowed, min_clearance=clearance)
 
 
-def _ours(world: World, loaded: LoadedTask, problem: MotionProblem,
+def _ours(world: World, loaded: LoadedTask, problem: MotionQuery,
           rng: np.random.Generator) -> dict[str, Any]:
     p = loaded.task.planner
     space = _setup(world, problem, p.clearance_m)
@@ -140,7 +140,7 @@ def _ours(world: World, loaded: LoadedTask, problem: MotionProblem,
             "reason": r.reason}
 
 
-def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionProblem,
+def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionQuery,
                        rng: np.random.Generator) -> dict[str, Any]:
     with quiet_stdout(stderr=True):  # it imports pybullet, whose banner goes to stderr
         from pybullet_planning.motion_planners import birrt as pp_birrt

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from tooluse.bench.record import TrialSpec
-from tooluse.engine.problem import Compiled, compile_task
+from tooluse.engine.compile import Compiled, compile_task
 from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.world.world import World
 

@@ -28,7 +28,7 @@ from tooluse.bench.experiment import (
 from tooluse.bench.record import TrialSpec, trial_seed
 from tooluse.constraints.table import ik_table
 from tooluse.engine.action import action_filters, follow_action
-from tooluse.engine.problem import Compiled, compile_task
+from tooluse.engine.compile import Compiled, compile_task
 from tooluse.errors import ToolUseError
 from tooluse.model.assignment import Assignment
 from tooluse.model.samplers import sample_grasp, sample_tool_start

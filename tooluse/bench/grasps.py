@@ -34,7 +34,7 @@ from tooluse.constraints.base import evaluate
 from tooluse.constraints.feasibility import c2_from_table
 from tooluse.constraints.stability import MODELS, c0_stable, c0_values
 from tooluse.constraints.table import WaypointTable, ik_table
-from tooluse.model.action import ActionProblem, action_problem
+from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.model.values import ToolPose
@@ -106,7 +106,7 @@ class GraspsExperiment:
                 loaded, np.random.default_rng([spec.seed, _TOOL_POSE_STREAM, i])), i)
             a = Assignment(graph, memo=memo).assign(g_name, grasp).assign(t_name, T)
             pairs.append(a)
-            values = c0_values(loaded, action_problem(problem, a), MODELS)  # C0's, memoised
+            values = c0_values(loaded, action_reference(problem, a), MODELS)  # C0's, memoised
             c0_by_model = {m: c0_by_model[m] or values[m] < 1.0 for m in MODELS}
             for name in ("C0", "C1", "C2"):
                 if held[name]:
@@ -153,7 +153,7 @@ class GraspsExperiment:
         for name in names:
             ok0 = ok2 = False
             for k, T in enumerate(poses):
-                action = ActionProblem(scaled, grasp.T_ee_tool, T.T_world_tool, name)
+                action = ActionReference(scaled, grasp.T_ee_tool, T.T_world_tool, name)
                 ok0 = ok0 or c0_stable(scaled, action).ok
                 ok2 = ok2 or c2_from_table(base(k).under(action)).ok
                 if ok0 and ok2:

@@ -28,7 +28,7 @@ from tooluse.bench.follow import feasible_pair
 from tooluse.bench.record import TrialSpec
 from tooluse.constraints.table import WaypointTable
 from tooluse.errors import ToolUseError
-from tooluse.model.action import ActionProblem
+from tooluse.model.action import ActionReference
 from tooluse.model.seeds import content_seed
 from tooluse.spec.resolve import load_task
 
@@ -63,14 +63,14 @@ class LayersExperiment:
         G, T = a.grasp, a.tool_pose
         k = int(spec.params.get("ik_solutions_per_layer", problem.params.ik_solutions_per_layer))
         levels = list(spec.params.get("levels", loaded.task.wrench.levels))
-        base = WaypointTable(problem, G, ActionProblem(loaded, G.T_ee_tool, T.T_world_tool,
+        base = WaypointTable(problem, G, ActionReference(loaded, G.T_ee_tool, T.T_world_tool,
                                                        levels[0]),
                              content_seed("layers", G.key, T.key), max_solutions=k)
         m = len(base)
         found = [len(base.row(i).solutions) for i in range(m)]
         passing = {}
         for level in levels:
-            table = base.under(ActionProblem(loaded, G.T_ee_tool, T.T_world_tool, level))
+            table = base.under(ActionReference(loaded, G.T_ee_tool, T.T_world_tool, level))
             passing[level] = [int(np.sum(table.row(i).ratio <= 1.0)) for i in range(m)]
         return Outcome({"grasp": G.family, "tool_pose_index": T.candidate, "waypoints": m,
                         "ik_solutions": found, "levels": levels, "passing": passing})

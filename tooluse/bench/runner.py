@@ -139,7 +139,7 @@ def execute(spec: TrialSpec, run: RunInfo, ctx: Context | None = None) -> TrialR
 
 
 def _jsonable(value: Any) -> Any:
-    from tooluse.engine.problem import as_jsonable
+    from tooluse.engine.compile import as_jsonable
 
     return as_jsonable(value)
 

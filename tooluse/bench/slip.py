@@ -35,7 +35,7 @@ from tooluse.bench.experiment import (
 from tooluse.bench.record import TrialSpec
 from tooluse.constraints.stability import MODELS, model_values, pad_width
 from tooluse.constraints.table import WaypointTable
-from tooluse.model.action import ActionProblem
+from tooluse.model.action import ActionReference
 from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.sim.execute import SLIP_DEG, SLIP_MM, friction_hold_slip
 
@@ -73,7 +73,7 @@ class SlipExperiment:
             for i in range(n_poses):
                 T = sample_tool_start(loaded, np.random.default_rng(
                     [spec.seed, _TOOL_POSE_STREAM, draw, i]))
-                action = ActionProblem(loaded, grasp.T_ee_tool, T, reference)
+                action = ActionReference(loaded, grasp.T_ee_tool, T, reference)
                 table = WaypointTable(problem, grasp, action, int(spec.seed % 2**31))
                 with problem.world.holding(grasp.T_ee_tool):
                     row = table.row(0)
@@ -91,7 +91,7 @@ class SlipExperiment:
             loaded.task.tool_start.action_frame].pose.matrix()
         holds: dict[str, Any] = {}
         for level in levels:
-            action = ActionProblem(loaded, grasp.T_ee_tool, T, level)
+            action = ActionReference(loaded, grasp.T_ee_tool, T, level)
             values = model_values(loaded, action, T_world_ee, MODELS)
             mm, deg = friction_hold_slip(loaded, q, grasp.T_ee_tool, T_tool_action[:3, 3],
                                          action.wrenches[0])

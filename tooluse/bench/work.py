@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from tooluse.engine.problem import compile_task
+from tooluse.engine.compile import compile_task
 from tooluse.model.samplers import sample_grasp
 from tooluse.spec.resolve import load_task
 from tooluse.world.meter import WORK_MS

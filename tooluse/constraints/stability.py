@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tooluse.constraints.base import Builtin, VertexFilter
 from tooluse.constraints.verdict import Verdict
-from tooluse.model.action import ActionProblem, action_problem
+from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 from tooluse.spec.resolve import LoadedTask
@@ -84,7 +84,7 @@ def _cross(a: Array, b: Array) -> Array:
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
-def grasp_wrenches(loaded: LoadedTask, action: ActionProblem, T_world_ee: Array) -> Array:
+def grasp_wrenches(loaded: LoadedTask, action: ActionReference, T_world_ee: Array) -> Array:
     """The external wrench on the tool in contact axes about the contact origin (k, 6), with
     the hand at each pose of ``T_world_ee`` ((4, 4) or (k, 4, 4)) holding the tool at the
     grasp of ``action``: the tool's weight at its centre of mass plus the task wrench of the
@@ -153,7 +153,7 @@ def limit_surface_verdict(name: str, loaded: LoadedTask, w_contact: Array,
     return Verdict(name, ok, reason, detail)
 
 
-def model_values(loaded: LoadedTask, action: ActionProblem, T_world_ee: Array,
+def model_values(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
                  models: tuple[str, ...] = MODELS) -> dict[str, float]:
     """The worst limit-surface value (< 1 holds) of the external wrench on the tool of
     ``action``'s grasp and level, the hand at each pose of ``T_world_ee`` ((4, 4) or
@@ -163,14 +163,14 @@ def model_values(loaded: LoadedTask, action: ActionProblem, T_world_ee: Array,
     return {m: max(surface_values(loaded, W, width, m)) for m in models}
 
 
-def c0_values(loaded: LoadedTask, action: ActionProblem,
+def c0_values(loaded: LoadedTask, action: ActionReference,
               models: tuple[str, ...] = MODELS) -> dict[str, float]:
     """What C0 would find (its worst value along the reference of ``action``) under each
     grasp model of ``models``: e.g. the thesis's eq. 4.1 (``one_pad``) beside the robot's."""
     return model_values(loaded, action, action.reference, models)
 
 
-def c0_stable(loaded: LoadedTask, action: ActionProblem) -> Verdict:
+def c0_stable(loaded: LoadedTask, action: ActionReference) -> Verdict:
     """C0: at every waypoint of the reference of ``action`` the limit surface holds the tool
     (value < 1); detail as :func:`limit_surface_verdict`."""
     return limit_surface_verdict("C0", loaded, grasp_wrenches(loaded, action, action.reference),
@@ -184,7 +184,7 @@ class C0(Builtin):
 
     def check(self, problem: Problem, assignment: Assignment, variable: str,
               rng: np.random.Generator) -> Verdict:
-        return c0_stable(problem.loaded, action_problem(problem, assignment))
+        return c0_stable(problem.loaded, action_reference(problem, assignment))
 
 
 class Stable(Builtin):
@@ -197,14 +197,14 @@ class Stable(Builtin):
     def check(self, problem: Problem, assignment: Assignment, variable: str,
               rng: np.random.Generator) -> Verdict:
         path = assignment[variable]
-        action = action_problem(problem, assignment)
+        action = action_reference(problem, assignment)
         return limit_surface_verdict(self.name, problem.loaded, grasp_wrenches(
             problem.loaded, action, problem.world.fk(path.q)),
             pad_width(problem.loaded, action.T_ee_tool))
 
     def vertex_filter(self, problem: Problem, assignment: Assignment,
                       variable: str) -> VertexFilter:
-        action = action_problem(problem, assignment)
+        action = action_reference(problem, assignment)
         width = pad_width(problem.loaded, action.T_ee_tool)
 
         def stable(q: np.ndarray, i: int) -> str:

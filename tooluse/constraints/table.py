@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tooluse.constraints.base import VertexFilter
-from tooluse.model.action import ActionProblem, action_problem
+from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 from tooluse.model.seeds import content_seed
@@ -51,7 +51,7 @@ class WaypointTable:
     """Lazily filled IK solutions and torque ratios per waypoint of ``action``, the tool held
     at ``grasp``; ``seed`` (int) roots the per-waypoint random streams."""
 
-    def __init__(self, problem: Problem, grasp: Grasp, action: ActionProblem, seed: int,
+    def __init__(self, problem: Problem, grasp: Grasp, action: ActionReference, seed: int,
                  max_solutions: int = C2_IK_SOLUTIONS) -> None:
         self.problem, self.grasp, self.action = problem, grasp, action
         self.seed = seed
@@ -90,7 +90,7 @@ class WaypointTable:
             ratio, joint = np.zeros(0), np.zeros(0, dtype=np.intp)
         return WaypointSolutions(Q, ratio, joint, reason)
 
-    def under(self, action: ActionProblem) -> WaypointTable:
+    def under(self, action: ActionReference) -> WaypointTable:
         """This table's IK solutions under the wrenches of ``action`` (the same grasp and
         reference path at another wrench: another level, or a scaled one). A waypoint's
         torque ratios are computed for ``action`` when first asked; its IK is this table's
@@ -139,5 +139,5 @@ def ik_table(problem: Problem, assignment: Assignment) -> WaypointTable:
     G, T = assignment.grasp, assignment.tool_pose
     return assignment.memoised(
         ("ik_table", G.key, T.key, problem.level),
-        lambda: WaypointTable(problem, G, action_problem(problem, assignment),
+        lambda: WaypointTable(problem, G, action_reference(problem, assignment),
                               content_seed("ik_table", G.key, T.key)))

@@ -9,7 +9,7 @@ import numpy as np
 
 from tooluse.constraints.base import Builtin, VertexFilter
 from tooluse.constraints.verdict import Verdict
-from tooluse.model.action import action_problem
+from tooluse.model.action import action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 
@@ -25,7 +25,7 @@ class Torque(Builtin):
     def check(self, problem: Problem, assignment: Assignment, variable: str,
               rng: np.random.Generator) -> Verdict:
         path = assignment[variable]
-        action = action_problem(problem, assignment)
+        action = action_reference(problem, assignment)
         if len(path) != len(action):
             return Verdict(self.name, False, f"{variable}: {len(path)} configurations for "
                            f"{len(action)} waypoints", {})
@@ -44,7 +44,7 @@ class Torque(Builtin):
     def vertex_filter(self, problem: Problem, assignment: Assignment,
                       variable: str) -> VertexFilter:
         """``"torque"`` when configuration ``q`` at waypoint ``i`` exceeds a limit."""
-        action = action_problem(problem, assignment)
+        action = action_reference(problem, assignment)
         grasp = assignment.grasp
 
         def torque(q: np.ndarray, i: int) -> str:

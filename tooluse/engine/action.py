@@ -18,7 +18,7 @@ import numpy as np
 
 from tooluse.constraints.base import Constraint, EdgeFilter, VertexFilter
 from tooluse.constraints.table import WaypointTable
-from tooluse.model.action import action_problem
+from tooluse.model.action import action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 from tooluse.model.values import JointPath, Segment
@@ -104,7 +104,7 @@ def follow_action(problem: Problem, constraints: dict[str, Constraint], assignme
     With the pair's IK ``table``, each layer's unseeded IK solutions are the table's solutions
     that pass the vertex filters (already known to pass them) instead of new IK calls."""
     world = problem.world
-    action = action_problem(problem, assignment)
+    action = action_reference(problem, assignment)
     filters = action_filters(problem, constraints, assignment, variable)
     with world.holding(assignment.grasp.T_ee_tool):
         result = _follow(problem, action, filters, rng, table)

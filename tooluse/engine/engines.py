@@ -35,7 +35,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from tooluse.engine.action import Drawn
-from tooluse.engine.problem import Budget, Compiled, Plan
+from tooluse.engine.compile import Budget, Compiled, Plan
 from tooluse.engine.search import Check, Search
 from tooluse.errors import ToolUseError
 from tooluse.model.assignment import Assignment

@@ -19,10 +19,10 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
-from tooluse.engine.problem import Compiled, Plan, as_jsonable
+from tooluse.engine.compile import Compiled, Plan, as_jsonable
 from tooluse.engine.recheck import Recheck
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw
-from tooluse.model.action import ActionProblem
+from tooluse.model.action import ActionReference
 from tooluse.model.values import Grasp, JointPath, Segment, ToolPose
 from tooluse.provenance import provenance
 from tooluse.spec.resolve import LoadedTask, load_task
@@ -402,12 +402,12 @@ def plan_markdown() -> str:
 @dataclass(frozen=True)
 class PlannedAction:
     """A plan file's action read back: the grasp ``T_ee_tool`` (4x4, the tool frame in the
-    end-effector frame), the :class:`ActionProblem` of its grasp, tool pose and wrench level
+    end-effector frame), the :class:`ActionReference` of its grasp, tool pose and wrench level
     (action-frame poses, hand reference, wrenches in world axes) and the action's joint path
     (m, n), one configuration per waypoint."""
 
     T_ee_tool: np.ndarray
-    action: ActionProblem
+    action: ActionReference
     joint_path: np.ndarray
 
 
@@ -418,7 +418,7 @@ def planned_action(plan: PlanFile, loaded: LoadedTask) -> PlannedAction:
     t = next(v for v in plan.values.values() if isinstance(v, ToolPoseValue))
     a = next(v for v in plan.values.values() if isinstance(v, PathValue) and v.kind == "action")
     T_ee_tool = invert(np.asarray(g.T_tool_ee, dtype=float))
-    action = ActionProblem(loaded, T_ee_tool, np.asarray(t.T_world_tool, dtype=float),
+    action = ActionReference(loaded, T_ee_tool, np.asarray(t.T_world_tool, dtype=float),
                            plan.wrench_level)
     return PlannedAction(T_ee_tool, action, np.asarray(a.joint_path, dtype=float))
 

@@ -26,10 +26,10 @@ import numpy as np
 from tooluse.constraints.base import evaluate
 from tooluse.constraints.verdict import Verdict
 from tooluse.engine.action import ACTION_INTERPOLATION_STEPS, ACTION_SAMPLE_STEP_RAD
+from tooluse.engine.compile import Compiled, Plan
 from tooluse.engine.connect import configuration, expected_segments, leg
-from tooluse.engine.problem import Compiled, Plan
 from tooluse.geometry.frechet import aligned_frechet, pose_curve_distance
-from tooluse.model.action import action_problem
+from tooluse.model.action import action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.graph import VariableNode
 from tooluse.model.problem import Problem
@@ -122,7 +122,7 @@ def recheck(compiled: Compiled, plan: Plan) -> Recheck:
                         np.max(np.abs(one[0] - stretch))) > JOIN_TOL_RAD:
                     out.problems.append(f"{node.name}: its segment '{seg.label}' is not the "
                                         f"straight motion the spec makes at {end}")
-    action = action_problem(problem, fresh)
+    action = action_reference(problem, fresh)
     path = fresh[act.name]
     if len(path) != len(action):
         out.problems.append(f"{act.name}: {len(path)} configurations for {len(action)} "

@@ -28,8 +28,8 @@ from tooluse.constraints.base import enforced, evaluate, read_names
 from tooluse.constraints.table import ik_table
 from tooluse.constraints.verdict import Verdict
 from tooluse.engine.action import Drawn, blocked_waypoint, follow_action
+from tooluse.engine.compile import Budget, Compiled, Plan
 from tooluse.engine.connect import plan_path
-from tooluse.engine.problem import Budget, Compiled, Plan
 from tooluse.model.assignment import Assignment
 from tooluse.model.graph import VariableNode
 from tooluse.model.samplers import sample_grasp, sample_tool_start

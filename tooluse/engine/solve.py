@@ -23,15 +23,15 @@ from typing import Any
 
 import numpy as np
 
+from tooluse.engine.compile import Budget, Compiled, Plan, compile_task
 from tooluse.engine.engines import make_engine
 from tooluse.engine.plan_file import plan_record
-from tooluse.engine.problem import Budget, Compiled, Plan, compile_task
 from tooluse.engine.recheck import Recheck, recheck
 from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import matrix_to_rpy
-from tooluse.model.action import action_problem
+from tooluse.model.action import action_reference
 from tooluse.model.values import Grasp, JointPath, ToolPose
-from tooluse.spec.problems import SpecError
+from tooluse.spec.findings import SpecError
 from tooluse.spec.resolve import load_task, without_constraints
 from tooluse.world.start import start_problems
 from tooluse.world.world import World
@@ -68,7 +68,7 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
     grasp: Grasp = a[G.name]
     pose: ToolPose = a[T.name]
     path: JointPath = a[act.name]
-    action = action_problem(problem, a)
+    action = action_reference(problem, a)
     ratios = problem.torque_ratios(grasp, path.q, action.actions[:, :3, 3], action.wrenches)
     verdicts = {(v, x.constraint): x for v, x in plan.verdicts}
     stability = next((x for (_, c), x in verdicts.items() if c == "C0"), None) or next(

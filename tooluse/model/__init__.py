@@ -9,7 +9,7 @@ task compiled against a World (:mod:`~tooluse.model.problem`) and content-seeded
 (:mod:`~tooluse.model.seeds`). Nothing here runs a check or plans a path.
 """
 
-from tooluse.model.action import ActionProblem, action_problem
+from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.graph import KINDS, Graph, VariableNode, compile_graph
 from tooluse.model.problem import Problem
@@ -17,7 +17,7 @@ from tooluse.model.values import Grasp, JointPath, Segment, ToolPose
 
 __all__ = [
     "KINDS",
-    "ActionProblem",
+    "ActionReference",
     "Assignment",
     "Graph",
     "Grasp",
@@ -26,6 +26,6 @@ __all__ = [
     "Segment",
     "ToolPose",
     "VariableNode",
-    "action_problem",
+    "action_reference",
     "compile_graph",
 ]

@@ -23,7 +23,7 @@ if TYPE_CHECKING:
     from tooluse.model.assignment import Assignment
     from tooluse.model.problem import Problem
 
-__all__ = ["ActionProblem", "action_problem", "task_wrench_world"]
+__all__ = ["ActionReference", "action_reference", "task_wrench_world"]
 
 Array = NDArray[np.float64]
 
@@ -41,7 +41,7 @@ def task_wrench_world(loaded: LoadedTask, level: str, T_world_start: Array,
     return np.concatenate([R @ w[:3], R @ w[3:]])
 
 
-class ActionProblem:
+class ActionReference:
     """The end-effector reference of xi_a for a grasp and tool start pose, with its wrenches."""
 
     def __init__(self, loaded: LoadedTask, T_ee_tool: Array, T_world_tool: Array,
@@ -63,9 +63,9 @@ class ActionProblem:
         return len(self.reference)
 
 
-def action_problem(problem: Problem, assignment: Assignment) -> ActionProblem:
-    """The :class:`ActionProblem` of the assignment's grasp and tool pose at the problem's
+def action_reference(problem: Problem, assignment: Assignment) -> ActionReference:
+    """The :class:`ActionReference` of the assignment's grasp and tool pose at the problem's
     wrench level (memoised)."""
     G, T = assignment.grasp, assignment.tool_pose
-    return assignment.memoised(("action", G.key, T.key, problem.level), lambda: ActionProblem(
+    return assignment.memoised(("action", G.key, T.key, problem.level), lambda: ActionReference(
         problem.loaded, G.T_ee_tool, T.T_world_tool, problem.level))

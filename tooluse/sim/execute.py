@@ -47,7 +47,7 @@ from numpy.typing import NDArray
 from tooluse.engine.plan_file import PlanFile, plan_task, planned_action
 from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
-from tooluse.model.action import ActionProblem, task_wrench_world
+from tooluse.model.action import ActionReference, task_wrench_world
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.world import World
 
@@ -316,7 +316,7 @@ class _Runner:
         self.max_slip = (0.0, 0.0)
         self.fault: tuple[float, int, str] | None = None
         self.path_name: str | None = None
-        self.action: ActionProblem | None = None
+        self.action: ActionReference | None = None
         self.T_tool_action = self.loaded.tool.action_frames[
             self.loaded.task.tool_start.action_frame].pose.matrix()
         self.held: Array | None = None

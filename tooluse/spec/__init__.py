@@ -5,8 +5,8 @@ Four kinds of file, told apart by their ``kind`` field: ``robot``, ``tool``, ``s
 """
 
 from tooluse.spec.base import TSR, Pose
+from tooluse.spec.findings import Finding, SpecError
 from tooluse.spec.load import SPEC_KINDS, load_spec, parse_spec
-from tooluse.spec.problems import Problem, SpecError
 from tooluse.spec.resolve import LoadedTask, load_task
 from tooluse.spec.robot import GripperSpec, RobotSpec
 from tooluse.spec.scene import SceneSpec
@@ -17,10 +17,10 @@ from tooluse.spec.validate import ValidationReport, validate_paths
 __all__ = [
     "SPEC_KINDS",
     "TSR",
+    "Finding",
     "GripperSpec",
     "LoadedTask",
     "Pose",
-    "Problem",
     "RobotSpec",
     "SceneSpec",
     "SpecError",

@@ -2,7 +2,7 @@
 
 ``parse_spec`` reads one file of any kind; ``load_task`` reads a task and the robot, tool and
 scene it names, resolves their files and checks every cross-reference. Both report all the
-problems they find (not just the first) through :class:`~tooluse.spec.problems.SpecError`.
+problems they find (not just the first) through :class:`~tooluse.spec.findings.SpecError`.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
-from tooluse.spec.problems import Problem, SpecError
+from tooluse.spec.findings import Finding, SpecError
 from tooluse.spec.robot import RobotSpec
 from tooluse.spec.scene import SceneSpec
 from tooluse.spec.source import Located, read_yaml
@@ -43,7 +43,7 @@ class Parsed:
     source: Located
 
 
-def parse_spec(path: Path) -> tuple[Parsed | None, list[Problem]]:
+def parse_spec(path: Path) -> tuple[Parsed | None, list[Finding]]:
     """Read and validate one spec file of any kind; never raises for a user's mistake."""
     located, problems = read_yaml(path)
     if located is None:
@@ -77,7 +77,7 @@ def load_spec(path: Path) -> Parsed:
 # -- turning pydantic errors into located, readable problems ---------------------------------
 
 
-def pydantic_problems(exc: ValidationError, model: type[BaseModel], src: Located) -> list[Problem]:
+def pydantic_problems(exc: ValidationError, model: type[BaseModel], src: Located) -> list[Finding]:
     """One problem per pydantic error, with the YAML line, field path and a plain message."""
     out = []
     for err in exc.errors(include_url=False):

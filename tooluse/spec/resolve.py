@@ -20,9 +20,9 @@ from tooluse.errors import ToolUseError
 from tooluse.geometry.grip import grip_width
 from tooluse.geometry.se3 import matrix_to_rpy
 from tooluse.spec.builtin import builtin_specs
+from tooluse.spec.findings import Finding, SpecError
 from tooluse.spec.load import Parsed, parse_spec
 from tooluse.spec.meshes import check_mesh, mass_mismatch
-from tooluse.spec.problems import Problem, SpecError
 from tooluse.spec.robot import PrismaticOpening, RobotSpec
 from tooluse.spec.scene import MeshShape, SceneSpec
 from tooluse.spec.source import Located
@@ -145,7 +145,7 @@ def mesh_file(spec_file: Path, ref: str) -> Path:
 
 
 def _read_mesh(parsed: Parsed, loc: tuple[Any, ...], ref: str,
-               closed: bool) -> tuple[Any, Problem | None]:
+               closed: bool) -> tuple[Any, Finding | None]:
     """The mesh a spec's field ``loc`` names (``ref``, see :func:`mesh_file`) and None, or
     None and the problem: missing, unreadable, not a mesh (:func:`check_mesh`)."""
     try:
@@ -159,7 +159,7 @@ def _read_mesh(parsed: Parsed, loc: tuple[Any, ...], ref: str,
     return got.mesh, (None if got.mesh is not None else parsed.source.problem(loc, got.problem))
 
 
-def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
+def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Finding]]:
     """Check a robot spec against its URDF: names exist, limits hold."""
     robot = parsed.spec
     assert isinstance(robot, RobotSpec)
@@ -171,7 +171,7 @@ def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
         info = read_urdf(urdf_path)
     except (OSError, ET.ParseError, ValueError) as exc:
         return None, [src.problem(("urdf",), f"cannot read URDF {urdf_path}: {exc}")]
-    problems: list[Problem] = []
+    problems: list[Finding] = []
     missing = [m for m in info.mesh_files if not m.is_file()]
     if missing:
         problems.append(src.problem(("urdf",), f"{urdf_path.name} names meshes that do not "
@@ -231,7 +231,7 @@ def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Problem]]:
 
 
 def _check_opening(src: Located, robot: RobotSpec, info: UrdfInfo, urdf_name: str
-                   ) -> list[Problem]:
+                   ) -> list[Finding]:
     """The gripper's opening map fits its URDF joints: prismatic fingers for ``prismatic``;
     every table value inside its joint's limits for ``table``."""
     grip = robot.gripper
@@ -252,7 +252,7 @@ def _check_opening(src: Located, robot: RobotSpec, info: UrdfInfo, urdf_name: st
     return out
 
 
-def check_tool(parsed: Parsed) -> list[Problem]:
+def check_tool(parsed: Parsed) -> list[Finding]:
     """Check that a tool's mesh exists and is a closed mesh, and (``source: mesh``) that the
     mass properties are the mesh's."""
     tool = parsed.spec
@@ -270,7 +270,7 @@ def check_tool(parsed: Parsed) -> list[Problem]:
     return []
 
 
-def check_scene(parsed: Parsed) -> list[Problem]:
+def check_scene(parsed: Parsed) -> list[Finding]:
     """Check that every mesh fixture's file exists and is a mesh."""
     scene = parsed.spec
     assert isinstance(scene, SceneSpec)
@@ -284,7 +284,7 @@ def check_scene(parsed: Parsed) -> list[Problem]:
     return out
 
 
-def check_file(path: Path) -> list[Problem]:
+def check_file(path: Path) -> list[Finding]:
     """Every problem of one spec file of any kind, including what it references."""
     parsed, problems = parse_spec(path)
     if parsed is None:
@@ -332,11 +332,11 @@ def load_task(path: Path | str, robot: str | Path | None = None) -> LoadedTask:
 
 
 def _load_task(parsed: Parsed, robot_file: Path | None = None
-               ) -> tuple[LoadedTask | None, list[Problem]]:
+               ) -> tuple[LoadedTask | None, list[Finding]]:
     task = parsed.spec
     assert isinstance(task, TaskSpec)
     src = parsed.source
-    problems: list[Problem] = []
+    problems: list[Finding] = []
     refs: dict[str, Parsed] = {}
     for kind in ("robot", "tool", "scene"):
         ref = getattr(task, kind)
@@ -381,11 +381,11 @@ def _load_task(parsed: Parsed, robot_file: Path | None = None
 
 
 def _task_references(parsed: Parsed, robot: RobotSpec, tool: ToolSpec, scene: SceneSpec,
-                     urdf: UrdfInfo | None) -> list[Problem]:
+                     urdf: UrdfInfo | None) -> list[Finding]:
     task = parsed.spec
     assert isinstance(task, TaskSpec)
     src = parsed.source
-    out: list[Problem] = []
+    out: list[Finding] = []
     fixtures = {f.name: f for f in scene.fixtures}
     # the tool start TSR's reference frame and action frame
     ref = task.tool_start.relative_to
@@ -444,7 +444,7 @@ def _widest_grip(tool: ToolSpec, chain: list[Any]) -> float:
     return widest
 
 
-def _skeleton_constraints(parsed: Parsed) -> list[Problem]:
+def _skeleton_constraints(parsed: Parsed) -> list[Finding]:
     """Every constraint a skeleton lists is a known name (built-in or from an entry point)
     and may guard the kind of variable that lists it."""
     task = parsed.spec
@@ -455,7 +455,7 @@ def _skeleton_constraints(parsed: Parsed) -> list[Problem]:
     except Exception as exc:  # a broken plugin: say which, do not crash validation
         return [src.problem(("skeleton",), f"cannot load the registered constraints: "
                             f"{type(exc).__name__}: {exc}")]
-    out: list[Problem] = []
+    out: list[Finding] = []
     for i, v in enumerate(task.skeleton.variables):
         for j, name in enumerate(v.constraints):
             loc = ("skeleton", "variables", i, "constraints", j)

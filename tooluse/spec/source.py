@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-from tooluse.spec.problems import Problem, format_field
+from tooluse.spec.findings import Finding, format_field
 
 __all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "Located", "read_yaml"]
 
@@ -42,10 +42,10 @@ class Located:
         line, col = self.positions.get(path, (1, 1))
         return line, col, path
 
-    def problem(self, loc: Loc, message: str, *, shown: Loc | None = None) -> Problem:
+    def problem(self, loc: Loc, message: str, *, shown: Loc | None = None) -> Finding:
         """A problem at ``loc``; ``shown`` overrides the field path printed."""
         line, col, _ = self.locate(loc)
-        return Problem(self.file, line, col, format_field(shown if shown is not None else loc),
+        return Finding(self.file, line, col, format_field(shown if shown is not None else loc),
                        message)
 
 
@@ -58,14 +58,14 @@ MAX_DEPTH = 64
 """The deepest nesting of mappings and sequences a spec may have."""
 
 
-def read_yaml(path: Path) -> tuple[Located | None, list[Problem]]:
+def read_yaml(path: Path) -> tuple[Located | None, list[Finding]]:
     """Parse ``path``; return the located data, or None and the problems that stopped it.
     Refuses what is not a regular file, files over :data:`MAX_BYTES`, NUL and other
     characters YAML forbids, nesting deeper than :data:`MAX_DEPTH`, aliases that contain
     themselves and aliases that expand past :data:`MAX_NODES` nodes."""
     def stop(message: str, field: str = "(file)", line: int = 1,
-             col: int = 1) -> tuple[None, list[Problem]]:
-        return None, [Problem(path, line, col, field, message)]
+             col: int = 1) -> tuple[None, list[Finding]]:
+        return None, [Finding(path, line, col, field, message)]
 
     try:
         st = path.stat()
@@ -109,7 +109,7 @@ def read_yaml(path: Path) -> tuple[Located | None, list[Problem]]:
     located = Located(path, data)
     _record(node, (), located)
     if not isinstance(data, dict):
-        problems.append(Problem(path, 1, 1, "(top level)",
+        problems.append(Finding(path, 1, 1, "(top level)",
                                 f"expected a mapping of fields, got {type(data).__name__}"))
     return (None if problems else located), problems
 
@@ -143,16 +143,16 @@ def _check_shape(root: yaml.Node) -> tuple[int, int, str] | None:
     return None
 
 
-def _duplicate_keys(node: yaml.Node, loc: Loc, file: Path) -> list[Problem]:
+def _duplicate_keys(node: yaml.Node, loc: Loc, file: Path) -> list[Finding]:
     """Keys given twice in one mapping (PyYAML would silently keep the last)."""
-    problems: list[Problem] = []
+    problems: list[Finding] = []
     if isinstance(node, yaml.MappingNode):
         seen: dict[Any, int] = {}
         for key_node, value_node in node.value:
             key = key_node.value if isinstance(key_node, yaml.ScalarNode) else str(key_node)
             line = key_node.start_mark.line + 1
             if key in seen and key != "<<":
-                problems.append(Problem(file, line, key_node.start_mark.column + 1,
+                problems.append(Finding(file, line, key_node.start_mark.column + 1,
                                         format_field((*loc, key)),
                                         f"duplicate key (first given on line {seen[key]})"))
             seen.setdefault(key, line)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from tooluse.spec.problems import Problem
+from tooluse.spec.findings import Finding
 from tooluse.spec.resolve import check_file
 
 __all__ = ["ValidationReport", "spec_files", "validate_paths"]
@@ -16,7 +16,7 @@ class ValidationReport:
     """Files checked and the problems found (deduplicated, sorted by file and line)."""
 
     files: list[Path] = field(default_factory=list)
-    problems: list[Problem] = field(default_factory=list)
+    problems: list[Finding] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -37,7 +37,7 @@ def spec_files(paths: list[Path]) -> list[Path]:
 def validate_paths(paths: list[Path]) -> ValidationReport:
     """Validate every spec file under ``paths`` (tasks with the files they reference)."""
     report = ValidationReport(files=spec_files(paths))
-    found: set[Problem] = set()
+    found: set[Finding] = set()
     for f in report.files:
         found.update(check_file(f))
     report.problems = sorted(found)

@@ -1,6 +1,6 @@
 """Checks of a task's start, before any planning: a start that is already in collision, or a
 tool whose rest pose sits in another fixture, makes every plan fail for a reason no
-constraint names. Each is a :class:`~tooluse.spec.problems.Problem` located at the spec field
+constraint names. Each is a :class:`~tooluse.spec.findings.Finding` located at the spec field
 to change."""
 
 from __future__ import annotations
@@ -8,21 +8,21 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+from tooluse.spec.findings import Finding
 from tooluse.spec.load import parse_spec
-from tooluse.spec.problems import Problem
 from tooluse.world.contacts import ROBOT
 from tooluse.world.world import REST_PENETRATION_M, World
 
 __all__ = ["start_problems"]
 
 
-def start_problems(world: World) -> list[Problem]:
+def start_problems(world: World) -> list[Finding]:
     """What is wrong with ``world``'s start: the tool at its rest pose in a fixture other than
     its holder (deeper than ``REST_PENETRATION_M``), the robot at its start configuration
     touching anything it may not (fixtures, the resting tool, itself beyond its allowed
     pairs), named by bodies and links with the depth; empty when the start is sound."""
     loaded = world.loaded
-    out: list[Problem] = []
+    out: list[Finding] = []
     if world.rest_contacts:
         where = _locate(loaded.scene_file, ("tool_rest", "pose"))
         pairs = "; ".join(str(c) for c in world.rest_contacts)
@@ -42,9 +42,9 @@ def start_problems(world: World) -> list[Problem]:
     return out
 
 
-def _locate(file: Path, loc: tuple[str, ...]) -> Callable[[str], Problem]:
+def _locate(file: Path, loc: tuple[str, ...]) -> Callable[[str], Finding]:
     """A function making the problem of ``message`` at field ``loc`` of spec ``file``."""
     parsed, _ = parse_spec(file)
     if parsed is None:
-        return lambda message: Problem(file, 1, 1, ".".join(loc), message)
+        return lambda message: Finding(file, 1, 1, ".".join(loc), message)
     return lambda message: parsed.source.problem(loc, message)

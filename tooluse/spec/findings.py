@@ -1,4 +1,5 @@
-"""Problems found in spec files, and the error that carries them to the user."""
+"""Findings: what is wrong in spec files (each located by line and field), and the error that
+carries them to the user."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from pathlib import Path
 
 from tooluse.errors import ToolUseError
 
-__all__ = ["Problem", "SpecError", "format_field"]
+__all__ = ["Finding", "SpecError", "format_field"]
 
 
 def format_field(loc: tuple[str | int, ...]) -> str:
@@ -22,7 +23,7 @@ def format_field(loc: tuple[str | int, ...]) -> str:
 
 
 @dataclass(frozen=True, order=True)
-class Problem:
+class Finding:
     """One thing wrong with one spec file, located by line and field path."""
 
     file: Path
@@ -38,6 +39,6 @@ class Problem:
 class SpecError(ToolUseError):
     """One or more problems in spec files; ``str()`` lists one per line."""
 
-    def __init__(self, problems: list[Problem]) -> None:
+    def __init__(self, problems: list[Finding]) -> None:
         self.problems = sorted(set(problems))
         super().__init__("\n".join(str(p) for p in self.problems))
