@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 from collections.abc import Callable
 from functools import wraps
 from pathlib import Path
@@ -156,21 +157,69 @@ def write_text(path: Path, text: str) -> None:
         raise ToolUseError(f"cannot write {path}: {exc}") from exc
 
 
+class Progress:
+    """Progress of long work on stderr: a bar on a terminal; when stderr is not a terminal
+    (piped, in CI, under ``nohup``), one line per ``every`` seconds at most, and one at the
+    end, so a log shows the work moving. Use as a context manager; ``advance(text)`` after
+    each unit of ``total`` (``total`` None: an open count)."""
+
+    def __init__(self, title: str, total: int | None, every: float = 10.0) -> None:
+        self.title, self.total, self.every = title, total, every
+        self.done = 0
+        self._bar: Any = None
+        self._tid: Any = None
+        self._t0 = self._last = 0.0
+
+    def __enter__(self) -> Progress:
+        import time
+
+        self._t0 = self._last = time.monotonic()
+        if err.is_terminal:
+            from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+            from rich.progress import Progress as Bar
+
+            self._bar = Bar(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                            TimeElapsedColumn(), console=err, transient=True)
+            self._bar.__enter__()
+            self._tid = self._bar.add_task(self.title, total=self.total)
+        return self
+
+    def advance(self, text: str = "", k: int = 1) -> None:
+        import time
+
+        self.done += k
+        if self._bar is not None:
+            self._bar.update(self._tid, advance=k, description=text or self.title)
+            return
+        now = time.monotonic()
+        if now - self._last >= self.every:
+            self._last = now
+            self._line(text, now)
+
+    def _line(self, text: str, now: float) -> None:
+        of = f"/{self.total}" if self.total is not None else ""
+        print(f"{self.title}: {self.done}{of} after {now - self._t0:.0f} s"
+              + (f" ({text})" if text else ""), file=sys.stderr, flush=True)
+
+    def __exit__(self, *exc: object) -> None:
+        import time
+
+        if self._bar is not None:
+            self._bar.__exit__(*exc)
+        elif self.done:
+            self._line("", time.monotonic())
+
+
 def run_bench(name: str, title: str, total: int, seed: int, output: Path | None,
-               run: Callable[[Callable[[str], None]], dict[str, Any]],
-               **header: Any) -> dict[str, Any]:
-    """Run a benchmark under a progress bar (stderr) and add its provenance; write ``output``.
-
-    ``run(advance)`` does the work and calls ``advance(description)`` once per unit of
-    ``total``."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
+              run: Callable[[Callable[[str], None]], dict[str, Any]],
+              **header: Any) -> dict[str, Any]:
+    """Run a one-shot benchmark (``bench work``) under :class:`Progress` and add its
+    provenance; write ``output``. ``run(advance)`` does the work and calls
+    ``advance(description)`` once per unit of ``total``."""
     from tooluse.provenance import provenance
 
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  console=err, transient=True) as bar:
-        tid = bar.add_task(title, total=total)
-        report = run(lambda d: bar.update(tid, advance=1, description=d))
+    with Progress(title, total) as bar:
+        report = run(bar.advance)
     report = {"benchmark": name, **header, **report, "provenance": provenance(seed)}
     if output is not None:
         write_text(output, json.dumps(report, indent=2) + "\n")
