@@ -3,14 +3,18 @@
 A constraint is an object with ``name``, ``guards`` (the variable kinds whose skeleton entry
 may list it), ``reads`` (the kinds of the variables whose values it needs; ``"self"`` is the
 variable it guards), ``plans`` (it plans a motion: the thesis's engine defers it, §6.5),
-``description`` and
+``planned`` (the planner of the variable it guards keeps only what it accepts, through the
+filters below, so the engine records it as holding when the value is drawn and only the
+re-check runs it), ``description`` and
 
     ``check(problem, assignment, variable, rng) -> Verdict``
 
 for the variable named ``variable`` of the assignment. It is checked once every variable it
 reads is assigned. Built-in constraints take every attribute but ``check`` from the spec
 vocabulary (:mod:`tooluse.spec.vocabulary`); the constraints of other packages come in
-through the ``tooluse.constraints`` entry-point group (:mod:`tooluse.constraints.registry`).
+through the ``tooluse.constraints`` entry-point group (:mod:`tooluse.constraints.registry`,
+which gives one that does not set ``plans``, ``planned`` or ``description`` False, False
+and "").
 
 :func:`evaluate` is the one way engines and the re-check run a constraint: it draws the
 check's randomness from a stream seeded by the values it reads (so the verdict is a function
@@ -53,6 +57,7 @@ class Constraint(Protocol):
     guards: tuple[str, ...]
     reads: tuple[str, ...]
     plans: bool
+    planned: bool
     description: str
 
     def check(self, problem: Problem, assignment: Assignment, variable: str,
@@ -66,13 +71,14 @@ class Builtin:
     guards: ClassVar[tuple[str, ...]]
     reads: ClassVar[tuple[str, ...]]
     plans: ClassVar[bool]
+    planned: ClassVar[bool]
     description: ClassVar[str]
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         info = BUILTIN_CONSTRAINTS[cls.name]
         cls.guards, cls.reads, cls.plans = info.guards, info.reads, info.plans
-        cls.description = info.description
+        cls.planned, cls.description = info.planned, info.description
 
     def check(self, problem: Problem, assignment: Assignment, variable: str,
               rng: np.random.Generator) -> Verdict:  # pragma: no cover - abstract
@@ -113,9 +119,9 @@ def _memo_key(problem: Problem, c: Constraint, assignment: Assignment, variable:
 
 def enforced(problem: Problem, constraints: dict[str, Constraint], assignment: Assignment,
              variable: str, name: str, detail: dict[str, Any]) -> None:
-    """Record that the planner of ``variable`` enforced constraint ``name`` on its value (a
-    built-in with ``planned = True`` whose filters or spaces the planner used, so its check
-    holds by construction): :func:`evaluate` then returns this verdict without checking. The
+    """Record that the planner of ``variable`` enforced constraint ``name`` on its value (one
+    with ``planned = True``, whose filters or spaces the planner used, so its check holds by
+    construction): :func:`evaluate` then returns this verdict without checking. The
     re-check, with a memo of its own, checks it."""
     c = constraints[name]
     assignment.memo[_memo_key(problem, c, assignment, variable, name)] = Verdict(

@@ -28,7 +28,6 @@ class CollisionFree(Builtin):
     """``collision_free`` on an action, transit or transfer path."""
 
     name = "collision_free"
-    planned = True  # the path's planner keeps only what the check accepts
 
     def check(self, problem: Problem, assignment: Assignment, variable: str,
               rng: np.random.Generator) -> Verdict:

@@ -192,7 +192,6 @@ class Stable(Builtin):
     the configuration puts it."""
 
     name = "stable"
-    planned = True  # the path's planner keeps only what the check accepts
 
     def check(self, problem: Problem, assignment: Assignment, variable: str,
               rng: np.random.Generator) -> Verdict:

@@ -20,7 +20,6 @@ class Torque(Builtin):
     """``torque`` on the action path (one configuration per waypoint of the tool path)."""
 
     name = "torque"
-    planned = True  # the path's planner keeps only what the check accepts
 
     def check(self, problem: Problem, assignment: Assignment, variable: str,
               rng: np.random.Generator) -> Verdict:

@@ -57,6 +57,7 @@ class Check:
     constraint: str
     reads: frozenset[str]
     plans: bool
+    planned: bool  # the planner of ``variable`` enforces it: recorded as holding when drawn
     point: int
     rank: int  # position among all checks, in skeleton order (a tie-breaker that is no name)
 
@@ -79,8 +80,8 @@ class Search:
                 c = self.constraints[name]
                 reads = frozenset(read_names(c, self.problem, node.name))
                 point = max(self.graph.position(n) for n in reads | {node.name})
-                self.checks.append(Check(node.name, name, reads, bool(c.plans), point,
-                                         len(self.checks)))
+                self.checks.append(Check(node.name, name, reads, bool(c.plans),
+                                         bool(c.planned), point, len(self.checks)))
         self.action_index = self.graph.position(self.graph.the("action").name)
         self.learn: Callable[[Check, Verdict], None] | None = None
         """Called with every verdict computed (not those found in the memo)."""
@@ -156,9 +157,9 @@ class Search:
             self._failed(a, node.name, node.name)
         else:
             b = a.assign(node.name, d.value)
-            for name in node.constraints:
-                if getattr(self.constraints[name], "planned", False):
-                    enforced(p, self.constraints, b, node.name, name, {})
+            for c in self.checks:
+                if c.planned and c.variable == node.name:
+                    enforced(p, self.constraints, b, node.name, c.constraint, {})
         return d
 
     # -- checking -------------------------------------------------------------------------

@@ -11,7 +11,11 @@ skeletons; it never runs them.
 ``guards``: the variable kinds whose ``constraints:`` list may name it. ``reads``: the kinds of
 the variables whose values it needs (``self``: the variable it guards); it is checked as soon
 as all of them are assigned. ``plans``: evaluating it plans a motion, so the thesis's engine
-defers it until the variables that do not plan motions are assigned (§6.5).
+defers it until the variables that do not plan motions are assigned (§6.5). ``planned``: the
+planner of the variable it guards keeps only what it accepts (the action's vertex and edge
+filters, the paths' spaces), so the engine records it as holding without checking it and only
+the re-check runs it (``collision_free``, ``torque``, ``stable``). An entry point that does not
+set ``plans``, ``planned`` or ``description`` gets False, False and "".
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ class ConstraintInfo:
     reads: tuple[str, ...]
     plans: bool
     description: str
+    planned: bool = False
 
 
 _GT = ("grasp", "tool_pose")
@@ -70,17 +75,19 @@ BUILTIN_CONSTRAINTS: dict[str, ConstraintInfo] = {c.name: c for c in (
         "(certified: nothing can pass between its checks), keeps planner.clearance_m from "
         "everything but the contacts allowed on its segment (the stage's on the action and "
         "the straight motions onto and off the part, the tool's holder while it is lifted out "
-        "or lowered in, the robot's own allowed pairs, the fingers on a held handle)."),
+        "or lowered in, the robot's own allowed pairs, the fingers on a held handle).",
+        planned=True),
     ConstraintInfo(
         "torque", ("action",), ("self", "grasp", "tool_pose"), False,
         "At every waypoint configuration of the action path the motor torques under the "
         "waypoint's task wrench and gravity are within the torque limits, "
-        "|tau_i| <= tau_lim_i (§4.3-4.4; the path follower keeps only such configurations)."),
+        "|tau_i| <= tau_lim_i (§4.3-4.4; the path follower keeps only such configurations).",
+        planned=True),
     ConstraintInfo(
         "stable", ("action",), ("self", "grasp", "tool_pose"), False,
         "At every configuration of the action path, with the hand where the configuration "
         "puts it, the pads' limit surface (as C0's) holds the tool's weight and the task "
-        "wrench."),
+        "wrench.", planned=True),
 )}
 """The built-in constraints, by name."""
 
@@ -94,7 +101,8 @@ def _info(name: str, obj: Any) -> ConstraintInfo:
                          f"no {', '.join(missing)}")
     return ConstraintInfo(name, tuple(obj.guards), tuple(obj.reads),
                           bool(getattr(obj, "plans", False)),
-                          str(getattr(obj, "description", "") or ""))
+                          str(getattr(obj, "description", "") or ""),
+                          bool(getattr(obj, "planned", False)))
 
 
 def entry_point_constraints() -> dict[str, Any]:
