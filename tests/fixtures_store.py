@@ -1,7 +1,5 @@
-"""A small hand-made results store whose numbers tests/test_report.py checks by hand, and a
-larger synthetic one (deterministic) to time the report on.
-
-The hand-made store (:func:`write_fixture_store`), by experiment:
+"""A small hand-made results store whose numbers tests/test_report.py checks by hand
+(:func:`write_fixture_store`), by experiment:
 
 - ``grasps``, screw_driving: 10 trials (indices 0-9) of ``n_grasps`` 11, so index 10 is
   missing; 8 measured (r0-r7 below), index 8 raised (error), index 9 timed out.
@@ -27,8 +25,8 @@ The hand-made store (:func:`write_fixture_store`), by experiment:
   of 8 (record i passes at scale j when i < the count).
 
 - ``grasps``, hammer_pulling: 3 trials of ``n_grasps`` 3: 2 ok (C0..C3 all true; one with C2
-  false), 1 failed with its result (all false). Counts of 3: C0 2, C1 2, C2 1, C3 2, Kin 2,
-  Force 1, All 1.
+  false), 1 failed with its result (all false); no binding sweep (no scales). Counts of 3:
+  C0 2, C1 2, C2 1, C3 2, Kin 2, Force 1, All 1.
 - ``layers``, knife_cutting: 3 trials measured + 1 error; 3 waypoints, levels none/easy/hard;
   passing none [10, 10, 10], [9, 10, 8], [8, 10, 9] (means 9, 10, 9; std 1, 0, 1); easy the
   same; hard [4, 2, 0], [6, 2, 1], [5, 2, 2] (means 5, 2, 1; std 1, 0, 1); ik_solutions 10 each.
@@ -53,11 +51,10 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from tooluse.bench.catalogue import result_models
 from tooluse.bench.record import TrialRecord, trial_id, trial_seed
 
-__all__ = ["CODE", "MACHINE", "make_record", "write_fixture_store", "write_synthetic_store"]
+__all__ = ["CODE", "MACHINE", "fixture_records", "make_record", "write_fixture_store"]
 
 CODE = {"tooluse_version": "0.1.0", "commit": "0123456789abcdef0123456789abcdef01234567",
         "dirty": False}
@@ -70,7 +67,9 @@ def make_record(experiment: str, task: str, index: int, status: str = "ok",
                 variant: str = "", reason: str = "", failed_constraint: str | None = None,
                 wall_seconds: float = 0.1, master_seed: int = 0,
                 code: dict[str, Any] | None = None, run_id: str = RUN_ID) -> TrialRecord:
-    """One TrialRecord with the fixed code, machine and run of the fixture."""
+    """One TrialRecord with the fixed code, machine and run of the fixture; ``result`` as the
+    experiment's model reads it (None: no result)."""
+    typed = result_models()[experiment].model_validate(result) if result is not None else None
     return TrialRecord(
         id=trial_id(master_seed, experiment, task, variant, index), experiment=experiment,
         task=task, task_file=f"specs/{task}.yaml", variant=variant, index=index,
@@ -78,7 +77,7 @@ def make_record(experiment: str, task: str, index: int, status: str = "ok",
         params=params or {}, time_limit_s=60.0, spec_sha256="0" * 64, code=code or CODE,
         machine=MACHINE, run_id=run_id, started_utc=f"2024-05-01T12:{index % 60:02d}:00+00:00",
         status=status, reason=reason, failed_constraint=failed_constraint,
-        wall_seconds=wall_seconds, result=result or {})
+        wall_seconds=wall_seconds, result=typed)
 
 
 GRASP_FLAGS = [  # C0, C1, C2, C3 of screw_driving r0..r7
@@ -96,10 +95,11 @@ def _grasp(task: str, i: int, flags: tuple[bool, bool, bool, bool], secs: dict[s
     c0, c1, c2, c3 = flags
     result: dict[str, Any] = {
         "grasp": f"face{i % 4}", "tool_poses_tried": 3, "C0": c0, "C1": c1, "C2": c2, "C3": c3,
-        "seconds": secs, "reasons": {c: "" if v else "fails" for c, v in zip(
-            ("C0", "C1", "C2", "C3"), flags, strict=True)}}
-    if binding is not None:
-        result["binding"] = {"reference_level": "hard", "scales": SCALES, **binding}
+        "C0_by_model": {"one_pad": True}, "seconds": secs,
+        "reasons": {c: "" if v else "fails" for c, v in zip(("C0", "C1", "C2", "C3"), flags,
+                                                            strict=True)},
+        "binding": {"reference_level": "hard", "scales": SCALES if binding else [],
+                    **(binding or {"C0": [], "C2": [], "All": []})}}
     params = {"n_grasps": n_grasps, "n_tool_poses": 10, "scales": SCALES,
               "reference_level": "hard"}
     return make_record("grasps", task, i, status=status, result=result, params=params,
@@ -170,15 +170,18 @@ def fixture_records() -> list[TrialRecord]:
         recs.append(make_record("ik", "wrench_turning", i, variant="analytic",
                                 params={"targets": 5, "solver": "analytic"}, result={
                                     "solver": "analytic", "targets": 5, "solved": solved,
-                                    "seconds": secs, "distinct": [8] * solved}))
+                                    "seconds": secs, "total_seconds": sum(secs),
+                                    "distinct": [8] * solved, "max_position_error_m": 0.0,
+                                    "max_orientation_error_rad": 0.0}))
     for i, (ok, s, length) in enumerate(((True, 0.1, 2.0), (True, 0.2, 4.0),
                                          (False, 10.0, None))):
         recs.append(make_record("birrt", "knife_cutting", i, variant="tooluse",
                                 status="ok" if ok else "failed",
-                                params={"planner": "tooluse", "problem": "transit"}, result={
-                                    "planner": "tooluse", "problem": "transit", "ok": ok,
-                                    "seconds": s, "length_rad": length, "nodes": 40 if ok else 900,
-                                    "reason": "" if ok else "no path"}))
+                                params={"planner": "tooluse", "problem_index": 0, "run": i},
+                                result={"planner": "tooluse", "problem": "knife_cutting/transit",
+                                        "ok": ok, "seconds": s, "length_rad": length,
+                                        "nodes": 40 if ok else 900, "iterations": 3,
+                                        "reason": "" if ok else "no path"}))
     recs.append(make_record("follow", "hammer_pulling", 0, result={
         "ok": True, "seconds": 0.5, "frechet_m": 0.001, "tolerance_m": 0.01,
         "kept_per_layer": [10, 9, 8], "reason": ""}))
@@ -202,76 +205,3 @@ def _write(root: Path, records: list[TrialRecord], runs: list[dict[str, Any]]) -
 def write_fixture_store(root: Path) -> Path:
     """Write the hand-made store (``trials.jsonl``, ``runs.jsonl``) under ``root``."""
     return _write(Path(root), fixture_records(), [RUN])
-
-
-def write_synthetic_store(root: Path, grasps: int = 500, seed: int = 0) -> Path:
-    """A store of the size of a full ``bench all`` (about 3000 trials with ``grasps`` 500):
-    4 tasks × grasps grasps, 100 layers, 10 transit, 2 engines × 25 solve, 3 solvers ik,
-    3 problems × 20 birrt, 20 follow trials; numbers drawn from ``seed`` (deterministic)."""
-    rng = np.random.default_rng(seed)
-    tasks = ("hammer_pulling", "screw_driving", "wrench_turning", "knife_cutting")
-    recs: list[TrialRecord] = []
-    gparams = {"n_grasps": grasps, "n_tool_poses": 10, "scales": SCALES, "reference_level": "hard"}
-    for t, task in enumerate(tasks):
-        for i in range(grasps):
-            u = rng.random(4)
-            flags = (bool(u[0] < 0.2 + 0.2 * t), bool(u[1] < 0.6), bool(u[2] < 0.5),
-                     bool(u[3] < 0.75))
-            status = "ok" if rng.random() > 0.01 else "error"
-            if status == "error":
-                recs.append(make_record("grasps", task, i, status="error", params=gparams,
-                                        reason="RuntimeError"))
-                continue
-            secs = {"C0": float(rng.lognormal(-8, 0.3)), "C1C2": float(rng.lognormal(1, 0.5)),
-                    "C3": 10.0 if not flags[3] else float(rng.lognormal(1.3, 0.4))}
-            b = {c: [bool(v) for v in rng.random(4) < np.array([1, 0.8, 0.5, 0.2])]
-                 for c in ("C0", "C2", "All")}
-            recs.append(_grasp(task, i, flags, secs, b, grasps))
-        lparams = {"ik_solutions_per_layer": 10, "levels": ["none", "easy", "hard"]}
-        for i in range(100):
-            found = [int(v) for v in rng.integers(7, 11, 11)]
-            recs.append(make_record("layers", task, i, params=lparams, result={
-                "grasp": "face0", "tool_pose_index": i, "waypoints": 11, "ik_solutions": found,
-                "levels": ["none", "easy", "hard"],
-                "passing": {"none": found, "easy": [max(0, f - 1) for f in found],
-                            "hard": [int(v) for v in rng.integers(0, 7, 11)]}}))
-        for i in range(10):
-            recs.append(make_record("transit", task, i, params={"runs": 10}, result={
-                "paths": {v: [{"ok": bool(rng.random() < 0.97),
-                               "seconds": float(rng.lognormal(-4, 1)),
-                               "length_rad": float(rng.uniform(2, 8)), "reason": ""}
-                              for _ in range(10)] for v in ("xi_g", "xi_m", "xi_p")},
-                "kinds": {"xi_g": "transit", "xi_m": "transfer", "xi_p": "transit"}}))
-        for engine in ("rejection", "adaptive"):
-            for i in range(25):
-                solved = bool(rng.random() < 0.95)
-                s = {c: float(rng.lognormal(-2, 0.5)) for c in ("sampling", "action", "paths")}
-                recs.append(make_record(
-                    "solve", task, i, status="ok" if solved else "failed", variant=engine,
-                    params={"engine": engine}, result={
-                        "engine": engine, "solved": solved, "total_seconds": sum(s.values()),
-                        "seconds": s, "counts": {"sampling": int(rng.integers(1, 20)),
-                                                 "action": int(rng.integers(1, 3)),
-                                                 "paths": int(rng.integers(3, 6))},
-                        "recheck_seconds": 0.04, "recheck_problems": []}))
-        for solver in ("analytic", "dls", "pybullet"):
-            secs = [float(v) for v in rng.lognormal(-7, 0.5, 250)]
-            recs.append(make_record("ik", task, 0, variant=solver,
-                                    params={"targets": 250, "solver": solver}, result={
-                                        "solver": solver, "targets": 250, "solved": 250,
-                                        "seconds": secs, "distinct": [8] * 250}))
-        for problem in ("transit", "transfer", "return"):
-            for i in range(20):
-                recs.append(make_record(
-                    "birrt", task, i, variant=f"tooluse-{problem}",
-                    params={"planner": "tooluse", "problem": problem}, result={
-                        "planner": "tooluse", "problem": problem, "ok": True,
-                        "seconds": float(rng.lognormal(-5, 0.5)),
-                        "length_rad": float(rng.uniform(3, 7)), "nodes": int(rng.integers(10, 90)),
-                        "reason": ""}))
-        for i in range(20):
-            recs.append(make_record("follow", task, i, result={
-                "ok": True, "seconds": float(rng.lognormal(-2.6, 0.2)),
-                "frechet_m": float(rng.uniform(0.0005, 0.003)), "tolerance_m": 0.01,
-                "kept_per_layer": [int(v) for v in rng.integers(8, 11, 11)], "reason": ""}))
-    return _write(Path(root), recs, [RUN])

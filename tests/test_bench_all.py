@@ -11,20 +11,13 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from tooluse.bench.experiment import (
-    EXPERIMENTS,
-    Context,
-    Draft,
-    Outcome,
-    Selection,
-    register,
-)
-from tooluse.bench.record import TrialRecord, TrialSpec, trial_seed
-from tooluse.bench.registry import expand, resolve_names
+from tooluse.bench import catalogue
+from tooluse.bench.catalogue import Entry, expand, resolve_names
+from tooluse.bench.experiment import Context, Selection
+from tooluse.bench.record import RESULT_MODELS, TrialRecord, trial_seed
 from tooluse.bench.runner import execute, new_run, run_trials
 from tooluse.bench.store import Store
 from tooluse.cli import app
@@ -36,6 +29,14 @@ KNIFE = ROOT / "specs" / "knife_cutting.yaml"  # its quick run is the shortest: 
 # screw's 118 s (both of its friction-contact executions plan; the knife's grasp_on fails C0)
 WRENCH = ROOT / "specs" / "wrench_turning.yaml"
 runner = CliRunner()
+
+
+@pytest.fixture
+def toy(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The toy experiment of tests/toy_bench.py and tests/toy_report.py in the catalogue: two
+    modules and this one line."""
+    monkeypatch.setattr(catalogue, "CATALOGUE", [
+        *catalogue.CATALOGUE, Entry("toy", "tests.toy_bench", "tests.toy_report")])
 
 
 def _comparable(records: list[TrialRecord]) -> dict[str, dict]:
@@ -60,56 +61,62 @@ def test_quick_run_writes_full_records_for_every_experiment(tmp_path: Path) -> N
                                  str(store), "--json"])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.stdout)
-    assert {"wall_seconds", "trials", "failed_trials", "table_6_1"} <= set(summary)
+    assert {"wall_seconds", "trials", "failed_trials", "experiments"} <= set(summary)
     records = Store(store).records()
     assert summary["trials"] == len(records) > 0
     assert {r.experiment for r in records} == set(resolve_names(None))
     lines = (store / "trials.jsonl").read_text().splitlines()
     assert len(lines) == len(records)
-    for line in lines:  # every line validates against the schema, every field present
-        rec = TrialRecord.model_validate_json(line)
+    models = catalogue.result_models()
+    for line, rec in zip(lines, records, strict=True):  # every field present, results typed
         raw = json.loads(line)
+        assert raw["schema"] == "tooluse.trial/2"
         assert set(raw) == set(TrialRecord.model_fields) - {"schema_"} | {"schema"}
         assert rec.code["commit"] and "dirty" in rec.code
         assert {"cpu", "cores", "os", "python", "packages"} <= set(rec.machine)
         assert rec.spec_sha256 and len(rec.spec_sha256) == 64
+        assert rec.result is None or isinstance(rec.result, models[rec.experiment])
+        assert rec.task_file == "knife_cutting"  # a built-in task by name: portable
     grasps = [r for r in records if r.experiment == "grasps"]
-    t61 = summary["table_6_1"]["knife_cutting"]
-    assert t61["n"] == len(grasps)
-    assert t61["C0"] == sum(r.result["C0"] for r in grasps)
-    assert t61["All"] == sum(all(r.result[c] for c in ("C0", "C1", "C2", "C3")) for r in grasps)
+    t61 = summary["experiments"]["grasps"]["table_6_1"]["knife_cutting"]
+    assert t61["measured"] == len(grasps)
+    assert t61["C0"] == sum(r.result.C0 for r in grasps)
+    assert t61["All"] == sum(r.result.C0 and r.result.C1 and r.result.C2 and r.result.C3
+                             for r in grasps)
     for r in grasps:
-        b = r.result["binding"]
-        assert len(b["C0"]) == len(b["scales"]) == len(b["All"])
+        b = r.result.binding
         # at the reference scale the sweep agrees with Table 6.1's own verdicts
-        k = b["scales"].index(1.0)
-        assert b["C0"][k] == r.result["C0"] and b["C2"][k] == r.result["C2"]
-    layers = [r for r in records if r.experiment == "layers" and r.status == "ok"]
-    for r in layers:
-        p = r.result["passing"]
+        k = b.scales.index(1.0)
+        assert b.C0[k] == r.result.C0 and b.C2[k] == r.result.C2
+    for r in (r for r in records if r.experiment == "layers" and r.status == "ok"):
         # a heavier wrench never lets more IK solutions through (same solutions at each level)
-        for i in range(r.result["waypoints"]):
-            assert p["hard"][i] <= r.result["ik_solutions"][i]
+        for i in range(r.result.waypoints):
+            assert r.result.passing["hard"][i] <= r.result.ik_solutions[i]
     runs = Store(store).runs()
     assert [e["event"] for e in runs] == ["start", "end"]
 
-    # started again: nothing to do, nothing duplicated
+    # the store holds trials: a second run into it is refused unless it says --resume
+    refused = runner.invoke(app, ["bench", "all", "--quick", "--task", str(KNIFE), "--out",
+                                  str(store)])
+    assert refused.exit_code == 2 and "--resume" in refused.output
+    assert len(refused.output.strip().splitlines()) == 1
     again = runner.invoke(app, ["bench", "all", "--quick", "--task", str(KNIFE), "--out",
-                                str(store), "--json"])
+                                str(store), "--resume", "--json"])
     assert again.exit_code == 0, again.output
-    assert json.loads(again.stdout)["ran_now"] == 0
+    assert json.loads(again.stdout)["ran_now"] == 0  # nothing to do, nothing duplicated
     assert len((store / "trials.jsonl").read_text().splitlines()) == len(records)
 
     # replay one trial alone: the same record, times aside
     trial = next(r for r in records if r.experiment == "grasps").id
-    rep = runner.invoke(app, ["bench", "replay", trial, "--out", str(store), "--json"])
+    rep = runner.invoke(app, ["bench", "replay", trial, "--store", str(store), "--json"])
     assert rep.exit_code == 0, rep.output
     assert json.loads(rep.stdout)["same"] is True
 
 
 def _cmd(store: Path, trials: int) -> list[str]:
     return [str(Path(sys.executable).parent / "tooluse"), "bench", "all", "--experiment", "grasps",
-            "--task", str(WRENCH), "--trials", str(trials), "--out", str(store), "--json"]
+            "--task", str(WRENCH), "--trials", str(trials), "--out", str(store), "--resume",
+            "--json"]
 
 
 def test_a_run_killed_with_sigkill_resumes_to_the_same_records(tmp_path: Path) -> None:
@@ -134,7 +141,7 @@ def test_a_run_killed_with_sigkill_resumes_to_the_same_records(tmp_path: Path) -
     assert 3 <= before < trials, "the kill came too late to test a resume"
     # a write cut short by a crash: a torn last line without its newline
     with open(lines, "ab") as f:
-        f.write(b'{"schema": "tooluse.trial/1", "id": "s0/grasps/wrench_tu')
+        f.write(b'{"schema": "tooluse.trial/2", "id": "s0/grasps/wrench_tu')
     assert len(Store(store).records()) == before  # the torn line is not a record
 
     subprocess.run(_cmd(store, trials), check=True, capture_output=True, cwd=ROOT, timeout=600)
@@ -164,68 +171,118 @@ def test_two_workers_and_a_dask_cluster_give_the_records_of_one_process(
                                     if k in {s.id for s in specs[:3]}}
 
 
-class _Faulty:
-    """Trials that fail, raise, or run past their limit; no PyBullet."""
-
-    name = "faulty_test"
-    description = "test double"
-    time_limit_s = 0.3
-
-    def drafts(self, sel: Selection) -> list[Draft]:
-        return [Draft("", kind, 0, {}) for kind in ("ok", "fail", "raise", "hang")]
-
-    def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
-        rng = np.random.default_rng(spec.seed)
-        if spec.variant == "fail":
-            return Outcome({"x": 1}, "failed", "nothing found", "C2")
-        if spec.variant == "raise":
-            raise ZeroDivisionError("division by zero")
-        if spec.variant == "hang":
-            while True:
-                time.sleep(0.01)
-        return Outcome({"draw": float(rng.random())})
-
-
 def test_a_trial_that_fails_raises_or_times_out_is_a_record_with_its_reason(
-        tmp_path: Path) -> None:
-    register(_Faulty())
-    try:
-        specs = expand(["faulty_test"], Selection(tasks=()))
-        store = Store(tmp_path)
-        recs = {r.variant: r for r in run_trials(specs, store, new_run())}
-        assert recs["ok"].status == "ok"
-        assert recs["fail"].status == "failed" and recs["fail"].failed_constraint == "C2"
-        assert recs["raise"].status == "error"
-        assert recs["raise"].reason.startswith("ZeroDivisionError: division by zero (at ")
-        assert recs["hang"].status == "timeout" and "0.3 s" in recs["hang"].reason
-        assert recs["hang"].wall_seconds < 5
-        assert len(store.records()) == 4
-        again = execute(specs[0], new_run(), Context())
-        assert again.result == recs["ok"].result
-    finally:
-        EXPERIMENTS.pop("faulty_test")
+        tmp_path: Path, toy: None) -> None:
+    specs = expand(["toy"], Selection(tasks=(), quick=True))
+    store = Store(tmp_path)
+    ran = run_trials(specs, store, new_run())
+    recs = {r.variant: r for r in ran}
+    assert recs["ok"].status == "ok"
+    assert recs["fail"].status == "failed" and recs["fail"].failed_constraint == "C2"
+    assert recs["fail"].result is not None  # what it measured is kept
+    assert recs["raise"].status == "error" and recs["raise"].result is None
+    assert recs["raise"].reason.startswith("ZeroDivisionError: division by zero (at ")
+    assert recs["hang"].status == "timeout" and "0.5 s" in recs["hang"].reason
+    assert recs["hang"].wall_seconds < 5
+    assert len(store.records()) == len(specs)
+    again = execute(specs[0], new_run(), Context())
+    assert again.result == next(r for r in ran if r.id == specs[0].id).result
 
 
-def test_the_store_drops_a_torn_tail_and_names_the_line_of_a_corrupt_record(
+def test_the_store_drops_a_torn_tail_and_names_the_line_and_field_of_a_bad_record(
+        tmp_path: Path, toy: None) -> None:
+    specs = expand(["toy"], Selection(tasks=()))[:1]
+    store = Store(tmp_path)
+    rec = execute(specs[0], new_run(), Context())
+    store.append(rec)
+    with open(store.trials_file, "a") as f:
+        f.write('{"id": "half')
+    assert [r.id for r in store.records()] == [rec.id]
+    store.append(rec)  # cuts the torn tail first; the duplicate id is read once
+    assert store.trials_file.read_text().count("\n") == 2
+    assert len(store.records()) == 1
+    bad = rec.line().replace(f'"draw":{rec.result.draw}', '"draw":"lots"')
+    assert bad != rec.line()
+    with open(store.trials_file, "a") as f:
+        f.write(bad)
+    with pytest.raises(ToolUseError, match=r"trials\.jsonl:3: result\.draw: Input should be a "
+                       r"valid number.*'lots'"):
+        store.records()
+    store.trials_file.write_text(rec.line().replace('"draw":', '"drew":'))
+    with pytest.raises(ToolUseError, match=r"trials\.jsonl:1: result\.draw: Field required"):
+        store.records()
+    store.trials_file.write_text(rec.line().replace('"experiment":"toy"', '"experiment":"top"'))
+    with pytest.raises(ToolUseError, match=r"trials\.jsonl:1: result: .*unknown experiment "
+                       r"'top'; known: grasps"):
+        store.records()
+
+
+def test_a_store_of_the_first_schema_reads_as_the_second() -> None:
+    line = (ROOT / "results" / "trials.jsonl").read_text().splitlines()[0]
+    old = json.loads(line)
+    if old["schema"] != "tooluse.trial/1":
+        pytest.skip("the committed store is of the current schema")
+    (rec,) = [r for r in Store(ROOT / "results").records() if r.id == old["id"]]
+    assert rec.schema_ == "tooluse.trial/2" and rec.robot == ""
+    assert rec.result.model_dump() == old["result"]
+    # a /1 record of a trial without a result had {}: it reads as no result
+    errored = {**old, "status": "error", "result": {}}
+    context = {RESULT_MODELS: catalogue.result_models()}
+    assert TrialRecord.model_validate(errored, context=context).result is None
+
+
+def test_a_toy_experiment_runs_through_bench_all_replay_and_report(
+        tmp_path: Path, toy: None) -> None:
+    store = tmp_path / "store"
+    run = runner.invoke(app, ["bench", "all", "--experiment", "toy", "--out", str(store)])
+    assert run.exit_code == 0, run.output
+    assert "bench all: 3 trials" in run.output
+    (rec, *_) = Store(store).records()
+    rep = runner.invoke(app, ["bench", "replay", rec.id, "--store", str(store)])
+    assert rep.exit_code == 0 and "the same record as stored" in rep.output
+    out = runner.invoke(app, ["report", str(store), "--json"])
+    assert out.exit_code == 0, out.output
+    summary = json.loads(out.stdout)
+    assert summary["figures"] == ["fig_toy"] and "toy.md" in summary["files"]
+    draws = [r.result.draw for r in Store(store).records()]
+    assert summary["experiments"]["toy"]["mean_draw"]["ok"] == pytest.approx(
+        sum(draws) / len(draws))
+    assert "| ok | " in (store / "report" / "toy.md").read_text()
+
+
+def test_bench_all_without_out_writes_a_new_folder_and_leaves_results_alone(
+        tmp_path: Path, toy: None, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    runner.invoke(app, ["bench", "all", "--experiment", "toy", "--out", "results"])
+    before = {p.name: p.read_bytes() for p in (tmp_path / "results").iterdir()}
+    run = runner.invoke(app, ["bench", "all", "--experiment", "toy", "--json"])
+    assert run.exit_code == 0, run.output
+    made = Path(json.loads(run.stdout)["store"])
+    assert made.parent == Path("tooluse-runs") and made.name.startswith("all-")
+    assert len(Store(made).records()) == 3
+    again = runner.invoke(app, ["bench", "all", "--experiment", "toy", "--out", "results"])
+    assert again.exit_code == 2
+    assert again.output.strip().splitlines() == [
+        "error: --out results: already holds a results store (3 trials); add --resume to run "
+        "only the trials it lacks into it, or give a new --out"]
+    assert {p.name: p.read_bytes() for p in (tmp_path / "results").iterdir()} == before
+    other = runner.invoke(app, ["bench", "all", "--experiment", "toy", "--trials", "5", "--out",
+                                "results", "--resume"])
+    assert other.exit_code == 2 and "other params" in other.output  # one selection a store
+    assert {p.name: p.read_bytes() for p in (tmp_path / "results").iterdir()} == before
+
+
+def test_a_single_bench_gives_the_records_of_bench_all_for_the_same_seed(
         tmp_path: Path) -> None:
-    register(_Faulty())
-    try:
-        specs = expand(["faulty_test"], Selection(tasks=()))[:1]
-        store = Store(tmp_path)
-        rec = execute(specs[0], new_run(), Context())
-        store.append(rec)
-        with open(store.trials_file, "a") as f:
-            f.write('{"id": "half')
-        assert [r.id for r in store.records()] == [rec.id]
-        store.append(rec)  # cuts the torn tail first; the duplicate id is read once
-        assert store.trials_file.read_text().count("\n") == 2
-        assert len(store.records()) == 1
-        with open(store.trials_file, "a") as f:
-            f.write('{"schema": "tooluse.trial/1", "id": 3}\n')
-        with pytest.raises(ToolUseError, match=r"trials.jsonl:3: "):
-            store.records()
-    finally:
-        EXPERIMENTS.pop("faulty_test")
+    one = runner.invoke(app, ["bench", "birrt", "--task", str(WRENCH), "--runs", "1", "--seed",
+                              "3", "--out", str(tmp_path / "single")])
+    assert one.exit_code == 0, one.output
+    assert "BiRRT bench" in one.output and "transit" in one.output
+    both = runner.invoke(app, ["bench", "all", "--experiment", "birrt", "--task", str(WRENCH),
+                               "--trials", "1", "--seed", "3", "--out", str(tmp_path / "all")])
+    assert both.exit_code == 0, both.output
+    single = _comparable(Store(tmp_path / "single").records())
+    assert len(single) >= 3 and single == _comparable(Store(tmp_path / "all").records())
 
 
 def test_bench_all_refuses_unknown_experiments_and_engines(tmp_path: Path) -> None:

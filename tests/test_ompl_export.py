@@ -14,6 +14,7 @@ from typing import Any
 
 import pytest
 
+from tooluse.bench.catalogue import result_models
 from tooluse.bench.record import TrialRecord, trial_id
 from tooluse.bench.store import Store
 from tooluse.errors import ToolUseError
@@ -40,7 +41,8 @@ def _record(experiment: str, task: str, variant: str, index: int, status: str,
         master_seed=MASTER, seed=1000 + index, params=params, time_limit_s=TIME_LIMIT,
         spec_sha256="ab" * 32, code=CODE, machine=MACHINE, run_id="run-1",
         started_utc=f"2025-03-01T12:00:{index:02d}+00:00", status=status, reason=reason,
-        wall_seconds=wall, result=result)
+        wall_seconds=wall,
+        result=result_models()[experiment].model_validate(result) if result else None)
 
 
 PROBLEMS = ("transit", "transfer")
@@ -51,7 +53,7 @@ def _birrt(planner: str, p_index: int, index: int, ok: bool, seconds: float,
     """A birrt record as ``tooluse.bench.birrt`` writes it."""
     result = {"planner": planner, "problem": f"knife_cutting knife_cutting/{PROBLEMS[p_index]}",
               "ok": ok, "seconds": seconds, "length_rad": length, "nodes": nodes,
-              "reason": reason}
+              "iterations": None, "reason": reason}
     return _record("birrt", "knife_cutting", planner, index, "ok" if ok else "failed", result,
                    {"planner": planner, "problem_index": p_index, "run": index},
                    wall=seconds + 0.5, reason=reason)
@@ -95,7 +97,9 @@ def _records() -> list[TrialRecord]:
                         reason="no feasible assignment for this seed: C2 failed"))
     # other experiments are not motion planning and are left out
     recs.append(_record("ik", "knife_cutting", "tracik", 0, "ok",
-                        {"solver": "tracik", "targets": 10, "solved": 9}, {}))
+                        {"solver": "tracik", "targets": 10, "solved": 9, "seconds": [0.1] * 9,
+                         "total_seconds": 1.0, "distinct": [1] * 9,
+                         "max_position_error_m": 0.0, "max_orientation_error_rad": 0.0}, {}))
     return recs
 
 

@@ -19,14 +19,15 @@ import pytest
 
 from tooluse.bench.store import Store
 from tooluse.errors import ToolUseError
-from tooluse.report import figures
-from tooluse.report.aggregate import Aggregates, aggregate, provenance
+from tooluse.report.analysis import Analysis, analyse
 from tooluse.report.build import build_report
 from tooluse.report.compare import FLAG, compare
+from tooluse.report.fmt import fmt_rate, fmt_spread
+from tooluse.report.rows import Rate, Spread
 from tooluse.report.stats import median_iqr, newcombe_difference, wilson
 from tooluse.report.table import Table
-from tooluse.report.tables import all_tables, fmt_rate, fmt_spread
 from tooluse.report.thesis import TABLE_6_1, TABLE_6_3, TABLE_6_6
+from tooluse.report.trials import provenance, provenance_table, status_table
 
 from .fixtures_store import fixture_records, write_fixture_store
 
@@ -44,14 +45,22 @@ def built(store: Path) -> dict[str, Any]:
 
 
 @pytest.fixture(scope="module")
-def agg(store: Path) -> Aggregates:
-    return aggregate(Store(store).records())
+def agg(store: Path) -> Analysis:
+    s = Store(store)
+    return analyse(s.records(), s.runs())
+
+
+def _part(a: Analysis, experiment: str) -> Any:
+    found = a.part(experiment)
+    assert found is not None, experiment
+    return found[1]
 
 
 @pytest.fixture(scope="module")
-def tables(store: Path, agg: Aggregates) -> dict[str, Table]:
-    s = Store(store)
-    return {t.key: t for t in all_tables(agg, provenance(s.records(), s.runs()))}
+def tables(agg: Analysis) -> dict[str, Table]:
+    out = [status_table(agg.status), *(t for v, a in agg.parts for t in v.tables(a)),
+           provenance_table(provenance(agg.records, agg.runs))]
+    return {t.key: t for t in out}
 
 
 def _row(t: Table, *first: str) -> list[str]:
@@ -114,47 +123,54 @@ def test_the_thesis_numbers_are_copied_exactly() -> None:
 # ----------------------------------------------------------------------------- aggregates
 
 
-def test_table_6_1_counts_by_hand(agg: Aggregates) -> None:
-    rows = {r.task: r for r in agg.table_6_1}
+def test_table_6_1_counts_by_hand(agg: Analysis) -> None:
+    rows = {r.task: r for r in _part(agg, "grasps").table_6_1}
     sd = rows["screw_driving"]
-    assert sd.counts == dict(C0=7, C1=6, C2=6, C3=6, Kin=5, Force=5, All=3)
-    assert (sd.n, sd.measured, sd.ok, sd.failed, sd.errors, sd.timeouts) == (10, 8, 8, 0, 1, 1)
+    assert sd.counts == dict(C0=7, C1=6, C2=6, C3=6, Kin=5, Force=5, All=3, **{"C0:one_pad": 8})
+    t = sd.tally
+    assert (sd.n, sd.measured, t.ok, t.failed, t.errors, t.timeouts) == (10, 8, 8, 0, 1, 1)
     assert (sd.expected, sd.missing) == (11, 1)
     hp = rows["hammer_pulling"]
-    assert hp.counts == dict(C0=2, C1=2, C2=1, C3=2, Kin=2, Force=1, All=1)
-    assert (hp.measured, hp.failed) == (3, 1)  # the failed trial has its result: measured
+    assert hp.counts == dict(C0=2, C1=2, C2=1, C3=2, Kin=2, Force=1, All=1, **{"C0:one_pad": 3})
+    assert (hp.measured, hp.tally.failed) == (3, 1)  # the failed trial has its result: measured
 
 
-def test_the_other_aggregates_by_hand(agg: Aggregates) -> None:
-    (layers,) = agg.table_6_3
-    assert layers.measured == 3 and layers.errors == 1 and layers.levels == ["none", "easy",
-                                                                            "hard"]
+def test_the_other_aggregates_by_hand(agg: Analysis) -> None:
+    (layers,) = _part(agg, "layers")
+    assert layers.measured == 3 and layers.tally.errors == 1
+    assert layers.levels == ["none", "easy", "hard"]
     assert [m.mean for m in layers.passing["hard"]] == [5.0, 2.0, 1.0]
     assert [m.std for m in layers.passing["hard"]] == [1.0, 0.0, 1.0]
-    (times, _) = agg.table_6_6
+    grasps = _part(agg, "grasps")
+    (times, _) = grasps.table_6_6
     s = times.seconds["C1C2"]["success"]
     assert (s.n, s.median, s.q1, s.q3) == (5, 3.0, 2.0, 6.0)
     f = times.seconds["C1C2"]["failure"]
     assert (f.n, f.median, f.q1, f.q3) == (3, 5.0, 4.5, 6.5)
     assert times.seconds["C0"]["success"].median == pytest.approx(0.004)
-    xi_g = next(t for t in agg.transit if t.variable == "xi_g")
+    xi_g = next(t for t in _part(agg, "transit") if t.variable == "xi_g")
     assert (xi_g.success.k, xi_g.success.n, xi_g.seconds.median, xi_g.length_rad.median) == (
         3, 4, 0.25, 3.0)
-    b1 = next(b for b in agg.binding if b.scale == 1.0)
+    b1 = next(b for b in grasps.binding if b.scale == 1.0)
     assert {c: (r.k, r.n) for c, r in b1.rates.items()} == {"C0": (7, 8), "C2": (6, 8),
                                                             "All": (3, 8)}
-    rej = next(s for s in agg.solve if s.engine == "rejection")
-    assert (rej.solved.k, rej.solved.n, rej.failed, rej.total_seconds.median) == (3, 4, 1, 2.5)
+    solve = _part(agg, "solve")
+    rej = next(s for s in solve if s.engine == "rejection")
+    assert (rej.solved.k, rej.solved.n, rej.tally.failed, rej.total_seconds.median) == (
+        3, 4, 1, 2.5)
     assert rej.counts["sampling"].mean == 2.5
-    ada = next(s for s in agg.solve if s.engine == "adaptive")
-    assert (ada.solved.k, ada.solved.n, ada.timeouts) == (1, 2, 1)
-    (ik,) = agg.ik
+    ada = next(s for s in solve if s.engine == "adaptive")
+    assert (ada.solved.k, ada.solved.n, ada.tally.timeouts) == (1, 2, 1)
+    (ik,) = _part(agg, "ik")
     assert (ik.solved.k, ik.solved.n, ik.seconds.median) == (9, 10, pytest.approx(0.005))
-    (bi,) = agg.birrt
+    assert ik.total_per_solved == pytest.approx(0.045 / 9)  # all solve time / solved
+    (bi,) = _part(agg, "birrt")
     assert (bi.success.k, bi.success.n, bi.length_rad.median) == (2, 3, 3.0)
-    (fo,) = agg.follow
-    assert (fo.success.k, fo.success.n, fo.errors, fo.frechet_m.median) == (1, 2, 1, 0.001)
-    assert agg.tally().n == len(fixture_records())
+    assert bi.problem == "knife_cutting/transit"
+    (fo,) = _part(agg, "follow")
+    assert (fo.success.k, fo.success.n, fo.tally.errors, fo.frechet_m.median) == (
+        1, 2, 1, 0.001)
+    assert sum(s.n for s in agg.status) == len(fixture_records())
 
 
 # ----------------------------------------------------------------------------- tables
@@ -170,10 +186,9 @@ def test_table_6_1_beside_the_thesis(tables: dict[str, Table]) -> None:
         "7/8 (88 %, 95 % CI 53-98 %) / 500 (100 %)")
     assert _cell(t, "All (ours / thesis)", "screw_driving").startswith("3/8 (38 %")
     assert _cell(t, "Not measured", "screw_driving") == "1 error, 1 timeout, 1 missing"
-    # a task of the thesis without records still shows the thesis's numbers
-    assert _cell(t, "Force (ours / thesis)", "wrench_turning") == "— / 190 (38 %)"
-    assert [r[0] for r in t.rows] == ["screw_driving", "wrench_turning", "knife_cutting",
-                                      "hammer_pulling"]
+    assert _cell(t, "C0 eq. 4.1 (ours / thesis)", "screw_driving").startswith("8/8 (100 %")
+    # only the tasks with records, in the thesis's order
+    assert [r[0] for r in t.rows] == ["screw_driving", "hammer_pulling"]
 
 
 def test_the_other_tables(tables: dict[str, Table]) -> None:
@@ -191,7 +206,9 @@ def test_the_other_tables(tables: dict[str, Table]) -> None:
     assert _cell(fig, "Sampling (G, T)", "screw_driving", "rejection").endswith("/ × 2.44")
     assert _cell(fig, "Trials", "screw_driving", "adaptive") == "2 trials, 1 timeout"
     assert _cell(tables["transit_6_3"], "Found", "screw_driving", "xi_g").startswith("3/4")
-    assert _cell(tables["ik"], "Time per target", "wrench_turning") == "5.00 ms [3.00, 7.00]"
+    assert _cell(tables["ik"], "Time per solved target", "wrench_turning") == (
+        "5.00 ms [3.00, 7.00]")
+    assert _cell(tables["birrt"], "Problem", "knife_cutting") == "transit"
     assert _cell(tables["follow"], "Trials", "hammer_pulling") == "2 trials, 1 error"
     prov = tables["provenance"]
     assert any("0123456789abcdef" in r[1] for r in prov.rows)
@@ -199,8 +216,6 @@ def test_the_other_tables(tables: dict[str, Table]) -> None:
 
 
 def test_formats() -> None:
-    from tooluse.report.aggregate import Rate, Spread
-
     assert fmt_rate(Rate(45, 50)) == "45/50 (90 %, 95 % CI 79-96 %)"
     assert fmt_rate(Rate(0, 0)) == "0/0"
     assert fmt_spread(Spread.of([0.2, 0.3, 0.41, 0.52, 0.6])) == "0.41 s [0.30, 0.52]"
@@ -232,15 +247,14 @@ def test_markdown_csv_latex_files_hold_the_numbers(built: dict[str, Any], store:
 
 def test_the_summary(built: dict[str, Any]) -> None:
     json.dumps(built)  # JSON-able
-    assert built["table_6_1"]["screw_driving"] == {"trials": 10, "measured": 8, "missing": 1,
-                                                   "C0": 7, "C1": 6, "C2": 6, "C3": 6, "Kin": 5,
-                                                   "Force": 5, "All": 3}
+    assert built["experiments"]["grasps"]["table_6_1"]["screw_driving"] == {
+        "trials": 10, "measured": 8, "missing": 1, "C0": 7, "C1": 6, "C2": 6, "C3": 6, "Kin": 5,
+        "Force": 5, "All": 3, "C0:one_pad": 8}
     assert built["trials"] == {"n": 32, "ok": 24, "failed": 3, "error": 3, "timeout": 2}
     assert built["by_experiment"]["solve"]["timeout"] == 1
-    figs = built["figures"]
-    assert {v for v in figs.values() if v} == {"fig_6_7.png", "fig_layers.png",
-                                               "fig_timing.png", "fig_binding.png"}
-    assert figs["fig_slip"] is figs["fig_torque_model"] is None  # the fixture has no records
+    # only the figures of experiments with records (no slip or validate records here)
+    assert built["figures"] == ["fig_timing", "fig_binding", "fig_layers", "fig_6_7"]
+    assert {f"{k}.png" for k in built["figures"]} <= set(built["files"])
     assert built["seconds"] > 0
 
 
@@ -258,20 +272,29 @@ def _colours(path: Path) -> tuple[tuple[int, int], int]:
 
 
 def test_figures_are_pngs_that_are_not_blank(built: dict[str, Any], store: Path) -> None:
-    for name in filter(None, built["figures"].values()):
-        path = store / "report" / name
+    for key in built["figures"]:
+        path = store / "report" / f"{key}.png"
         assert path.read_bytes()[:8] == PNG_MAGIC
         (h, w), colours = _colours(path)
         assert h > 200 and w > 300
-        assert colours > 20, name  # axes, text, bars: many colours, not one
+        assert colours > 20, key  # axes, text, bars: many colours, not one
 
 
-def test_a_figure_without_records_is_skipped(tmp_path: Path) -> None:
-    only_grasps = aggregate([r for r in fixture_records() if r.experiment == "grasps"])
-    assert figures.fig_6_7(only_grasps, tmp_path) is None
-    assert figures.fig_layers(only_grasps, tmp_path) is None
-    assert figures.fig_binding(only_grasps, tmp_path) == tmp_path / "fig_binding.png"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig_binding.png"]
+def test_a_store_of_one_experiment_reports_only_it_and_a_rebuild_drops_what_is_gone(
+        tmp_path: Path) -> None:
+    from tests.fixtures_store import _write
+
+    store = _write(tmp_path / "s", fixture_records(), [])
+    out = tmp_path / "rep"
+    first = build_report(store, out)
+    assert (out / "fig_6_7.png").exists() and (out / "follow.md").exists()
+    (out / "mine.txt").write_text("the user's own file")
+    _write(store, [r for r in fixture_records() if r.experiment == "grasps"], [])
+    second = build_report(store, out)
+    assert second["figures"] == ["fig_timing", "fig_binding"]
+    assert not (out / "fig_6_7.png").exists() and not (out / "follow.md").exists()
+    assert (out / "mine.txt").exists()  # only what a build wrote is removed
+    assert set(second["files"]) < set(first["files"])
 
 
 # ----------------------------------------------------------------------------- HTML
@@ -283,7 +306,7 @@ def test_the_html_page_has_every_table_and_figure(built: dict[str, Any], store: 
     for t in tables.values():
         assert f"<h2>{html.escape(t.title)}</h2>" in page, t.title
     imgs = re.findall(r"<img [^>]*>", page)
-    assert len(imgs) == len([v for v in built["figures"].values() if v])
+    assert len(imgs) == len(built["figures"])
     assert all('src="data:image/png;base64,' in i for i in imgs)
     assert not re.search(r"""(src|href)=["']?(https?:)?//""", page)  # nothing fetched
     assert "<script" not in page and "<link" not in page
@@ -313,15 +336,15 @@ def test_compare_flags_changes_whose_intervals_do_not_overlap() -> None:
     assert all(r[-1] == "" for t in same[1:] for r in t.rows)
     assert all(r[2] == "0" for r in same[0].rows)  # no flags in the summary
     # B: every screw_driving grasp unstable (C0 0/8 vs 7/8: Wilson [0, 32 %] vs [53, 98 %])
-    b = [r.model_copy(update={"result": {**r.result, "C0": False}})
+    b = [r.model_copy(update={"result": r.result.model_copy(update={"C0": False})})
          if r.experiment == "grasps" and r.task == "screw_driving" and r.result else r
          for r in a]
     tabs = {t.key: t for t in compare(a, b)}
-    t = tabs["compare_table_6_1"]
-    row = _row(t, "screw_driving", "C0")
+    t = tabs["compare_grasps"]
+    row = _row(t, "screw_driving", "Table 6.1 C0")
     assert row[2].startswith("7/8") and row[3].startswith("0/8") and row[-1] == FLAG
     assert row[4].startswith("+88 pp (95 % CI +")
-    assert _row(t, "screw_driving", "C1")[-1] == ""  # unchanged
+    assert _row(t, "screw_driving", "Table 6.1 C1")[-1] == ""  # unchanged
     # a store without a task: numbers present in one store only
     c = [r for r in a if r.task != "hammer_pulling"]
     t = {t.key: t for t in compare(a, c)}["compare_follow"]
@@ -331,7 +354,8 @@ def test_compare_flags_changes_whose_intervals_do_not_overlap() -> None:
 
 def test_build_report_with_a_comparison(store: Path, tmp_path: Path) -> None:
     out = build_report(store, tmp_path / "out", compare_root=store)
-    assert "compare.md" in out["files"] and "compare_table_6_1.csv" in out["files"]
+    assert "compare.md" in out["files"]
+    assert "compare_grasps.csv" in out["files"]
     assert "Comparison" in (tmp_path / "out" / "report.html").read_text()
 
 
@@ -364,5 +388,5 @@ def test_headless_chromium_renders_the_page(built: dict[str, Any], store: Path,
         assert html.escape(t.title, quote=False) in dom, t.title
     assert len(re.findall(r"<table>", dom)) == len(tables)
     imgs = re.findall(r"<img [^>]*>", dom)
-    assert len(imgs) == len([v for v in built["figures"].values() if v])
+    assert len(imgs) == len(built["figures"])
     assert all("data:image/png;base64," in i for i in imgs)

@@ -1,4 +1,5 @@
-"""``tooluse bench birrt``: BiRRT on the built-in transit and transfer problems.
+"""Experiment ``birrt``: BiRRT on each task's transit and transfer problems (``tooluse bench
+birrt``).
 
 For each task, three problems in its own scene, each a start and a goal configuration found
 from the task's seed: ``transit`` (the start configuration to the pre-grasp above a grasp of
@@ -18,23 +19,23 @@ from __future__ import annotations
 
 import random
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
 from tooluse.bench.experiment import (
     Context,
     Draft,
+    Experiment,
     Outcome,
     Selection,
     Sized,
     TrialFailed,
-    register,
 )
-from tooluse.bench.record import TrialSpec, trial_seed
+from tooluse.bench.record import Result, TrialSpec, trial_seed
 from tooluse.constraints.motion import grasp_configuration, segment_space
 from tooluse.engine.compile import compile_task
 from tooluse.engine.connect import leg
@@ -45,12 +46,13 @@ from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.model.values import ToolPose
 from tooluse.planners.birrt import birrt, certify
 from tooluse.planners.space import Space, path_length
-from tooluse.spec.resolve import LoadedTask, load_task
+from tooluse.spec.resolve import LoadedTask
 from tooluse.world.quiet import quiet_stdout
 from tooluse.world.spaces import configuration_space
 from tooluse.world.world import World
 
-__all__ = ["BirrtExperiment", "MotionQuery", "build_problems", "run_birrt_bench"]
+__all__ = ["EXPERIMENT", "PLANNERS", "BirrtExperiment", "BirrtResult", "MotionQuery",
+           "available_planners", "build_problems"]
 
 
 @dataclass(frozen=True)
@@ -190,27 +192,20 @@ def available_planners() -> list[str]:
     return ["tooluse", "pybullet-planning"]
 
 
-def _summary(name: str, planner: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
-    ok = [r for r in runs if r["ok"]]
+class BirrtResult(Result):
+    """One planner run on one problem: found or not, the planning time (s; with the
+    certification), the returned path's length (rad of joint space, after shortcutting when the
+    planner does; null when none), the tree's nodes and the iterations (null for
+    pybullet-planning, which does not report them) and why not ("" when found)."""
 
-    def med(key: str) -> float:
-        vals = [r[key] for r in ok if np.isfinite(r[key])]
-        return float(np.median(vals)) if vals else float("nan")
-
-    return {
-        "name": name, "planner": planner, "runs": len(runs),
-        "success_rate": len(ok) / len(runs),
-        "median_seconds": med("seconds"),
-        "p95_seconds": float(np.percentile([r["seconds"] for r in ok], 95)) if ok else
-        float("nan"),
-        "median_shortcut_seconds": med("shortcut_seconds"),
-        "median_length_before": med("length_before"),
-        "median_length_after": med("length_after"),
-        "median_collision_checks": med("collision_checks"),
-        "max_iterations": max((r["iterations"] for r in ok if r["iterations"] is not None),
-                              default=None),
-        "failures": sorted({r["reason"] for r in runs if not r["ok"]}),
-    }
+    planner: str
+    problem: str = Field(description="'<task>/transit', '<task>/transfer' or '<task>/return'")
+    ok: bool
+    seconds: float = Field(ge=0)
+    length_rad: float | None
+    nodes: int | None
+    iterations: int | None
+    reason: str
 
 
 def _length(r: dict[str, Any]) -> float | None:
@@ -221,77 +216,46 @@ def _length(r: dict[str, Any]) -> float | None:
     return float(after if np.isfinite(after) else r["length_before"])
 
 
-class BirrtExperiment:
+class BirrtExperiment(Experiment):
     """The BiRRT bench as trials: per task its three problems (from the master seed), one run
     per (planner, problem, run index)."""
 
     name = "birrt"
     description = ("BiRRT (ours and pybullet-planning when installed) on each task's transit, "
                    "transfer and return problems: success, time, length")
+    Result = BirrtResult
     time_limit_s = 120.0
     size = Sized(full=10, quick=1)
 
     def drafts(self, sel: Selection) -> list[Draft]:
         n = self.size.count(sel)
-        out = []
-        for t in sel.tasks:
-            for planner in available_planners():
-                for p_index in range(3):
-                    out += [Draft(str(t), planner, p_index * n + r,
-                                  {"planner": planner, "problem_index": p_index, "run": r})
-                            for r in range(n)]
-        return out
+        planners = sel.planners or tuple(available_planners())
+        unknown = [p for p in planners if p not in PLANNERS]
+        if unknown:
+            raise ToolUseError(f"unknown planner {unknown[0]!r}; valid: {', '.join(PLANNERS)}")
+        return [Draft(str(t), planner, p_index * n + r,
+                      {"planner": planner, "problem_index": p_index, "run": r})
+                for t in sel.tasks for planner in planners for p_index in range(3)
+                for r in range(n)]
 
     def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
-        world = ctx.world(spec.task_file)
+        world = ctx.world(spec.task_file, spec.robot)
         loaded = world.loaded
         seed = trial_seed(spec.master_seed, self.name, spec.task, "problems", 0)
-        problems = ctx.memo(("birrt_problems", spec.task_file, seed), lambda: build_problems(
-            loaded, world, np.random.default_rng(seed)))
+        problems = ctx.memo(("birrt_problems", spec.task_file, spec.robot, seed),
+                            lambda: build_problems(loaded, world, np.random.default_rng(seed)))
         problem = problems[int(spec.params["problem_index"])]
         planner = spec.variant
         if planner not in PLANNERS:
             raise TrialFailed(f"unknown planner {planner!r}; valid: {', '.join(PLANNERS)}")
         with world.holding(problem.T_ee_tool):
             r = PLANNERS[planner](world, loaded, problem, np.random.default_rng(spec.seed))
-        result = {"planner": planner, "problem": problem.name, "ok": r["ok"],
-                  "seconds": r["seconds"], "length_rad": _length(r), "nodes": r["nodes"],
-                  "iterations": r["iterations"], "reason": r["reason"]}
+        result = BirrtResult(planner=planner, problem=problem.name, ok=r["ok"],
+                             seconds=r["seconds"], length_rad=_length(r), nodes=r["nodes"],
+                             iterations=r["iterations"], reason=r["reason"])
         if not r["ok"]:
             return Outcome(result, "failed", r["reason"])
         return Outcome(result)
 
 
-register(BirrtExperiment())
-
-
-def run_birrt_bench(tasks: Sequence[Path], runs: int, seed: int,
-                    planners: Sequence[str] | None = None,
-                    progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Run every planner ``runs`` times on each problem of each task."""
-    planners = list(planners or available_planners())
-    unknown = [p for p in planners if p not in PLANNERS]
-    if unknown:
-        raise ToolUseError(f"unknown planner {unknown[0]!r}; valid: {', '.join(PLANNERS)}")
-    rows: list[dict[str, Any]] = []
-    for t_index, task_file in enumerate(tasks):
-        loaded = load_task(task_file)
-        with World(loaded) as world:
-            problems = build_problems(loaded, world, np.random.default_rng([seed, t_index]))
-            for p_index, problem in enumerate(problems):
-                for planner in planners:
-                    results = []
-                    for r in range(runs):
-                        rng = np.random.default_rng([seed, t_index, p_index, r])
-                        with world.holding(problem.T_ee_tool):
-                            results.append(PLANNERS[planner](world, loaded, problem, rng))
-                        if progress:
-                            progress(f"{problem.name} {planner}")
-                    rows.append(_summary(problem.name, planner, results))
-    ratios = {}
-    for row in rows:
-        if row["planner"] == "pybullet-planning":
-            ours = next(r for r in rows if r["name"] == row["name"] and r["planner"] == "tooluse")
-            ratios[row["name"]] = row["median_seconds"] / ours["median_seconds"]
-    return {"runs": runs, "seed": seed, "planners": planners, "problems": rows,
-            "ratio_pybullet_planning_over_tooluse": ratios}
+EXPERIMENT = BirrtExperiment()

@@ -27,9 +27,10 @@ import dataclasses
 from typing import Any
 
 import numpy as np
+from pydantic import Field, model_validator
 
-from tooluse.bench.experiment import Context, Draft, Outcome, Selection, Sized, register
-from tooluse.bench.record import TrialSpec
+from tooluse.bench.experiment import Context, Draft, Experiment, Outcome, Selection, Sized
+from tooluse.bench.record import Result, TrialSpec
 from tooluse.constraints.base import evaluate
 from tooluse.constraints.feasibility import c2_from_table
 from tooluse.constraints.stability import MODELS, c0_stable, c0_values
@@ -40,7 +41,8 @@ from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.model.values import ToolPose
 from tooluse.spec.resolve import LoadedTask
 
-__all__ = ["SCALES", "GraspsExperiment", "scaled_levels"]
+__all__ = ["EXPERIMENT", "SCALES", "Binding", "GraspSeconds", "GraspsExperiment", "GraspsResult",
+           "scaled_levels"]
 
 SCALES = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 """Multiples of the reference level's wrench in the binding sweep (issue 11: 0 to 16 x hard)."""
@@ -62,13 +64,57 @@ def scaled_levels(loaded: LoadedTask, reference: str,
     return dataclasses.replace(loaded, task=task), names
 
 
-class GraspsExperiment:
+class GraspSeconds(Result):
+    """Time to evaluate each grasp constraint (s), as Table 6.6 groups them."""
+
+    C0: float = Field(ge=0)
+    C1C2: float = Field(ge=0, description="C1 and C2 together (they share the IK table)")
+    C3: float = Field(ge=0)
+
+
+class Binding(Result):
+    """The binding sweep of one grasp: per scale of the reference level's wrench, whether C0,
+    C2 and all four constraints hold (for any of the tool poses)."""
+
+    reference_level: str
+    scales: list[float]
+    C0: list[bool]
+    C2: list[bool]
+    All: list[bool]
+
+    @model_validator(mode="after")
+    def _one_per_scale(self) -> Binding:
+        if not len(self.C0) == len(self.C2) == len(self.All) == len(self.scales):
+            raise ValueError("C0, C2 and All need one value per scale")
+        return self
+
+
+class GraspsResult(Result):
+    """One grasp G: which constraints it satisfies (C1 and C2 for any of up to
+    ``n_tool_poses`` tool poses, thesis §6.1), C0 under each grasp model, the times and the
+    reasons of those that fail ("" when it holds)."""
+
+    grasp: str = Field(description="the grasp family's name")
+    tool_poses_tried: int = Field(ge=1)
+    C0: bool
+    C1: bool
+    C2: bool
+    C3: bool
+    C0_by_model: dict[str, bool] = Field(description="C0 (for any T) under each grasp model")
+    seconds: GraspSeconds
+    reasons: dict[str, str]
+    binding: Binding
+
+
+class GraspsExperiment(Experiment):
     name = "grasps"
     description = ("Table 6.1 and 6.6, binding sweep: per task, grasps sampled from the grasp "
                    "set; which satisfy C0-C3, how long each check takes, and C0/C2/All as the "
                    "wrench is scaled")
+    Result = GraspsResult
     time_limit_s = 120.0
     size = Sized(full=500, quick=3)
+    aliases = ("timing", "binding")
 
     def drafts(self, sel: Selection) -> list[Draft]:
         n = self.size.count(sel)
@@ -82,11 +128,12 @@ class GraspsExperiment:
         return out
 
     def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
-        levels = ctx.loaded(spec.task_file).task.wrench
+        levels = ctx.loaded(spec.task_file, spec.robot).task.wrench
         reference = str(spec.params.get("reference_level", "hard"))
         if reference not in levels.levels:
             reference = levels.default
-        compiled = ctx.compiled(spec.task_file, reference)  # Table 6.1 at the reference level
+        # Table 6.1 at the reference level
+        compiled = ctx.compiled(spec.task_file, reference, spec.robot)
         problem, constraints = compiled.problem, compiled.constraints
         loaded = problem.loaded
         graph = problem.graph
@@ -124,16 +171,15 @@ class GraspsExperiment:
 
         binding = self._binding(problem, loaded, reference, scales, grasp, pairs, n_poses,
                                 spec, held["C1"] and v3.ok)
-        result = {"grasp": grasp.family, "tool_poses_tried": len(pairs),
-                  "C0": held["C0"], "C1": held["C1"], "C2": held["C2"], "C3": v3.ok,
-                  "C0_by_model": c0_by_model,
-                  "seconds": seconds, "reasons": reasons, "binding": binding}
-        return Outcome(result)
+        return Outcome(GraspsResult(
+            grasp=grasp.family, tool_poses_tried=len(pairs), C0=held["C0"], C1=held["C1"],
+            C2=held["C2"], C3=v3.ok, C0_by_model=c0_by_model, seconds=GraspSeconds(**seconds),
+            reasons=reasons, binding=binding))
 
     @staticmethod
     def _binding(problem: Any, loaded: LoadedTask, reference: str, scales: tuple[float, ...],
                  grasp: Any, pairs: list[Assignment], n_poses: int, spec: TrialSpec,
-                 kinematic: bool) -> dict[str, Any]:
+                 kinematic: bool) -> Binding:
         """C0, C2 and All at each scale of the reference wrench, for any of the tool poses
         (those tried above first, then the rest of the ``n_poses``)."""
         scaled, names = scaled_levels(loaded, reference, scales)
@@ -160,8 +206,8 @@ class GraspsExperiment:
                     break
             c0.append(ok0)
             c2.append(ok2)
-        return {"reference_level": reference, "scales": list(scales), "C0": c0, "C2": c2,
-                "All": [a and b and kinematic for a, b in zip(c0, c2, strict=True)]}
+        return Binding(reference_level=reference, scales=list(scales), C0=c0, C2=c2,
+                       All=[a and b and kinematic for a, b in zip(c0, c2, strict=True)])
 
 
-register(GraspsExperiment())
+EXPERIMENT = GraspsExperiment()

@@ -1,6 +1,8 @@
-"""``tooluse bench ik``: IK solvers on random reachable targets, timed in one run.
+"""Experiment ``ik``: IK solvers on random reachable targets (``tooluse bench ik``).
 
-Targets are the end-effector poses of configurations drawn uniformly inside the joint limits
+One trial is one chunk of targets solved by one solver (its variant); every solver gets the
+same targets (drawn from the seed of the chunk, not of the solver). Targets are the
+end-effector poses of configurations drawn uniformly inside the joint limits
 (so each has at least one solution), from ``numpy.random.default_rng(seed)``. Every solution a
 solver returns is re-checked here, independently of the solver: inside the joint limits, FK
 position error <= 1e-4 m and orientation error <= 1e-3 rad. A target counts as solved when at
@@ -10,35 +12,43 @@ least one returned solution passes.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
-from tooluse.bench.experiment import Context, Draft, Outcome, Selection, Sized, register
-from tooluse.bench.record import TrialSpec, trial_seed
+from tooluse.bench.experiment import Context, Draft, Experiment, Outcome, Selection, Sized
+from tooluse.bench.record import Result, TrialSpec, trial_seed
 from tooluse.world.ik import make_ik_solver
 from tooluse.world.ik.base import ORIENTATION_TOL_RAD, POSITION_TOL_M, pose_error
 from tooluse.world.world import World
 
-__all__ = ["IKExperiment", "SolverStats", "ik_targets", "run_ik_bench", "time_solver"]
+__all__ = ["CHUNK", "EXPERIMENT", "SOLVERS", "IKExperiment", "IKResult", "ik_targets",
+           "time_solver"]
+
+CHUNK = 100
+"""Targets per trial (10 with ``--quick``)."""
+SOLVERS = ("fast", "dls", "pybullet")
+"""The solvers timed by default (``fast``: the analytic Panda solver where it applies)."""
+MAX_SOLUTIONS = 8
+"""Solutions asked for when counting distinct solutions (the analytic Panda IK has up to 8)."""
 
 
-@dataclass(frozen=True)
-class SolverStats:
-    """Figures of one solver over the targets (times in seconds)."""
+class IKResult(Result):
+    """One chunk of targets by one solver: targets solved (a returned solution inside the
+    limits and within tolerance by FK, checked here), the solve time of each solved target
+    (s), all solve time (failures included), the distinct valid solutions of the first ten
+    targets with up to 8 asked for, and the worst errors of any returned solution."""
 
-    name: str
-    targets: int
-    solved: int
-    success_rate: float
-    median_seconds_per_solved: float  # median solve time over the solved targets
-    p95_seconds_per_solved: float
-    seconds_per_solved: float  # all solve time (failures included) / solved targets
-    mean_distinct_solutions: float  # with max_solutions = the bench's --solutions
-    max_position_error_m: float
-    max_orientation_error_rad: float
+    solver: str = Field(description="the solver as asked for (the trial's variant)")
+    targets: int = Field(ge=1)
+    solved: int = Field(ge=0)
+    seconds: list[float] = Field(description="solve time of each solved target")
+    total_seconds: float = Field(ge=0)
+    distinct: list[int]
+    max_position_error_m: float = Field(ge=0)
+    max_orientation_error_rad: float = Field(ge=0)
 
 
 def ik_targets(world: World, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -54,7 +64,7 @@ def _valid(world: World, q: np.ndarray, T: np.ndarray) -> tuple[bool, float, flo
 
 
 def time_solver(world: World, name: str, targets: np.ndarray, rng: np.random.Generator,
-                max_solutions: int = 8, distinct_targets: int = 100,
+                max_solutions: int = MAX_SOLUTIONS, distinct_targets: int = 100,
                 progress: Callable[[int], None] | None = None) -> dict[str, Any]:
     """Solve each target (k, 4, 4) once with solver ``name``, timed: ``seconds`` per target,
     ``solved_seconds`` of the solved ones (a solution passing the independent check), the
@@ -85,86 +95,34 @@ def time_solver(world: World, name: str, targets: np.ndarray, rng: np.random.Gen
             "max_orientation_error_rad": worst_rot}
 
 
-class IKExperiment:
-    """The IK bench as trials: one chunk of targets per (solver, index); every solver gets the
-    same targets (drawn from the seed of the chunk, not of the solver)."""
+class IKExperiment(Experiment):
+    """The IK bench as trials: one chunk of targets per (solver, index) on the first task's
+    robot."""
 
     name = "ik"
     description = "IK solvers on random reachable targets: success, time per solved target"
+    Result = IKResult
     time_limit_s = 300.0
     size = Sized(full=10, quick=1)
-    chunk = 100
-    solvers = ("fast", "dls", "pybullet")
 
     def drafts(self, sel: Selection) -> list[Draft]:
-        n, k = self.size.count(sel), (10 if sel.quick else self.chunk)
+        n, k = self.size.count(sel), (10 if sel.quick else CHUNK)
         task = str(sel.tasks[0])
-        return [Draft(task, s, i, {"solver": s, "targets": k}) for s in self.solvers
+        return [Draft(task, s, i, {"solver": s, "targets": k}) for s in sel.solvers or SOLVERS
                 for i in range(n)]
 
     def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
-        world = ctx.world(spec.task_file)
+        world = ctx.world(spec.task_file, spec.robot)
         k = int(spec.params["targets"])
         target_seed = trial_seed(spec.master_seed, self.name, spec.task, "targets", spec.index)
         _, targets = ik_targets(world, k, np.random.default_rng(target_seed))
         timed = time_solver(world, spec.variant, targets, np.random.default_rng(spec.seed),
                             distinct_targets=min(k, 10))
-        return Outcome({"solver": spec.variant, "targets": k,
-                        "solved": len(timed["solved_seconds"]),
-                        "seconds": timed["solved_seconds"],
-                        "total_seconds": float(np.sum(timed["seconds"])),
-                        "distinct": timed["distinct"],
-                        "max_position_error_m": timed["max_position_error_m"],
-                        "max_orientation_error_rad": timed["max_orientation_error_rad"]})
+        return Outcome(IKResult(
+            solver=spec.variant, targets=k, solved=len(timed["solved_seconds"]),
+            seconds=timed["solved_seconds"], total_seconds=float(np.sum(timed["seconds"])),
+            distinct=timed["distinct"], max_position_error_m=timed["max_position_error_m"],
+            max_orientation_error_rad=timed["max_orientation_error_rad"]))
 
 
-register(IKExperiment())
-
-
-def run_ik_bench(
-    world: World,
-    solvers: Sequence[str],
-    n_targets: int,
-    seed: int,
-    max_solutions: int = 8,
-    distinct_targets: int = 100,
-    progress: Callable[[str, int], None] | None = None,
-) -> dict[str, Any]:
-    """Time each solver on the same targets; return figures per solver and the speed ratio.
-
-    ``progress(solver, done)`` is called after each target. Distinct solutions are counted on
-    the first ``distinct_targets`` targets with ``max_solutions`` asked for.
-    """
-    rng = np.random.default_rng(seed)
-    _, targets = ik_targets(world, n_targets, rng)
-    stats = []
-    for name in solvers:
-        solver_rng = np.random.default_rng([seed, len(stats)])
-        timed = time_solver(world, name, targets, solver_rng, max_solutions, distinct_targets,
-                            progress=(lambda i, n=name: progress(n, i)) if progress else None)
-        times, solved_times = timed["seconds"], timed["solved_seconds"]
-        distinct = timed["distinct"]
-        worst_pos, worst_rot = timed["max_position_error_m"], timed["max_orientation_error_rad"]
-        solver_name = timed["solver"]
-        n_solved = len(solved_times)
-        stats.append(SolverStats(
-            name=solver_name, targets=n_targets, solved=n_solved,
-            success_rate=n_solved / n_targets,
-            median_seconds_per_solved=float(np.median(solved_times)) if n_solved else np.nan,
-            p95_seconds_per_solved=float(np.percentile(solved_times, 95)) if n_solved else np.nan,
-            seconds_per_solved=float(np.sum(times) / n_solved) if n_solved else np.inf,
-            mean_distinct_solutions=float(np.mean(distinct)) if distinct else 0.0,
-            max_position_error_m=worst_pos, max_orientation_error_rad=worst_rot,
-        ))
-    out: dict[str, Any] = {"targets": n_targets, "seed": seed, "max_solutions": max_solutions,
-                           "solvers": [asdict(s) for s in stats]}
-    if len(stats) >= 2 and np.isfinite(stats[0].seconds_per_solved):
-        base = stats[-1]
-        out["ratio"] = {
-            "baseline": base.name,
-            "fast": stats[0].name,
-            "seconds_per_solved": base.seconds_per_solved / stats[0].seconds_per_solved,
-            "median_seconds_per_solved": base.median_seconds_per_solved
-            / stats[0].median_seconds_per_solved,
-        }
-    return out
+EXPERIMENT = IKExperiment()

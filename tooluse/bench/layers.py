@@ -14,31 +14,47 @@ at every level (:meth:`WaypointTable.under`).
 from __future__ import annotations
 
 import numpy as np
+from pydantic import Field
 
 from tooluse.bench.experiment import (
     Context,
     Draft,
+    Experiment,
     Outcome,
     Selection,
     Sized,
     TrialFailed,
-    register,
 )
 from tooluse.bench.follow import feasible_pair
-from tooluse.bench.record import TrialSpec
+from tooluse.bench.record import Result, TrialSpec
 from tooluse.constraints.table import WaypointTable
 from tooluse.errors import ToolUseError
 from tooluse.model.action import ActionReference
 from tooluse.model.seeds import content_seed
 from tooluse.spec.resolve import load_task
 
-__all__ = ["LayersExperiment"]
+__all__ = ["EXPERIMENT", "LayersExperiment", "LayersResult"]
 
 
-class LayersExperiment:
+class LayersResult(Result):
+    """One (G, T) pair: the IK solutions found per layer (waypoint), and per wrench level how
+    many of them pass the torque check."""
+
+    grasp: str = Field(description="the grasp family's name")
+    tool_pose_index: int = Field(ge=0, description="the tool pose's index among those drawn")
+    waypoints: int = Field(ge=0)
+    ik_solutions: list[int] = Field(description="IK solutions found per layer, up to "
+                                    "ik_solutions_per_layer")
+    levels: list[str]
+    passing: dict[str, list[int]] = Field(description="level -> solutions per layer passing "
+                                          "the torque check")
+
+
+class LayersExperiment(Experiment):
     name = "layers"
     description = ("Table 6.3: per task, (G, T) pairs with feasible IK; IK solutions per layer "
                    "passing the torque check at each wrench level")
+    Result = LayersResult
     time_limit_s = 120.0
     size = Sized(full=10, quick=1)
 
@@ -46,14 +62,14 @@ class LayersExperiment:
         n = self.size.count(sel)
         out = []
         for t in sel.tasks:
-            task = load_task(t).task
+            task = load_task(t, robot=sel.robot).task
             params = {"pairs": n, "ik_solutions_per_layer": task.planner.ik_solutions_per_layer,
                       "levels": list(task.wrench.levels)}
             out += [Draft(str(t), "", i, params) for i in range(n)]
         return out
 
     def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
-        compiled = ctx.compiled(spec.task_file)
+        compiled = ctx.compiled(spec.task_file, robot=spec.robot)
         problem = compiled.problem
         loaded = problem.loaded
         try:
@@ -72,8 +88,8 @@ class LayersExperiment:
         for level in levels:
             table = base.under(ActionReference(loaded, G.T_ee_tool, T.T_world_tool, level))
             passing[level] = [int(np.sum(table.row(i).ratio <= 1.0)) for i in range(m)]
-        return Outcome({"grasp": G.family, "tool_pose_index": T.candidate, "waypoints": m,
-                        "ik_solutions": found, "levels": levels, "passing": passing})
+        return Outcome(LayersResult(grasp=G.family, tool_pose_index=T.candidate, waypoints=m,
+                                    ik_solutions=found, levels=levels, passing=passing))
 
 
-register(LayersExperiment())
+EXPERIMENT = LayersExperiment()

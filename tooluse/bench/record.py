@@ -1,6 +1,6 @@
-"""One trial of an experiment, as the results store holds it (schema ``tooluse.trial/1``).
+"""One trial of an experiment, as the results store holds it (schema ``tooluse.trial/2``).
 
-A trial is the unit of work of ``tooluse bench all``: one grasp of Table 6.1, one (G, T) pair
+A trial is the unit of work of ``tooluse bench ...``: one grasp of Table 6.1, one (G, T) pair
 of Table 6.3, one plan of Fig. 6.7, ... It has an ``id`` (unique in a store), its own ``seed``
 (from the master seed, the experiment, the task, the variant and the index, through numpy's
 ``SeedSequence``: :func:`trial_seed`) and ``params`` (the sizes it ran at), so
@@ -8,52 +8,55 @@ of Table 6.3, one plan of Fig. 6.7, ... It has an ``id`` (unique in a store), it
 
 ``status``: ``ok`` (the trial ran; its ``result`` may record constraints that failed, which is
 data), ``failed`` (what the trial measures did not succeed: no plan, no feasible (G, T);
-``reason`` and ``failed_constraint`` say why), ``error`` (the trial raised; ``reason`` is the
-exception), ``timeout`` (it ran past the per-trial limit). A trial is never missing: a trial
-that fails, raises or times out is a record too.
+``reason`` and ``failed_constraint`` say why; ``result`` when the trial measured something),
+``error`` (the trial raised; ``reason`` is the exception), ``timeout`` (it ran past the
+per-trial limit). A trial is never missing: a trial that fails, raises or times out is a record
+too. ``result`` is an instance of the experiment's own pydantic model (its ``Result``, in
+``tooluse/bench/<experiment>.py``, which documents every field), or null when the trial has
+none (``error``, ``timeout``, a ``failed`` trial that measured nothing). Reading a record
+validates ``result`` against that model (:data:`RESULT_MODELS` in the validation context, which
+the store passes), so a line that does not fit is an error naming its field.
 
-``result`` by experiment (times in s, lengths in rad of joint space, distances in m):
-
-- ``grasps`` (Tables 6.1, 6.6 and the binding sweep, on the same grasps): ``grasp`` (family
-  name), ``tool_poses_tried``; ``C0``, ``C1``, ``C2``, ``C3`` (bool; C1 and C2 hold when they
-  hold for any of up to ``n_tool_poses`` tool poses T, thesis §6.1); ``seconds``
-  ``{C0, C1C2, C3}`` (C1 and C2 together, as Table 6.6 reports them); ``reasons`` per
-  constraint ("" when it holds); ``binding`` ``{reference_level, scales, C0, C2, All}``: the
-  task wrench scaled by each of ``scales`` times the reference level's, and per scale whether
-  C0, C2 and all four hold.
-- ``layers`` (Table 6.3): ``grasp``, ``tool_pose_index``, ``waypoints``, ``ik_solutions`` (per
-  waypoint, up to ``ik_solutions_per_layer``), ``levels`` (wrench level names), ``passing``
-  ``{level: [per waypoint]}`` (how many of the solutions pass the torque check at that level).
-- ``transit`` (§6.3): ``paths`` ``{variable: [{ok, seconds, length_rad, reason}, ...]}``, one
-  entry per planner run, and ``kinds`` ``{variable: transit | transfer}``.
-- ``solve`` (Fig. 6.7): ``engine``, ``solved``, ``total_seconds``, ``seconds`` and ``counts``
-  ``{sampling, action, paths}``, ``recheck_seconds``, ``recheck_problems``.
-- ``ik``: ``solver``, ``targets``, ``solved``, ``seconds`` (per solved target),
-  ``distinct`` (distinct solutions per solved target).
-- ``birrt``: ``planner``, ``problem``, ``ok``, ``seconds``, ``length_rad``, ``nodes`` (tree
-  vertices; null for pybullet-planning), ``iterations``,
-  ``reason``.
-- ``follow``: ``ok``, ``seconds``, ``frechet_m`` (action frame; null when failed),
-  ``tolerance_m``, ``kept_per_layer``, ``reason``.
+``tooluse.trial/1`` records (before the results were typed) read as ``/2``: ``{}`` as a result
+is null, the robot the task's own.
 """
 
 from __future__ import annotations
 
 import zlib
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
-__all__ = ["SCHEMA", "STATUSES", "TrialRecord", "TrialSpec", "trial_id", "trial_seed"]
+__all__ = ["RESULT_MODELS", "SCHEMA", "STATUSES", "Result", "TrialRecord", "TrialSpec",
+           "task_label", "trial_id", "trial_seed"]
 
-SCHEMA = "tooluse.trial/1"
+SCHEMA = "tooluse.trial/2"
 STATUSES = ("ok", "failed", "error", "timeout")
 Status = Literal["ok", "failed", "error", "timeout"]
+RESULT_MODELS = "result_models"
+"""The key of the validation context that maps an experiment name to its ``Result`` model."""
+
+
+class Result(BaseModel):
+    """The base of every experiment's result model: no unknown field, no NaN or infinity
+    (an unmeasured number is null), frozen."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def task_label(task: str, robot: str) -> str:
+    """The task as trial ids and tables name it: ``task``, or ``task@robot`` on another robot
+    than its own (``robot`` a name, or a robot file whose stem is used)."""
+    return f"{task}@{Path(robot).stem if robot.endswith(('.yaml', '.yml')) else robot}" \
+        if robot else task
 
 
 def trial_id(master_seed: int, experiment: str, task: str, variant: str, index: int) -> str:
-    """``s{master}/{experiment}/{task}/{variant or -}/{index:04d}``: unique in a store."""
+    """``s{master}/{experiment}/{task}/{variant or -}/{index:04d}``: unique in a store
+    (``task`` is the :func:`task_label`)."""
     return f"s{master_seed}/{experiment}/{task}/{variant or '-'}/{index:04d}"
 
 
@@ -63,7 +66,7 @@ def _word(text: str) -> int:
 
 def trial_seed(master_seed: int, experiment: str, task: str, variant: str, index: int) -> int:
     """The trial's seed (a 63-bit int): ``SeedSequence`` of the master seed, CRC-32s of the
-    experiment, task and variant names, and the index; the same for any number of workers."""
+    experiment, task label and variant, and the index; the same for any number of workers."""
     ss = np.random.SeedSequence([master_seed, _word(experiment), _word(task), _word(variant),
                                  index])
     return int(ss.generate_state(2, dtype=np.uint32).astype(np.uint64) @ np.array(
@@ -85,32 +88,36 @@ class TrialSpec(BaseModel):
 
     id: str
     experiment: str
-    task: str = Field(description="task name ('' for a trial of no task)")
+    task: str = Field(description="task label ('' for a trial of no task): the task's name, "
+                      "'name@robot' on another robot")
     task_file: str = Field(description="the task's YAML file ('' for none)")
+    robot: str = Field("", description="the robot the task runs on: '' for the task's own, "
+                       "else a robot name or robot spec file")
     variant: str = Field("", description="engine, planner or solver name; '' for none")
     index: int = Field(ge=0)
     master_seed: int = Field(ge=0)
     seed: int = Field(ge=0)
     params: dict[str, Any] = Field(default_factory=dict)
-    time_limit_s: float = Field(gt=0)
+    time_limit_s: float = Field(gt=0, allow_inf_nan=False)
 
 
 class TrialRecord(BaseModel):
     """One line of ``trials.jsonl``."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    schema_: Literal["tooluse.trial/1"] = Field(SCHEMA, alias="schema")
+    schema_: Literal["tooluse.trial/2"] = Field(SCHEMA, alias="schema")
     id: str
     experiment: str
     task: str
     task_file: str
+    robot: str = ""
     variant: str
-    index: int
-    master_seed: int
-    seed: int
+    index: int = Field(ge=0)
+    master_seed: int = Field(ge=0)
+    seed: int = Field(ge=0)
     params: dict[str, Any]
-    time_limit_s: float
+    time_limit_s: float = Field(gt=0)
     spec_sha256: str | None = Field(description="sha256 over the task's files (YAML, URDF, "
                                     "meshes); null for a trial of no task")
     code: dict[str, Any] = Field(description="tooluse version, git commit, dirty")
@@ -120,21 +127,52 @@ class TrialRecord(BaseModel):
     status: Status
     reason: str = ""
     failed_constraint: str | None = None
-    wall_seconds: float
-    result: dict[str, Any] = Field(default_factory=dict)
+    wall_seconds: float = Field(ge=0)
+    result: Any = Field(None, description="the experiment's Result (null: none)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _upgrade(cls, data: Any) -> Any:
+        """A ``tooluse.trial/1`` record as ``/2``."""
+        if isinstance(data, dict) and data.get("schema") == "tooluse.trial/1":
+            data = {**data, "schema": SCHEMA}
+            if data.get("result") == {}:
+                data["result"] = None
+        return data
+
+    @field_validator("result", mode="after")
+    @classmethod
+    def _typed(cls, value: Any, info: ValidationInfo) -> Any:
+        if value is None or isinstance(value, Result):
+            return value
+        models = (info.context or {}).get(RESULT_MODELS)
+        if models is None:
+            raise ValueError("a result needs its experiment's model to be read (read records "
+                             "through tooluse.bench.store.Store)")
+        model = models.get(info.data.get("experiment"))
+        if model is None:
+            raise ValueError(f"unknown experiment {info.data.get('experiment')!r}; known: "
+                             f"{', '.join(models)}")
+        return model.model_validate(value)
+
+    @model_validator(mode="after")
+    def _result_when_ok(self) -> TrialRecord:
+        if self.status == "ok" and self.result is None:
+            raise ValueError("a trial with status 'ok' has a result")
+        return self
 
     def spec(self) -> TrialSpec:
         """The trial this record is of."""
         return TrialSpec(id=self.id, experiment=self.experiment, task=self.task,
-                         task_file=self.task_file, variant=self.variant, index=self.index,
-                         master_seed=self.master_seed, seed=self.seed, params=self.params,
-                         time_limit_s=self.time_limit_s)
+                         task_file=self.task_file, robot=self.robot, variant=self.variant,
+                         index=self.index, master_seed=self.master_seed, seed=self.seed,
+                         params=self.params, time_limit_s=self.time_limit_s)
 
     def comparable(self) -> dict[str, Any]:
         """The record without what depends on the machine, its load or the invocation (wall
         times, any result key naming seconds, start time, run id, code and machine): what must
         be equal when the trial runs again, alone or on any number of workers."""
-        d = self.model_dump(by_alias=True)
+        d = self.model_dump(by_alias=True, mode="json")
         for k in ("wall_seconds", "started_utc", "run_id", "code", "machine"):
             d.pop(k)
         d["result"] = _without_times(d["result"])

@@ -34,15 +34,16 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from tooluse.bench import registry  # noqa: F401  (registers the built-in experiments)
-from tooluse.bench.experiment import EXPERIMENTS, Context, TrialFailed
-from tooluse.bench.record import TrialRecord, TrialSpec
+from tooluse.bench.catalogue import experiment, result_models
+from tooluse.bench.experiment import Context, TrialFailed
+from tooluse.bench.record import RESULT_MODELS, Result, TrialRecord, TrialSpec
 from tooluse.bench.store import Store
 from tooluse.engine.plan_file import spec_hash
 from tooluse.errors import ToolUseError
 from tooluse.provenance import git_commit, machine_info
 
-__all__ = ["RunInfo", "TrialTimeout", "execute", "new_run", "run_trials"]
+__all__ = ["RunInfo", "TrialTimeout", "check_fits", "execute", "new_run", "read_line",
+           "run_trials"]
 
 
 class TrialTimeout(Exception):  # noqa: N818 - raised by the alarm
@@ -96,11 +97,12 @@ def _alarm(seconds: float) -> Iterator[None]:
         signal.signal(signal.SIGALRM, old)
 
 
-def _spec_sha256(ctx: Context, task_file: str) -> str | None:
-    if not task_file:
+def _spec_sha256(ctx: Context, spec: TrialSpec) -> str | None:
+    if not spec.task_file:
         return None
     try:
-        return ctx.memo(("spec_sha256", task_file), lambda: spec_hash(ctx.loaded(task_file)))
+        return ctx.memo(("spec_sha256", spec.task_file, spec.robot), lambda: spec_hash(
+            ctx.loaded(spec.task_file, spec.robot)))
     except (ToolUseError, OSError):
         return None
 
@@ -109,39 +111,46 @@ def execute(spec: TrialSpec, run: RunInfo, ctx: Context | None = None) -> TrialR
     """Run one trial to its record (never raises for what the trial does)."""
     ctx = ctx or _context()
     started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-    status, reason, constraint, result = "ok", "", None, {}
+    status, reason, constraint = "ok", "", None
+    result: Result | None = None
     t0 = time.perf_counter()
     try:
+        exp = experiment(spec.experiment)
         with _alarm(spec.time_limit_s):
-            outcome = EXPERIMENTS[spec.experiment].run(spec, ctx)
+            outcome = exp.run(spec, ctx)
         status, reason = outcome.status, outcome.reason
         constraint, result = outcome.failed_constraint, outcome.result
+        if not (result is None or isinstance(result, exp.Result)):
+            raise TypeError(f"the result of experiment {exp.name!r} is a "
+                            f"{type(result).__name__}, not its Result model")
     except TrialTimeout:
-        status, reason = "timeout", f"ran past the trial's limit of {spec.time_limit_s:g} s"
+        status, reason, result = "timeout", f"ran past the trial's limit of " \
+            f"{spec.time_limit_s:g} s", None
     except TrialFailed as exc:
         status, reason, constraint, result = "failed", exc.reason, exc.constraint, exc.result
     except Exception as exc:  # a trial that raises is a record with its reason, not a gap
         last = traceback.extract_tb(exc.__traceback__)[-1]
-        status = "error"
+        status, result = "error", None
         reason = (f"{type(exc).__name__}: {exc} (at {Path(last.filename).name}:"
                   f"{last.lineno})")
     seconds = time.perf_counter() - t0
     if status in ("ok", "failed") and seconds > spec.time_limit_s:
         status, reason = "timeout", (f"took {seconds:.1f} s, past the trial's limit of "
                                      f"{spec.time_limit_s:g} s (not interruptible here)")
+    if status == "ok" and result is None:
+        status, reason = "error", "the trial returned no result"
     return TrialRecord(
         id=spec.id, experiment=spec.experiment, task=spec.task, task_file=spec.task_file,
-        variant=spec.variant, index=spec.index, master_seed=spec.master_seed, seed=spec.seed,
-        params=spec.params, time_limit_s=spec.time_limit_s,
-        spec_sha256=_spec_sha256(ctx, spec.task_file), code=run.code, machine=run.machine,
-        run_id=run.run_id, started_utc=started, status=status, reason=reason,
-        failed_constraint=constraint, wall_seconds=seconds, result=_jsonable(result))
+        robot=spec.robot, variant=spec.variant, index=spec.index,
+        master_seed=spec.master_seed, seed=spec.seed, params=spec.params,
+        time_limit_s=spec.time_limit_s, spec_sha256=_spec_sha256(ctx, spec), code=run.code,
+        machine=run.machine, run_id=run.run_id, started_utc=started, status=status,
+        reason=reason, failed_constraint=constraint, wall_seconds=seconds, result=result)
 
 
-def _jsonable(value: Any) -> Any:
-    from tooluse.engine.compile import as_jsonable
-
-    return as_jsonable(value)
+def read_line(line: str) -> TrialRecord:
+    """A record from a worker's line (its result validated against its model)."""
+    return TrialRecord.model_validate_json(line, context={RESULT_MODELS: result_models()})
 
 
 def _work(spec_json: str, run: RunInfo) -> str:
@@ -158,11 +167,13 @@ def _init_worker() -> None:
 def run_trials(specs: Sequence[TrialSpec], store: Store, run: RunInfo, *, workers: int = 1,
                dask: str | None = None,
                on_record: Callable[[TrialRecord], None] | None = None,
-               done: set[str] | None = None) -> list[TrialRecord]:
-    """Run the trials the store does not hold (``done``: its ids, when the caller has read
-    them already); append and return their records (in the order they finished).
-    ``on_record`` is called after each append (the progress bar)."""
-    done = store.done_ids() if done is None else done
+               done: dict[str, TrialRecord] | None = None) -> list[TrialRecord]:
+    """Run the trials the store does not hold (``done``: its records by id, when the caller
+    has read them already); append and return their records (in the order they finished).
+    ``on_record`` is called after each append (progress). A trial the store holds with other
+    params than ``specs`` gives it is refused (ToolUseError): a store is one selection's."""
+    done = store.by_id() if done is None else done
+    check_fits(specs, store, done)
     todo = [s for s in specs if s.id not in done]
     out: list[TrialRecord] = []
 
@@ -183,6 +194,23 @@ def run_trials(specs: Sequence[TrialSpec], store: Store, run: RunInfo, *, worker
     return out
 
 
+def check_fits(specs: Sequence[TrialSpec], store: Store, done: dict[str, TrialRecord]) -> None:
+    """Refuse (ToolUseError) trials the store holds with other params than ``specs`` give
+    them: a store holds one selection's trials."""
+    clash = [s for s in specs if s.id in done and done[s.id].params != s.params]
+    if clash:
+        s = clash[0]
+        raise ToolUseError(
+            f"{store.root}: trial {s.id} is in the store with other params "
+            f"({_params_diff(done[s.id].params, s.params)}): a store holds the trials of one "
+            f"selection; give another store for these sizes ({len(clash)} trials differ)")
+
+
+def _params_diff(stored: dict[str, Any], wanted: dict[str, Any]) -> str:
+    keys = sorted(k for k in {*stored, *wanted} if stored.get(k) != wanted.get(k))
+    return "; ".join(f"{k}: stored {stored.get(k)!r}, now {wanted.get(k)!r}" for k in keys[:3])
+
+
 def _run_pool(todo: Sequence[TrialSpec], run: RunInfo, workers: int,
               land: Callable[[TrialRecord], None]) -> None:
     # spawned processes: no PyBullet client or rich console inherited from this one; at most
@@ -198,7 +226,7 @@ def _run_pool(todo: Sequence[TrialSpec], run: RunInfo, workers: int,
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in finished:
-                land(TrialRecord.model_validate_json(f.result()))
+                land(read_line(f.result()))
                 nxt = next(it, None)
                 if nxt is not None:
                     pending.add(pool.submit(_work, nxt.model_dump_json(), run))
@@ -219,7 +247,7 @@ def _run_dask(todo: Sequence[TrialSpec], run: RunInfo, address: str,
         futures = [client.submit(_work, s.model_dump_json(), run, pure=False, key=_key(s))
                    for s in todo]
         for f in as_completed(futures):
-            land(TrialRecord.model_validate_json(f.result()))
+            land(read_line(f.result()))
     finally:
         client.close()
 

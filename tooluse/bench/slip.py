@@ -19,38 +19,63 @@ models and nothing else.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
+from pydantic import Field
 
 from tooluse.bench.experiment import (
     Context,
     Draft,
+    Experiment,
     Outcome,
     Selection,
     Sized,
     TrialFailed,
-    register,
 )
-from tooluse.bench.record import TrialSpec
+from tooluse.bench.record import Result, TrialSpec
 from tooluse.constraints.stability import MODELS, model_values, pad_width
 from tooluse.constraints.table import WaypointTable
 from tooluse.model.action import ActionReference
 from tooluse.model.samplers import sample_grasp, sample_tool_start
 from tooluse.sim.execute import SLIP_DEG, SLIP_MM, friction_hold_slip
 
-__all__ = ["MAX_DRAWS", "SlipExperiment"]
+__all__ = ["EXPERIMENT", "MAX_DRAWS", "Hold", "SlipExperiment", "SlipResult"]
 
 MAX_DRAWS = 20
 """Grasps drawn per trial before it fails for want of a configuration that holds one."""
 _GRASP_STREAM, _TOOL_POSE_STREAM, _IK_STREAM = 0, 1, 2
 
 
-class SlipExperiment:
+class Hold(Result):
+    """One grasp held under one wrench level: every model's limit-surface value (< 1: stable)
+    and verdict, how far the tool moved in the hand in friction contact (mm, degrees) and
+    whether that is a slip (past ``slip_mm`` or ``slip_deg`` of the trial's params)."""
+
+    values: dict[str, float]
+    predicted_stable: dict[str, bool]
+    slip_mm: float = Field(ge=0)
+    slip_deg: float = Field(ge=0)
+    slipped: bool
+
+
+class SlipResult(Result):
+    """One grasp: its family, how many grasps were drawn to find it (one with an IK solution
+    at the action's first waypoint), the tool pose's index, the configuration held (rad), the
+    handle's width between the pads (m) and the hold at each wrench level."""
+
+    grasp: str
+    draws: int = Field(ge=1)
+    tool_pose: int = Field(ge=0)
+    q: list[float]
+    grip_width_m: float = Field(gt=0)
+    levels: dict[str, Hold]
+
+
+class SlipExperiment(Experiment):
     name = "slip"
     description = ("Grasp models against friction-contact simulation: per task, sampled "
                    "grasps held under each wrench level; each model's stable/slips verdict "
                    "against whether the tool slipped in the pads (the confusion tables)")
+    Result = SlipResult
     time_limit_s = 120.0
     size = Sized(full=25, quick=1)
 
@@ -61,7 +86,7 @@ class SlipExperiment:
                 for t in sel.tasks for i in range(n)]
 
     def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
-        compiled = ctx.compiled(spec.task_file)
+        compiled = ctx.compiled(spec.task_file, robot=spec.robot)
         problem = compiled.problem
         loaded = problem.loaded
         n_poses = int(spec.params.get("n_tool_poses", problem.params.n_tool_poses))
@@ -89,20 +114,20 @@ class SlipExperiment:
         T_world_ee = problem.world.fk(q)
         T_tool_action = loaded.tool.action_frames[
             loaded.task.tool_start.action_frame].pose.matrix()
-        holds: dict[str, Any] = {}
+        holds: dict[str, Hold] = {}
         for level in levels:
             action = ActionReference(loaded, grasp.T_ee_tool, T, level)
             values = model_values(loaded, action, T_world_ee, MODELS)
             mm, deg = friction_hold_slip(loaded, q, grasp.T_ee_tool, T_tool_action[:3, 3],
                                          action.wrenches[0])
-            holds[level] = {"values": {m: round(v, 6) for m, v in values.items()},
-                            "predicted_stable": {m: bool(v < 1.0) for m, v in values.items()},
-                            "slip_mm": round(mm, 4), "slip_deg": round(deg, 4),
-                            "slipped": bool(mm > SLIP_MM or deg > SLIP_DEG)}
-        return Outcome({"grasp": grasp.family, "draws": draw + 1, "tool_pose": pose_index,
-                        "q": np.round(q, 6).tolist(),
-                        "grip_width_m": round(pad_width(loaded, grasp.T_ee_tool), 6),
-                        "levels": holds})
+            holds[level] = Hold(values={m: round(v, 6) for m, v in values.items()},
+                                predicted_stable={m: bool(v < 1.0) for m, v in values.items()},
+                                slip_mm=round(mm, 4), slip_deg=round(deg, 4),
+                                slipped=bool(mm > SLIP_MM or deg > SLIP_DEG))
+        return Outcome(SlipResult(grasp=grasp.family, draws=draw + 1, tool_pose=pose_index,
+                                  q=np.round(q, 6).tolist(),
+                                  grip_width_m=round(pad_width(loaded, grasp.T_ee_tool), 6),
+                                  levels=holds))
 
 
-register(SlipExperiment())
+EXPERIMENT = SlipExperiment()

@@ -19,7 +19,8 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from tooluse.bench.record import TrialRecord
+from tooluse.bench.catalogue import result_models
+from tooluse.bench.record import RESULT_MODELS, TrialRecord
 from tooluse.errors import ToolUseError
 
 __all__ = ["RUNS_FILE", "TRIALS_FILE", "Store"]
@@ -97,29 +98,46 @@ class Store:
                     yield n, line
 
     def records(self) -> list[TrialRecord]:
-        """Every whole record, in the order written; a later record of an id already seen is
-        dropped (it cannot be written by the runner, which skips done ids)."""
+        """Every whole record, in the order written, its ``result`` validated against its
+        experiment's model; a later record of an id already seen is dropped (it cannot be
+        written by the runner, which skips done ids). A line that does not fit is a
+        ToolUseError naming the file, the line and the field."""
+        context = {RESULT_MODELS: result_models()}
         seen: set[str] = set()
         out: list[TrialRecord] = []
         for n, line in self._lines(self.trials_file):
             try:
-                rec = TrialRecord.model_validate_json(line)
+                rec = TrialRecord.model_validate_json(line, context=context)
             except ValidationError as exc:
                 first = exc.errors()[0]
                 where = ".".join(str(p) for p in first["loc"]) or "(record)"
-                raise ToolUseError(f"{self.trials_file}:{n}: {where}: {first['msg']}") from None
+                got = first.get("input")
+                shown = "" if isinstance(got, dict | list) else f" (got {str(got)[:60]!r})"
+                raise ToolUseError(f"{self.trials_file}:{n}: {where}: {first['msg']}{shown}"
+                                   ) from None
             if rec.id not in seen:
                 seen.add(rec.id)
                 out.append(rec)
         return out
 
+    def by_id(self) -> dict[str, TrialRecord]:
+        """The records by trial id."""
+        return {r.id: r for r in self.records()}
+
     def done_ids(self) -> set[str]:
         """The ids of the trials the store holds."""
-        return {r.id for r in self.records()}
+        return set(self.by_id())
 
     def find(self, trial_id: str) -> TrialRecord | None:
         """The record of ``trial_id``, or None."""
-        return next((r for r in self.records() if r.id == trial_id), None)
+        return self.by_id().get(trial_id)
+
+    def holds_trials(self) -> bool:
+        """Whether ``trials.jsonl`` exists with anything in it."""
+        try:
+            return self.trials_file.stat().st_size > 0
+        except FileNotFoundError:
+            return False
 
     def append(self, record: TrialRecord) -> None:
         """Append one record durably (one write, fsync)."""

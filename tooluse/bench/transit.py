@@ -11,31 +11,49 @@ shortcutting run again), recording success, planning time and joint-space length
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
+from pydantic import Field
 
 from tooluse.bench.experiment import (
     Context,
     Draft,
+    Experiment,
     Outcome,
     Selection,
     Sized,
     TrialFailed,
-    register,
 )
-from tooluse.bench.record import TrialSpec
+from tooluse.bench.record import Result, TrialSpec
 from tooluse.engine.connect import plan_path
 from tooluse.engine.solve import solve_task
 from tooluse.planners.space import path_length
 
-__all__ = ["TransitExperiment"]
+__all__ = ["EXPERIMENT", "PathRun", "TransitExperiment", "TransitResult"]
 
 
-class TransitExperiment:
+class PathRun(Result):
+    """One planner run of one path: found or not, the time (s), the length (rad of joint
+    space; null when not found) and why not ("" when found)."""
+
+    ok: bool
+    seconds: float = Field(ge=0)
+    length_rad: float | None
+    reason: str
+
+
+class TransitResult(Result):
+    """Per path variable of the skeleton, its planner runs, and its kind."""
+
+    paths: dict[str, list[PathRun]]
+    kinds: dict[str, str] = Field(description="variable -> transit | transfer")
+
+
+class TransitExperiment(Experiment):
     name = "transit"
     description = ("§6.3: per task, feasible assignments of G, T and xi_a; each "
                    "collision-free path planned again several times: success, time, length")
+    Result = TransitResult
     time_limit_s = 300.0
     size = Sized(full=10, quick=1)
 
@@ -46,16 +64,16 @@ class TransitExperiment:
                 for t in sel.tasks for i in range(n)]
 
     def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
-        world = ctx.world(spec.task_file)
-        outcome = solve_task(Path(spec.task_file), seed=spec.seed, engine="adaptive",
+        world = ctx.world(spec.task_file, spec.robot)
+        outcome = solve_task(world.loaded.task_file, seed=spec.seed, engine="adaptive",
                              world=world)
         plan = outcome.plan
         if plan.status != "solved" or plan.assignment is None:
             raise TrialFailed(f"no feasible assignment for this seed: {plan.reason}",
                               plan.failed_constraint)
-        problem = ctx.compiled(spec.task_file).problem
+        problem = ctx.compiled(spec.task_file, robot=spec.robot).problem
         runs = int(spec.params.get("runs", 10))
-        paths: dict[str, list[dict[str, object]]] = {}
+        paths: dict[str, list[PathRun]] = {}
         kinds: dict[str, str] = {}
         for j, node in enumerate(problem.graph.paths()):
             kinds[node.name] = node.kind
@@ -66,10 +84,10 @@ class TransitExperiment:
                               rng=np.random.default_rng([spec.seed, j, r]))
                 seconds = time.perf_counter() - t0
                 ok = d.value is not None
-                out.append({"ok": ok, "seconds": seconds,
-                            "length_rad": path_length(d.value.q) if d.value is not None
-                            else None, "reason": "" if ok else d.reason})
-        return Outcome({"paths": paths, "kinds": kinds})
+                out.append(PathRun(ok=ok, seconds=seconds, length_rad=path_length(d.value.q)
+                                   if d.value is not None else None,
+                                   reason="" if ok else d.reason))
+        return Outcome(TransitResult(paths=paths, kinds=kinds))
 
 
-register(TransitExperiment())
+EXPERIMENT = TransitExperiment()

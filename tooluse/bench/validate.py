@@ -23,22 +23,20 @@ Every plan is executed at the load it was planned for
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any
-
 import numpy as np
+from pydantic import Field
 
 from tooluse.bench.experiment import (
     Context,
     Draft,
+    Experiment,
     Outcome,
     Selection,
     Sized,
     TrialFailed,
-    register,
 )
 from tooluse.bench.grasps import scaled_levels
-from tooluse.bench.record import TrialSpec
+from tooluse.bench.record import Result, TrialSpec
 from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.engine.solve import solve_task
 from tooluse.geometry.se3 import invert
@@ -46,7 +44,8 @@ from tooluse.sim.execute import simulate_plan, simulated_holds
 from tooluse.spec.resolve import LoadedTask, without_constraints
 from tooluse.world.world import World
 
-__all__ = ["GRASP_CHECKS", "TORQUE_CHECKS", "VARIANTS", "ValidateExperiment"]
+__all__ = ["EXPERIMENT", "GRASP_CHECKS", "TORQUE_CHECKS", "VARIANTS", "TorqueError",
+           "ValidateExperiment", "ValidateResult"]
 
 TORQUE_CHECKS = ("torque", "C2")
 """The constraints the ``torque_off`` variant takes out of the skeleton."""
@@ -69,12 +68,52 @@ GRASP_SIZE = Sized(full=10, quick=1)
 2-core machine (960 Hz steps), four times a fixed-grasp one."""
 
 
-class ValidateExperiment:
+class TorqueError(Result):
+    """C2's torque model against quasi-static holds in dynamics at the action's waypoints:
+    both as fractions of the limits, signed (waypoints × joints), per joint the largest
+    ``|τ_held − τ_predicted| / τ_lim``, the largest predicted ratio of the torque check and
+    whether the arm's weight is in that check (the task's ``include_arm_gravity``)."""
+
+    waypoints: int = Field(ge=0)
+    predicted_over_limit: list[list[float]]
+    held_over_limit: list[list[float]]
+    max_error_over_limit: list[float]
+    max_predicted_ratio: float = Field(ge=0)
+    arm_gravity_in_prediction: bool
+
+
+class ValidateResult(Result):
+    """One plan executed in PyBullet's dynamics (:func:`~tooluse.sim.execute.simulate_plan`):
+    its variant and how the hand held the tool, whether a joint saturated (the path, the
+    joint (0-based) and the peak |τ| / τ_lim per joint), whether the tool slipped in the hand
+    (and how far: mm, degrees), whether it ran to the end, the planned peak torque ratio, the
+    largest joint tracking error (rad), the simulated and wall times (s); ``torque_error`` for
+    ``torque_on`` plans."""
+
+    variant: str
+    contact: str = Field(description="fixed | friction")
+    torque_fault: bool
+    slip: bool
+    max_slip_mm: float = Field(ge=0)
+    max_slip_deg: float = Field(ge=0)
+    completed: bool
+    fault_path: str | None
+    fault_joint: int | None
+    max_torque_ratio: list[float]
+    planned_peak_torque_ratio: list[float] | None = Field(description="per joint, as planned")
+    max_tracking_error_rad: float = Field(ge=0)
+    sim_seconds: float = Field(ge=0)
+    simulate_wall_seconds: float = Field(ge=0)
+    torque_error: TorqueError | None = None
+
+
+class ValidateExperiment(Experiment):
     name = "validate"
     description = ("Plans executed in PyBullet's dynamics: torque faults with the torque "
                    "constraint on and off, slips in friction contact with the grasp constraint "
                    "on and off (Fig. 4.2), and C2's predicted torques at the action's "
                    "waypoints against quasi-static holds")
+    Result = ValidateResult
     time_limit_s = 300.0
     size = Sized(full=25, quick=1)
 
@@ -93,16 +132,16 @@ class ValidateExperiment:
         checks removed) and the level's name."""
         scale = float(spec.params["load_scale"])
         removed = tuple(str(c) for c in spec.params.get("removed", ()))
-        base, names = scaled_levels(ctx.loaded(spec.task_file), "hard", (scale,))
+        base, names = scaled_levels(ctx.loaded(spec.task_file, spec.robot), "hard", (scale,))
         listed = {c for v in base.task.skeleton.variables for c in v.constraints}
         base = without_constraints(base, [c for c in removed if c in listed])
-        world = ctx.memo(("validate_world", spec.task_file, removed, scale),
+        world = ctx.memo(("validate_world", spec.task_file, spec.robot, removed, scale),
                          lambda: World(base))
         return world, names[0]
 
     def run(self, spec: TrialSpec, ctx: Context) -> Outcome:
         world, level = self._world(ctx, spec)
-        outcome = solve_task(Path(spec.task_file), seed=spec.seed, engine="adaptive",
+        outcome = solve_task(world.loaded.task_file, seed=spec.seed, engine="adaptive",
                              level=level, world=world)
         if outcome.plan.status != "solved":
             raise TrialFailed(f"no plan: {outcome.plan.reason}",
@@ -110,21 +149,20 @@ class ValidateExperiment:
         plan = PlanFile.model_validate(outcome.record)
         contact = str(spec.params.get("contact", "fixed"))
         sim = simulate_plan(plan, loaded=world.loaded, contact=contact)
-        result: dict[str, Any] = {
-            "variant": spec.variant, "contact": contact, "torque_fault": sim.torque_fault,
-            "slip": sim.slip, "max_slip_mm": round(sim.max_slip_mm, 4),
-            "max_slip_deg": round(sim.max_slip_deg, 4), "completed": sim.completed,
-            "fault_path": sim.fault_path, "fault_joint": sim.fault_joint,
-            "max_torque_ratio": sim.max_torque_ratio,
-            "planned_peak_torque_ratio": outcome.summary.get("peak_torque_ratio"),
-            "max_tracking_error_rad": sim.max_tracking_error_rad,
-            "sim_seconds": sim.sim_seconds, "simulate_wall_seconds": sim.wall_seconds}
-        if spec.variant == "torque_on":
-            result["torque_error"] = self._holds(world.loaded, plan)
-        return Outcome(result)
+        return Outcome(ValidateResult(
+            variant=spec.variant, contact=contact, torque_fault=sim.torque_fault,
+            slip=sim.slip, max_slip_mm=round(sim.max_slip_mm, 4),
+            max_slip_deg=round(sim.max_slip_deg, 4), completed=sim.completed,
+            fault_path=sim.fault_path, fault_joint=sim.fault_joint,
+            max_torque_ratio=list(sim.max_torque_ratio),
+            planned_peak_torque_ratio=outcome.summary.get("peak_torque_ratio"),
+            max_tracking_error_rad=sim.max_tracking_error_rad, sim_seconds=sim.sim_seconds,
+            simulate_wall_seconds=sim.wall_seconds,
+            torque_error=self._holds(world.loaded, plan) if spec.variant == "torque_on"
+            else None))
 
     @staticmethod
-    def _holds(loaded: LoadedTask, plan: PlanFile) -> dict[str, Any]:
+    def _holds(loaded: LoadedTask, plan: PlanFile) -> TorqueError:
         """Predicted against held torques at every action waypoint: both as fractions of the
         limits (k, n), per joint the largest ``|tau_sim - tau_pred| / tau_lim``, and the
         largest predicted ratio (of the torque check, with the arm's weight as the task
@@ -140,12 +178,12 @@ class ValidateExperiment:
                                         arm_gravity=True)
         held = simulated_holds(loaded, Q, T_ee_tool, points_tool, action.wrenches)
         err = np.abs(held - full) / limits
-        return {"waypoints": len(Q),
-                "predicted_over_limit": np.round(full / limits, 6).tolist(),
-                "held_over_limit": np.round(held / limits, 6).tolist(),
-                "max_error_over_limit": err.max(axis=0).round(6).tolist(),
-                "max_predicted_ratio": float(np.max(np.abs(pred) / limits)),
-                "arm_gravity_in_prediction": loaded.task.planner.include_arm_gravity}
+        return TorqueError(waypoints=len(Q),
+                           predicted_over_limit=np.round(full / limits, 6).tolist(),
+                           held_over_limit=np.round(held / limits, 6).tolist(),
+                           max_error_over_limit=err.max(axis=0).round(6).tolist(),
+                           max_predicted_ratio=float(np.max(np.abs(pred) / limits)),
+                           arm_gravity_in_prediction=loaded.task.planner.include_arm_gravity)
 
 
-register(ValidateExperiment())
+EXPERIMENT = ValidateExperiment()

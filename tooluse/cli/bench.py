@@ -1,7 +1,12 @@
-"""``tooluse bench ...``: the benchmarks, each with provenance (commit, machine, seed)."""
+"""``tooluse bench birrt|solve|ik|follow``: one experiment each, run into a results store by
+the runner of ``bench all`` (same trial ids, seeds and records for the same seed and sizes) and
+printed as that experiment's tables from the store; ``tooluse bench work``: the cost of the
+operations the work meter counts (a calibration, written as one JSON file)."""
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -20,55 +25,72 @@ from tooluse.cli.common import (
     task_files,
     user_errors,
 )
+from tooluse.cli.results import (
+    OutOption,
+    ResumeOption,
+    WorkersOption,
+    _robot,
+    engines_of,
+    open_store,
+    print_run,
+    run_selection,
+    summary_json,
+)
 from tooluse.errors import ToolUseError
 from tooluse.spec.builtin import task_file
+
+
+def _names(text: str | None, option: str) -> tuple[str, ...] | None:
+    if text is None:
+        return None
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise ToolUseError(f"{option}: expected at least one name")
+    return names
+
+
+def _single(name: str, sel: object, store: Path | None, resume: bool, workers: int,
+            as_json: bool) -> None:
+    """Run experiment ``name`` for ``sel`` into its store and print its tables."""
+    st = open_store(store, name, resume)
+    s = run_selection([name], sel, st, workers=workers, title=f"bench {name}")
+    if as_json:
+        print(json.dumps(summary_json(s)))
+        return
+    print_run(s, f"bench {name}", headline_only=False)
 
 
 @bench_app.command("ik")
 @user_errors
 def bench_ik(
     task: Annotated[Path, typer.Option(help="task whose robot is benchmarked")] = DEFAULT_TASK,
-    targets: Annotated[int, typer.Option(min=1, help="random reachable targets")] = 1000,
-    seed: Annotated[int, typer.Option(min=0, help="seed of the targets and the solvers")] = 0,
-    solvers: Annotated[str, typer.Option(help="comma-separated solver names; the first is "
-                                         "compared with the last")] = "fast,pybullet",
-    solutions: Annotated[int, typer.Option(min=1, help="solutions asked for when counting "
-                                           "distinct solutions")] = 8,
-    output: BenchOutOption = None,
+    targets: Annotated[int, typer.Option(min=1, help="random reachable targets, in trials of "
+                                         "100 (rounded up)")] = 1000,
+    seed: SeedOption = 0,
+    solvers: Annotated[str, typer.Option(help="comma-separated solver names")] =
+    "fast,dls,pybullet",
+    store: OutOption = None,
+    resume: ResumeOption = False,
+    workers: WorkersOption = 1,
     as_json: JsonOption = False,
 ) -> None:
-    """Time IK solvers on the same random reachable targets: success, time per solved target,
-    distinct solutions, and the speed ratio of the first solver over the last.
+    """Time IK solvers on the same random reachable targets: targets solved (checked by FK),
+    time per solved target, distinct solutions; the `ik` experiment of bench all.
 
-    Example: tooluse bench ik --targets 1000 --solvers fast,pybullet --out results/bench_ik.json
+    Example: tooluse bench ik --targets 1000 --solvers fast,dls,pybullet
     """
-    from tooluse.bench.ik import run_ik_bench
-    from tooluse.spec import load_task
-    from tooluse.world import World
+    from tooluse.bench.experiment import Selection
+    from tooluse.bench.ik import CHUNK
+    from tooluse.world.ik import IK_SOLVERS
 
-    names = [s.strip() for s in solvers.split(",") if s.strip()]
-    if not names:
-        raise ToolUseError("--solvers: expected at least one solver name")
-    task = task_file(task)
-    with World(load_task(task)) as world:
-        report = run_bench("ik", "IK", targets * len(names), seed, output, lambda advance:
-                            run_ik_bench(world, names, targets, seed, max_solutions=solutions,
-                                         progress=lambda n, done: advance(f"IK {n}")),
-                            task=str(task))
-    table = Table("solver", "success", "median / solved", "p95 / solved", "total / solved",
-                  "distinct", title=f"IK on {targets} reachable targets (seed {seed})")
-    for s in report["solvers"]:
-        table.add_row(s["name"], f"{s['success_rate']:.1%}",
-                      f"{s['median_seconds_per_solved'] * 1e3:.3f} ms",
-                      f"{s['p95_seconds_per_solved'] * 1e3:.3f} ms",
-                      f"{s['seconds_per_solved'] * 1e3:.3f} ms",
-                      f"{s['mean_distinct_solutions']:.1f}")
-    lines = []
-    if "ratio" in report:
-        r = report["ratio"]
-        lines.append(f"{r['fast']} is {r['seconds_per_solved']:.0f}x faster per solved target "
-                     f"than {r['baseline']} (median: {r['median_seconds_per_solved']:.0f}x)")
-    show(report, as_json, output, table, *lines)
+    names = _names(solvers, "--solvers") or ()
+    for n in names:
+        if n not in IK_SOLVERS:
+            raise ToolUseError(f"--solvers: unknown IK solver {n!r}; valid: "
+                               f"{', '.join(sorted(IK_SOLVERS))}")
+    sel = Selection(tasks=(task_file(task),), solvers=names, master_seed=seed,
+                    trials=math.ceil(targets / CHUNK))
+    _single("ik", sel, store, resume, workers, as_json)
 
 
 @bench_app.command("birrt")
@@ -76,121 +98,91 @@ def bench_ik(
 def bench_birrt(
     task: TasksOption = None,
     runs: Annotated[int, typer.Option(min=1, help="runs per problem and planner")] = 10,
-    seed: Annotated[int, typer.Option(min=0, help="master seed of problems and runs")] = 0,
+    seed: SeedOption = 0,
     planners: Annotated[str | None, typer.Option(help="comma-separated: tooluse, "
                                                  "pybullet-planning (default: those "
                                                  "installed)")] = None,
-    output: BenchOutOption = None,
+    store: OutOption = None,
+    resume: ResumeOption = False,
+    workers: WorkersOption = 1,
     as_json: JsonOption = False,
 ) -> None:
     """BiRRT on each task's transit (start to grasp), transfer (grasp to tool start pose, tool
-    held) and return problems: success rate, median planning time, path length before and after
-    shortcutting; pybullet-planning's BiRRT on the same problems when it is installed.
+    held) and return problems: paths found, planning time, length, tree nodes;
+    pybullet-planning's BiRRT on the same problems when it is installed. The `birrt`
+    experiment of bench all.
 
-    Example: tooluse bench birrt --runs 20 --out results/bench_birrt.json
+    Example: tooluse bench birrt --runs 10 --planners tooluse
     """
-    from tooluse.bench.birrt import available_planners, run_birrt_bench
+    from tooluse.bench.birrt import PLANNERS
+    from tooluse.bench.experiment import Selection
 
-    tasks = task_files(task)
-    names = [p.strip() for p in planners.split(",")] if planners else available_planners()
-    report = run_bench("birrt", "BiRRT", len(tasks) * 3 * len(names) * runs, seed, output,
-                        lambda advance: run_birrt_bench(tasks, runs, seed, names, advance),
-                        tasks=[str(t) for t in tasks])
-    table = Table("problem", "planner", "ok", "median", "p95", "shortcut", "length (rad)",
-                  "iters", title=f"BiRRT planning time, {runs} runs per problem (iters: most "
-                  "iterations of a solved run)")
-    for r in report["problems"]:
-        after = r["median_length_after"]
-        table.add_row(r["name"].replace("_", " ", 1).split()[0][:6] + "/" +
-                      r["name"].split("/")[-1], r["planner"].replace("pybullet-planning",
-                                                                    "pp"),
-                      f"{r['success_rate']:.0%}",
-                      f"{r['median_seconds']:.3f} s", f"{r['p95_seconds']:.3f} s",
-                      f"{r['median_shortcut_seconds']:.3f} s",
-                      f"{r['median_length_before']:.2f} → "
-                      + (f"{after:.2f}" if after == after else "-"),
-                      "-" if r.get("max_iterations") is None else str(r["max_iterations"]))
-    show(report, as_json, output, table,
-          *(f"{name}: pybullet-planning / tooluse median planning time = {ratio:.2f}"
-            for name, ratio in report["ratio_pybullet_planning_over_tooluse"].items()))
+    names = _names(planners, "--planners")
+    for n in names or ():
+        if n not in PLANNERS:
+            raise ToolUseError(f"--planners: unknown planner {n!r}; valid: "
+                               f"{', '.join(PLANNERS)}")
+    sel = Selection(tasks=tuple(task_files(task)), planners=names, master_seed=seed,
+                    trials=runs)
+    _single("birrt", sel, store, resume, workers, as_json)
 
 
 @bench_app.command("follow")
 @user_errors
 def bench_follow(
     task: TasksOption = None,
-    runs: Annotated[int, typer.Option(min=1, help="runs per task")] = 10,
+    runs: Annotated[int, typer.Option(min=1, help="runs per task")] = 20,
     seed: SeedOption = 0,
-    output: BenchOutOption = None,
+    store: OutOption = None,
+    resume: ResumeOption = False,
+    workers: WorkersOption = 1,
     as_json: JsonOption = False,
 ) -> None:
     """Force-aware layered-graph path following of each task's tool path (one feasible grasp
-    and tool pose per task, the default wrench level): success, median time, Fréchet error,
-    IK solutions kept per layer after the torque and collision filters.
+    and tool pose per task, the default wrench level): actions found, time, Fréchet distance,
+    IK solutions kept per layer after the filters. The `follow` experiment of bench all.
 
-    Example: tooluse bench follow --runs 20 --out results/bench_follow.json
+    Example: tooluse bench follow --runs 20
     """
-    from tooluse.bench.follow import run_follow_bench
+    from tooluse.bench.experiment import Selection
 
-    tasks = task_files(task)
-    report = run_bench("follow", "path following", len(tasks) * runs, seed, output,
-                        lambda advance: run_follow_bench(tasks, runs, seed, advance),
-                        tasks=[str(t) for t in tasks])
-    table = Table("task", "ok", "median time", "median Fréchet", "max Fréchet", "kept/layer",
-                  title=f"Path following, {runs} runs per task")
-    for r in report["problems"]:
-        table.add_row(r["name"], f"{r['success_rate']:.0%}", f"{r['median_seconds']:.3f} s",
-                      f"{r['median_frechet_m'] * 1000:.2f} mm",
-                      f"{r['max_frechet_m'] * 1000:.2f} mm",
-                      f"{min(r['mean_kept_per_layer']):.1f}-{max(r['mean_kept_per_layer']):.1f}")
-    show(report, as_json, output, table)
+    sel = Selection(tasks=tuple(task_files(task)), master_seed=seed, trials=runs)
+    _single("follow", sel, store, resume, workers, as_json)
 
 
 @bench_app.command("solve")
 @user_errors
 def bench_solve(
     task: TasksOption = None,
-    engines: Annotated[str, typer.Option(help="comma-separated engines, each a name or "
-                                         "name:option=value (e.g. adaptive:retries=2)")] =
-    "rejection,adaptive",
+    engines: Annotated[str | None, typer.Option(
+        help="comma-separated engines, each a name or name:option=value (e.g. "
+        "adaptive:retries=2); default: every registered engine")] = None,
     trials: Annotated[int, typer.Option(min=1, help="plans per task and engine")] = 25,
     seed: SeedOption = 0,
     robot: Annotated[str | None, typer.Option(
         help="run every task on this robot instead of its own: a robot name (built-in: "
         "panda, xarm6) or a robot spec file")] = None,
-    output: BenchOutOption = None,
+    store: OutOption = None,
+    resume: ResumeOption = False,
+    workers: WorkersOption = 1,
     as_json: JsonOption = False,
 ) -> None:
     """Thesis Fig. 6.7: time to a complete plan per task and engine, split into (G, T)
-    rejection sampling, the action, and the collision-free paths, with mean counts per
-    category; a plan counts as solved only when it passes the re-check (timed apart).
+    rejection sampling, the action and the collision-free paths, with mean counts per stage;
+    a plan counts as solved only when it passes the re-check (timed apart). The `solve`
+    experiment of bench all.
 
-    Example: tooluse bench solve --trials 25 --out results/bench_solve.json
+    Example: tooluse bench solve --trials 25
 
     Example: tooluse bench solve --robot xarm6 --engines adaptive --trials 5
     """
-    from tooluse.bench.solve import run_solve_bench
-    from tooluse.spec.resolve import robot_override
+    from tooluse.bench.experiment import Selection
 
-    tasks = task_files(task)
-    if robot is not None:  # a bad name fails now, not after the first task's trials
-        robot_override(tasks[0], robot)
-    names = [e.strip() for e in engines.split(",") if e.strip()]
-    report = run_bench("solve", "plans", len(tasks) * len(names) * trials, seed, output,
-                        lambda advance: run_solve_bench(tasks, names, trials, seed, advance,
-                                                        robot))
-    on = f" on {robot}" if robot else ""
-    table = Table("task", "engine", "solved", "median", "sampling", "action", "paths",
-                  "re-check", title=f"Time to a plan{on}, {trials} trials (mean s; mean count)")
-    for r in report["tasks"]:
-        cells = [f"{r['mean_seconds'][c]:.2f} ({r['mean_counts'][c]:.1f})"
-                 for c in ("sampling", "action", "paths")]
-        table.add_row(r["task"], r["engine"], f"{r['solved']}/{r['trials']}",
-                      f"{r['median_wall_seconds']:.2f} s", *cells,
-                      f"{r['median_recheck_seconds']:.2f} s")
-    show(report, as_json, output, table)
-
-
+    named = _names(engines, "--engines")
+    sel = Selection(tasks=tuple(task_files(task)), robot=_robot(task, robot),
+                    engines=engines_of(list(named) if named else None), master_seed=seed,
+                    trials=trials)
+    _single("solve", sel, store, resume, workers, as_json)
 
 
 @bench_app.command("work")

@@ -26,7 +26,7 @@ app = typer.Typer(
     "Example: tooluse validate specs/",
     no_args_is_help=True,
     add_completion=False,
-    rich_markup_mode="rich",
+    rich_markup_mode="markdown",
 )
 tools_app = typer.Typer(
     help="Printable tool models, holders and part rigs.\n\nExample: tooluse tools build",
@@ -39,7 +39,7 @@ bench_app = typer.Typer(
 )
 app.add_typer(bench_app, name="bench")
 
-out = Console()
+out = Console(width=None if sys.stdout.isatty() or "COLUMNS" in os.environ else 100_000)
 err = Console(stderr=True, soft_wrap=True)  # an error is one line, piped or not
 DEBUG = {"on": bool(os.environ.get("TOOLUSE_DEBUG"))}
 """``tooluse --debug`` (or ``TOOLUSE_DEBUG=1``): an internal error shows its traceback."""
@@ -224,6 +224,19 @@ def run_bench(name: str, title: str, total: int, seed: int, output: Path | None,
     if output is not None:
         write_text(output, json.dumps(report, indent=2) + "\n")
     return report
+
+
+def print_table(t: Any, notes: bool = True) -> None:
+    """A report table (:class:`tooluse.report.table.Table`) for people: a rich table with
+    its title, then its notes as lines."""
+    from rich.table import Table as Rich
+
+    rt = Rich(*t.columns, title=t.title or None)
+    for row in t.rows:
+        rt.add_row(*row)
+    out.print(rt)
+    for n in t.notes if notes else []:
+        out.print(n, highlight=False, markup=False)
 
 
 def show(report: dict[str, Any], as_json: bool, output: Path | None,

@@ -1,40 +1,177 @@
-"""``tooluse bench all``, ``tooluse bench replay`` and ``tooluse report``: the thesis's
-experiments into a results store, one trial replayed, the tables and figures from the store."""
+"""``tooluse bench all``, ``tooluse bench replay`` and ``tooluse report``: experiments into a
+results store, one trial replayed, the tables and figures from the store; and what the single
+benches (``tooluse bench birrt|solve|ik|follow``, :mod:`tooluse.cli.bench`) share with
+``bench all``: one store, one runner, one summary."""
 
 from __future__ import annotations
 
 import json
 import sys
 import time
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.table import Table
 
 from tooluse.cli.common import (
     JsonOption,
+    Progress,
     TasksOption,
     app,
     bench_app,
-    err,
     out,
+    print_table,
     task_files,
     user_errors,
 )
 from tooluse.errors import ToolUseError
 
-StoreOption = Annotated[Path, typer.Option("--out", help="the results store (a directory)")]
+OutOption = Annotated[Path | None, typer.Option(
+    "--out", help="the results store (a directory); default: a new folder "
+    "tooluse-runs/<name>-<UTC time>")]
+ResumeOption = Annotated[bool, typer.Option(
+    "--resume", help="run only the trials the --out store lacks, into it (without it, a "
+    "store that holds trials is refused)")]
+WorkersOption = Annotated[int, typer.Option(min=1, help="parallel worker processes")]
+DaskOption = Annotated[str | None, typer.Option(
+    help="address of a Dask distributed scheduler (tcp://host:8786) to run the trials on")]
+TimeLimitOption = Annotated[float | None, typer.Option(
+    "--time-limit", min=0.001, help="per-trial limit in s (default: each experiment's)")]
+RUNS_DIR = Path("tooluse-runs")
 
 
-def _engines(given: list[str] | None) -> tuple[str, ...]:
+def open_store(given: Path | None, name: str, resume: bool) -> Any:
+    """The store a run writes: ``given`` (refused when it holds trials, unless ``resume``),
+    else a new folder under ``tooluse-runs/``."""
+    from tooluse.bench.store import Store
+
+    if given is None:
+        if resume:
+            raise ToolUseError("--resume: name the store to resume with --out DIR")
+        stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+        given = RUNS_DIR / f"{name}-{stamp}"
+        k = 2
+        while given.exists():
+            given, k = RUNS_DIR / f"{name}-{stamp}-{k}", k + 1
+    try:
+        st = Store(given)
+    except ToolUseError as exc:
+        raise ToolUseError(f"--out {exc}") from None
+    if st.holds_trials() and not resume:
+        n = len(st.done_ids())
+        raise ToolUseError(f"--out {given}: already holds a results store ({n} trials); add "
+                           "--resume to run only the trials it lacks into it, or give a new "
+                           "--out")
+    return st
+
+
+def engines_of(given: list[str] | None) -> tuple[str, ...]:
+    """The engines named (each checked), else every registered engine."""
     from tooluse.engine.engines import engines, make_engine
 
     if not given:
         return tuple(engines())
     for e in given:
-        make_engine(e)  # refuses an unknown engine or option with the valid ones
+        try:
+            make_engine(e)  # refuses an unknown engine or option with the valid ones
+        except ToolUseError as exc:
+            raise ToolUseError(f"--engine {e}: {exc}") from None
     return tuple(given)
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """One invocation over a selection: its store, experiments, the selection's records, how
+    many ran now and were there already, the wall time (s) and the run's id and code."""
+
+    store: Path
+    names: list[str]
+    records: list[Any]
+    ran: int
+    already: int
+    wall_seconds: float
+    run_id: str
+    code: dict[str, Any]
+
+
+def selection_meta(names: list[str], sel: Any) -> dict[str, Any]:
+    """The selection as ``runs.jsonl`` records it (enough to expand it again)."""
+    d = asdict(sel)
+    d["tasks"] = [str(t) for t in sel.tasks]
+    return {"experiments": names, "selection": d}
+
+
+def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
+                  dask: str | None = None, title: str = "bench") -> RunSummary:
+    """Run the trials of ``names`` for ``sel`` that ``st`` lacks, with progress on stderr;
+    record the invocation in ``runs.jsonl``."""
+    from tooluse.bench.catalogue import expand
+    from tooluse.bench.runner import check_fits, new_run, run_trials
+
+    specs = expand(names, sel)
+    done = st.by_id()
+    check_fits(specs, st, done)
+    todo = sum(s.id not in done for s in specs)
+    run = new_run()
+    st.add_run({"run_id": run.run_id, "event": "start", "argv": sys.argv[1:],
+                **selection_meta(names, sel), "workers": workers, "dask": dask,
+                "selected": len(specs), "to_run": todo, "code": run.code,
+                "machine": run.machine, "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                             time.gmtime())})
+    t0 = time.perf_counter()
+    counts = {"ok": 0, "failed": 0, "error": 0, "timeout": 0}
+    with Progress(f"{title} ({st.root})", todo) as bar:
+
+        def advance(rec: Any) -> None:
+            counts[rec.status] += 1
+            bar.advance(f"{rec.experiment} {rec.task}: {rec.status}; not ok so far "
+                        f"{sum(counts.values()) - counts['ok']}")
+
+        new = run_trials(specs, st, run, workers=workers, dask=dask, on_record=advance,
+                         done=done)
+    wall = time.perf_counter() - t0
+    st.add_run({"run_id": run.run_id, "event": "end", "wall_seconds": wall, "ran": len(new),
+                "counts": counts})
+    by_id = st.by_id()
+    return RunSummary(st.root, names, [by_id[s.id] for s in specs if s.id in by_id], len(new),
+                      len(specs) - todo, wall, run.run_id, run.code)
+
+
+def summary_json(s: RunSummary) -> dict[str, Any]:
+    """The run as one JSON object: counts by status and each experiment's view's summary."""
+    from tooluse.report.analysis import analyse
+
+    a = analyse(s.records)
+    by_status = {k: sum(r.status == k for r in s.records) for k in ("ok", "failed", "error",
+                                                                      "timeout")}
+    return {"store": str(s.store), "wall_seconds": s.wall_seconds, "trials": len(s.records),
+            "ran_now": s.ran, "skipped_done": s.already,
+            "failed_trials": len(s.records) - by_status["ok"], "by_status": by_status,
+            "experiments": {v.experiment: v.summary(agg) for v, agg in a.parts},
+            "run_id": s.run_id, "code": s.code}
+
+
+def print_run(s: RunSummary, title: str, headline_only: bool) -> None:
+    """For people: the trials by experiment and status, then the experiments' tables (only
+    the headline ones when ``headline_only``: ``bench all``)."""
+    from tooluse.report.analysis import analyse
+    from tooluse.report.fmt import plural
+    from tooluse.report.table import Table
+
+    a = analyse(s.records)
+    out.print(f"{title}: {plural(len(s.records), 'trial')} in {s.store} ({s.ran} run now, "
+              f"{s.already} already there) in {s.wall_seconds:.1f} s", highlight=False)
+    rows = [[name, *(str(sum(r.experiment == name and (k == "trials" or r.status == k)
+                             for r in s.records))
+                     for k in ("trials", "ok", "failed", "error", "timeout"))]
+            for name in s.names]
+    print_table(Table("run", "", ["experiment", "trials", "ok", "failed", "error", "timeout"],
+                      rows), notes=False)
+    for v, agg in a.parts:
+        if v.headline or not headline_only:
+            for t in v.console(agg):
+                print_table(t, notes=not headline_only)
 
 
 @bench_app.command("all")
@@ -46,6 +183,9 @@ def bench_all(
         "birrt, follow, validate (dynamics: torque faults, torque model), slip (grasp models "
         "against friction contact); timing and binding select grasps")] = None,
     task: TasksOption = None,
+    robot: Annotated[str | None, typer.Option(
+        help="run every task on this robot instead of its own: a robot name (built-in: "
+        "panda, xarm6) or a robot spec file")] = None,
     engine: Annotated[list[str] | None, typer.Option(
         "--engine", help="engine of the solve experiment (repeat; default: every registered "
         "engine)")] = None,
@@ -54,107 +194,49 @@ def bench_all(
         min=1, help="trials per task and variant, instead of each experiment's size")] = None,
     quick: Annotated[bool, typer.Option("--quick", help="small sizes: a smoke test of every "
                                         "experiment")] = False,
-    store: StoreOption = Path("results"),
-    workers: Annotated[int, typer.Option(min=1, help="parallel worker processes")] = 1,
-    dask: Annotated[str | None, typer.Option(
-        help="address of a Dask distributed scheduler (tcp://host:8786) to run the trials "
-        "on")] = None,
-    time_limit: Annotated[float | None, typer.Option(
-        "--time-limit", min=0.001, help="per-trial limit in s (default: each experiment's)")]
-    = None,
+    store: OutOption = None,
+    resume: ResumeOption = False,
+    workers: WorkersOption = 1,
+    dask: DaskOption = None,
+    time_limit: TimeLimitOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Run the thesis's experiments (§6) into a results store: one JSON line per trial in
-    STORE/trials.jsonl, appended as each trial ends. Started again, it runs only the trials the
-    store lacks (a run killed at any moment resumes). Then `tooluse report` makes the tables.
+    STORE/trials.jsonl, appended as each trial ends. A new store unless --out names one;
+    with --resume it runs only the trials the store lacks (a run killed at any moment
+    resumes). Then `tooluse report STORE` makes the tables and figures.
 
-    Example: tooluse bench all --workers 2 ; tooluse bench all --quick --out /tmp/store
+    Example: tooluse bench all --quick --workers 2 --out /tmp/quick
+
+    Example: tooluse bench all --workers 2 --out results --resume
     """
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
+    from tooluse.bench.catalogue import resolve_names
     from tooluse.bench.experiment import Selection
-    from tooluse.bench.registry import expand, resolve_names
-    from tooluse.bench.runner import new_run, run_trials
-    from tooluse.bench.store import Store
-    from tooluse.report.aggregate import table_6_1
 
-    names = resolve_names(experiment)
-    tasks = tuple(task_files(task))
-    for t in tasks:
-        if not t.is_file():
-            raise ToolUseError(f"--task {t}: no such file")
-    sel = Selection(tasks=tasks, engines=_engines(engine), master_seed=seed, quick=quick,
-                    trials=trials, time_limit_s=time_limit)
-    specs = expand(names, sel)
-    st = Store(store)
-    done = st.done_ids()
-    todo = sum(s.id not in done for s in specs)
-    run = new_run()
-    st.add_run({"run_id": run.run_id, "event": "start", "argv": sys.argv[1:],
-                "experiments": names, "tasks": [str(t) for t in tasks],
-                "engines": list(sel.engines), "seed": seed, "quick": quick, "trials": trials,
-                "workers": workers, "dask": dask, "selected": len(specs), "to_run": todo,
-                "code": run.code, "machine": run.machine,
-                "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
-    t0 = time.perf_counter()
-    counts = {"ok": 0, "failed": 0, "error": 0, "timeout": 0}
-    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                  TextColumn("ok {task.fields[ok]} failed {task.fields[bad]}"),
-                  TimeElapsedColumn(), TimeRemainingColumn(), console=err,
-                  transient=True) as bar:
-        tid = bar.add_task("trials", total=todo, ok=0, bad=0)
-
-        def advance(rec: Any) -> None:
-            counts[rec.status] += 1
-            bar.update(tid, advance=1, description=f"{rec.experiment} {rec.task}",
-                       ok=counts["ok"], bad=sum(counts.values()) - counts["ok"])
-
-        new = run_trials(specs, st, run, workers=workers, dask=dask, on_record=advance,
-                         done=done)
-    wall = time.perf_counter() - t0
-    selected = {s.id for s in specs}
-    records = [r for r in st.records() if r.id in selected]
-    st.add_run({"run_id": run.run_id, "event": "end", "wall_seconds": wall,
-                "ran": len(new), "counts": counts})
-    failed = sum(r.status != "ok" for r in records)
-    report = {"store": str(store), "wall_seconds": wall, "trials": len(records),
-              "ran_now": len(new), "skipped_done": len(specs) - todo,
-              "failed_trials": failed,
-              "by_status": {s: sum(r.status == s for r in records)
-                            for s in ("ok", "failed", "error", "timeout")},
-              "experiments": names, "seed": seed, "workers": workers,
-              "table_6_1": {c.task: {"n": c.measured, **c.counts, "expected": c.expected,
-                                     "missing": c.missing, "not_ok": c.n - c.ok}
-                            for c in table_6_1(records)}, "run_id": run.run_id,
-              "code": run.code}
+    try:
+        names = resolve_names(experiment)
+    except ToolUseError as exc:
+        raise ToolUseError(f"--experiment: {exc}") from None
+    sel = Selection(tasks=tuple(task_files(task)), robot=_robot(task, robot),
+                    engines=engines_of(engine), master_seed=seed, quick=quick, trials=trials,
+                    time_limit_s=time_limit)
+    st = open_store(store, "all", resume)
+    s = run_selection(names, sel, st, workers=workers, dask=dask, title="bench all")
     if as_json:
-        print(json.dumps(report))
+        print(json.dumps(summary_json(s)))
         return
-    table = Table("experiment", "trials", "ok", "failed", "error", "timeout",
-                  title=f"bench all: {len(records)} trials in {store} ({len(new)} run now, "
-                  f"{len(specs) - todo} already there) in {wall:.1f} s")
-    for name in names:
-        mine = [r for r in records if r.experiment == name]
-        table.add_row(name, str(len(mine)),
-                      *(str(sum(r.status == s for r in mine))
-                        for s in ("ok", "failed", "error", "timeout")))
-    out.print(table)
-    t61 = report["table_6_1"]
-    if t61:
-        t = Table("task", "N", "C0", "C1", "C2", "C3", "Kin", "Force", "All",
-                  title="Table 6.1: grasps satisfying each constraint")
-        for name, c in t61.items():
-            t.add_row(name, str(c["n"]), *(str(c[k]) for k in
-                                           ("C0", "C1", "C2", "C3", "Kin", "Force", "All")))
-        out.print(t)
-    out.print(f"next: tooluse report {store}")
+    print_run(s, "bench all", headline_only=True)
+    out.print(f"next: tooluse report {s.store}", highlight=False)
+
+
+def _robot(tasks: list[Path] | None, robot: str | None) -> str | None:
+    """``--robot``, checked now (a bad name fails before any trial)."""
+    if robot is None:
+        return None
+    from tooluse.spec.resolve import robot_override
+
+    robot_override(task_files(tasks)[0], robot)
+    return robot
 
 
 @bench_app.command("replay")
@@ -162,13 +244,13 @@ def bench_all(
 def bench_replay(
     trial_id: Annotated[str, typer.Argument(help="a trial id of the store, e.g. "
                                             "s0/grasps/hammer_pulling/-/0007")],
-    store: StoreOption = Path("results"),
+    store: Annotated[Path, typer.Option("--store", help="the results store")] = Path("results"),
     as_json: JsonOption = False,
 ) -> None:
     """Run one trial of the store again, alone, and compare its record with the stored one
     (times aside). Exit 0 when they agree, 1 when they differ.
 
-    Example: tooluse bench replay s0/grasps/hammer_pulling/-/0007
+    Example: tooluse bench replay s0/grasps/hammer_pulling/-/0007 --store results
     """
     from tooluse.bench.experiment import Context
     from tooluse.bench.runner import execute, new_run
@@ -210,45 +292,53 @@ def report(
         "database (opens in Planner Arena)")] = None,
     as_json: JsonOption = False,
 ) -> None:
-    """The thesis's tables (6.1, 6.3, 6.6, §6.3, the binding sweep, Fig. 6.7's data) as
-    Markdown, CSV and LaTeX, the figures as PNG and one self-contained HTML page, from the
-    results store alone (no planner runs).
+    """Every table and figure of the experiments in a results store (Tables 6.1, 6.3, 6.6,
+    §6.3, the binding sweep, Fig. 6.7, the benches, execution in dynamics, the grasp models)
+    as Markdown, CSV and LaTeX, PNG figures and one self-contained HTML page, from the store
+    alone (no planner runs).
 
     Example: tooluse report results ; tooluse report results --ompl-db results/ompl.db
     """
-    from tooluse.report.build import build_report
+    from tooluse.report.build import build
 
-    summary = build_report(store, out_dir, compare)
+    summary, analysis = build(store, out_dir, compare)
     if ompl_db is not None:
         from tooluse.bench.store import Store
         from tooluse.report.ompl import export_ompl_db
 
-        summary["ompl_db"] = export_ompl_db(Store(store).records(), ompl_db)
+        try:
+            summary["ompl_db"] = export_ompl_db(Store(store).records(), ompl_db)
+        except ToolUseError as exc:
+            raise ToolUseError(f"--ompl-db {exc}") from None
     if as_json:
         print(json.dumps(summary, default=str))
         return
-    from tooluse.report.thesis import TABLE_6_1, TABLE_6_1_CONSTRAINTS
+    print_report(summary, analysis, compare is not None)
+
+
+def print_report(summary: dict[str, Any], a: Any, compared: bool) -> None:
+    """``tooluse report`` for people: the trials, the headline tables (Table 6.1's counts),
+    what was written."""
+    from tooluse.report.fmt import plural
 
     t = summary["trials"]
-    out.print(f"{t['n']} trials in {store}: {t['ok']} ok, {t['failed']} failed, "
-              f"{t['error']} error, {t['timeout']} timeout", highlight=False)
-    if summary["table_6_1"]:
-        table = Table("task", "grasps", *TABLE_6_1_CONSTRAINTS,
-                      title=f"Table 6.1: grasps satisfying each constraint, ours / thesis "
-                      f"(of {TABLE_6_1.n})")
-        for task, c in summary["table_6_1"].items():
-            theirs = TABLE_6_1.counts.get(task, {})
-            table.add_row(task, str(c["measured"]),
-                          *(f"{c[k]} / {theirs.get(k, '-')}" for k in TABLE_6_1_CONSTRAINTS))
-        out.print(table)
-    if compare is not None:  # the change of every figure, with its interval
+    out.print(f"{plural(t['n'], 'trial')} in {summary['store']}: {t['ok']} ok, "
+              f"{t['failed']} failed, {t['error']} error, {t['timeout']} timeout",
+              highlight=False)
+    for v, agg in a.parts:
+        if v.headline:
+            for table in v.console(agg):
+                print_table(table, notes=False)
+    if compared:  # the change of every figure, with its interval
         out_path = Path(summary["out_dir"])
         for name in ["compare.md", *sorted(f for f in summary["files"]
                                            if f.startswith("compare_") and f.endswith(".md"))]:
             out.print((out_path / name).read_text(encoding="utf-8"), markup=False,
                       highlight=False, soft_wrap=True)
-    out.print(f"wrote {len(summary['files'])} files (Markdown, CSV and LaTeX tables, "
-              f"{len(summary['figures'])} figures, report.html) to {summary['out_dir']} in "
-              f"{summary['seconds']:.1f} s", highlight=False)
-    if ompl_db is not None:
-        out.print(f"wrote {ompl_db}")
+    n_tables, n_figures = len(summary["tables"]), len(summary["figures"])
+    out.print(f"wrote {plural(len(summary['files']), 'file')} "
+              f"({plural(n_tables, 'table')} as Markdown, CSV and LaTeX, "
+              f"{plural(n_figures, 'figure')}, report.md, report.html) to "
+              f"{summary['out_dir']} in {summary['seconds']:.1f} s", highlight=False)
+    if summary.get("ompl_db"):
+        out.print(f"wrote {summary['ompl_db']['path']}", highlight=False)

@@ -1,186 +1,153 @@
 """``build_report``: every table and figure of the report from a results store alone.
 
-Writes to ``out_dir`` (default ``<store>/report``): ``<key>.md``, ``<key>.csv`` and
-``<key>.tex`` per table, ``report.md`` with every table, the PNG figures, and ``report.html``
-(one self-contained page); with ``compare_root``, the comparison tables too. Every file is
-written atomically (``name.tmp`` then ``os.replace``); a figure whose experiment has no
-records is not drawn, and its PNG from an earlier build is removed.
+Writes to ``out_dir`` (default ``<store>/report``): the trials by status, then each
+experiment that has records (catalogue order) with its tables and figures, then provenance:
+``<key>.md``, ``<key>.csv`` and ``<key>.tex`` per table, ``<key>.png`` per figure, ``report.md``
+with every table and ``report.html`` (one self-contained page); with ``compare_root``, the
+comparison tables too. Every file is written atomically (:func:`~tooluse.atomic.write_atomic`);
+``.report-files`` lists what one build wrote, so the next removes what it no longer makes (an
+experiment's tables after its records are gone) and nothing else. Figures are drawn in two
+processes where the machine has two cores (each figure is independent).
 """
 
 from __future__ import annotations
 
 import os
 import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 from tooluse.atomic import write_atomic
-from tooluse.bench.record import TrialRecord
-from tooluse.bench.store import TRIALS_FILE, Store
 from tooluse.errors import ToolUseError
-from tooluse.report.aggregate import Aggregates, aggregate, provenance
-from tooluse.report.compare import compare_aggregates
-from tooluse.report.figures import FIGURES, all_figures
+from tooluse.report.analysis import Analysis, analyse, load_records
+from tooluse.report.compare import compare_analyses
 from tooluse.report.html import FigureBlock, render_html
+from tooluse.report.plot import render_png
 from tooluse.report.table import Table
-from tooluse.report.tables import all_tables
+from tooluse.report.trials import provenance, provenance_table, status_table, summary_lines, total
+from tooluse.report.view import Chart
 
-__all__ = ["build_report", "load_records"]
+__all__ = ["MANIFEST", "build", "build_report"]
 
-# which figure follows which table on the page and in report.md
-_FIGURE_AFTER = {"fig_6_7": "fig_6_7_data", "fig_layers": "table_6_3_",
-                 "fig_timing": "table_6_6", "fig_binding": "binding", "fig_slip": "slip",
-                 "fig_torque_model": "validate"}
-
-
-def load_records(store_root: Path) -> tuple[list[TrialRecord], list[dict[str, Any]]]:
-    """The records and runs of the store at ``store_root``; raises ``ToolUseError`` when there
-    is no store there or it holds no trial."""
-    root = Path(store_root)
-    if not root.exists():
-        raise ToolUseError(f"{root}: no results store here (the directory does not exist); "
-                           "`tooluse bench all` writes one")
-    store = Store(root)
-    if not (root / TRIALS_FILE).exists():
-        raise ToolUseError(f"{root}: not a results store (no {TRIALS_FILE}); "
-                           "`tooluse bench all` writes one")
-    records = store.records()
-    if not records:
-        raise ToolUseError(f"{root / TRIALS_FILE}: the results store holds no trial")
-    return records, store.runs()
+MANIFEST = ".report-files"
+_CHARTS: list[Chart] = []
 
 
-def _order(tables: list[Table], figures: dict[str, FigureBlock]) -> list[Table | FigureBlock]:
-    """Tables in order, each figure after the last table of its prefix."""
-    blocks: list[Table | FigureBlock] = []
-    placed: set[str] = set()
-    for i, t in enumerate(tables):
-        blocks.append(t)
-        nxt = tables[i + 1].key if i + 1 < len(tables) else ""
-        for fkey, prefix in _FIGURE_AFTER.items():
-            if fkey in figures and fkey not in placed and t.key.startswith(prefix) \
-                    and not nxt.startswith(prefix):
-                blocks.append(figures[fkey])
-                placed.add(fkey)
-    blocks += [f for k, f in figures.items() if k not in placed]
-    return blocks
+def _draw(i: int) -> bytes:
+    return render_png(_CHARTS[i].draw())
 
 
-def _summary_lines(agg: Aggregates, n_records: int) -> list[tuple[str, bool]]:
-    t = agg.tally()
-    missing = sum(s.missing for s in agg.status)
-    lines = [(f"{n_records} trials: {t.ok} ok, {t.failed} failed, {t.errors} error, "
-              f"{t.timeouts} timeout", False)]
-    if t.failed or t.errors or t.timeouts:
-        lines.append((f"Not ok: {t.failed} failed, {t.errors} raised, {t.timeouts} timed out — "
-                      "all counted in the tables (see 'Trials by experiment, task and status')",
-                      True))
-    if missing:
-        lines.append((f"Missing: {missing} grasp trials below params n_grasps have no record",
-                      True))
-    for s in agg.status:
-        parts = [f"{v} {name}" for v, name in ((s.failed, "failed"), (s.errors, "error"),
-                                                (s.timeouts, "timeout"), (s.missing, "missing"))
-                 if v]
-        if s.errors or s.timeouts or s.missing:
-            lines.append((f"{s.experiment} {s.task or '(no task)'}: {', '.join(parts)} "
-                          f"(of {s.n} trials)", True))
-    return lines
-
-
-def _tally_dict(agg: Aggregates) -> dict[str, int]:
-    t = agg.tally()
-    return {"n": t.n, "ok": t.ok, "failed": t.failed, "error": t.errors, "timeout": t.timeouts}
+def render_charts(charts: list[Chart]) -> list[bytes]:
+    """The PNG of every chart, in order (in two forked processes when there are two cores
+    and several charts: the report process holds no PyBullet client or threads)."""
+    global _CHARTS
+    _CHARTS = list(charts)
+    workers = min(len(charts), os.cpu_count() or 1, 2)
+    if workers < 2 or os.name != "posix":
+        return [_draw(i) for i in range(len(charts))]
+    with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
+        return list(pool.map(_draw, range(len(charts))))
 
 
 def build_report(store_root: Path, out_dir: Path | None = None,
                  compare_root: Path | None = None) -> dict[str, Any]:
+    """:func:`build`'s summary."""
+    return build(store_root, out_dir, compare_root)[0]
+
+
+def build(store_root: Path, out_dir: Path | None = None,
+          compare_root: Path | None = None) -> tuple[dict[str, Any], Analysis]:
     """Write the report of the store at ``store_root`` into ``out_dir`` (default
     ``store_root / "report"``), comparing with the store at ``compare_root`` when given.
 
-    Returns a JSON-able summary: ``store``, ``out_dir``, ``compare``, ``files`` (names
-    written, relative to ``out_dir``), ``figures`` (key -> file or None when skipped),
-    ``table_6_1`` (per task: trials, measured, missing and the counts C0..All), ``trials``
-    (counts by status: n, ok, failed, error, timeout), ``by_experiment`` (the same per
-    experiment) and ``seconds`` (wall time of the build, s). Raises ``ToolUseError`` for a
-    missing or empty store.
+    Returns a JSON-able summary and the store's :class:`Analysis`. The summary: ``store``,
+    ``out_dir``, ``compare``, ``files`` (names written, relative to ``out_dir``), ``tables``
+    and ``figures`` (the keys written),
+    ``trials`` (counts by status: n, ok, failed, error, timeout), ``by_experiment`` (the same
+    per experiment), ``experiments`` (each view's summary) and ``seconds`` (wall time of the
+    build, s). Raises ``ToolUseError`` for a missing or empty store or an output place that
+    cannot be written.
     """
     t0 = time.perf_counter()
     store_root = Path(store_root)
-    records, runs = load_records(store_root)
-    other: Aggregates | None = None
-    if compare_root is not None:
-        other = aggregate(load_records(Path(compare_root))[0])
+    a = analyse(*load_records(store_root))
+    other = analyse(load_records(Path(compare_root))[0]) if compare_root is not None else None
     out = Path(out_dir) if out_dir is not None else store_root / "report"
     try:
         out.mkdir(parents=True, exist_ok=True)
-        return _write(store_root, out, compare_root, records, runs, other, t0)
+        return _write(store_root, out, compare_root, a, other, t0), a
     except OSError as exc:  # a file in the way, no permission, a full disk
         raise ToolUseError(f"{out}: cannot write the report there ({exc.strerror or exc})"
                            ) from None
 
 
-def _write(store_root: Path, out: Path, compare_root: Path | None, records: list[TrialRecord],
-           runs: list[dict[str, Any]], other: Aggregates | None, t0: float) -> dict[str, Any]:
-
-    agg = aggregate(records)
-    prov = provenance(records, runs)
-    tables = all_tables(agg, prov)
-    cmp_tables = (compare_aggregates(agg, other, str(store_root), str(compare_root))
+def _write(store_root: Path, out: Path, compare_root: Path | None, a: Analysis,
+           other: Analysis | None, t0: float) -> dict[str, Any]:
+    blocks: list[Table | Chart] = [status_table(a.status)]
+    for v, agg in a.parts:
+        blocks += [*v.tables(agg), *v.figures(agg)]
+    blocks.append(provenance_table(provenance(a.records, a.runs)))
+    cmp_tables = (compare_analyses(a, other, str(store_root), str(compare_root))
                   if other is not None else [])
+    charts = [b for b in blocks if isinstance(b, Chart)]
+    pngs = dict(zip((c.key for c in charts), render_charts(charts), strict=True))
     written: list[str] = []
 
     def put(name: str, data: str | bytes) -> None:
         write_atomic(out / name, data)
         written.append(name)
 
-    for t in [*tables, *cmp_tables]:
+    tables = [b for b in blocks if isinstance(b, Table)] + cmp_tables
+    for t in tables:
         put(f"{t.key}.md", t.to_markdown())
         put(f"{t.key}.csv", t.to_csv())
         put(f"{t.key}.tex", t.to_latex())
-
-    fig_paths = all_figures(agg, out)
-    figures: dict[str, FigureBlock] = {}
-    for key, path in fig_paths.items():
-        if path is None:
-            stale = out / f"{key}.png"
-            if stale.exists():
-                os.remove(stale)
-            continue
-        written.append(path.name)
-        figures[key] = FigureBlock(key, FIGURES[key][0], path.read_bytes())
-
-    blocks = _order(tables, figures) + list(cmp_tables)
-    summary = _summary_lines(agg, len(records))
+    for key, png in pngs.items():
+        put(f"{key}.png", png)
+    page = [b if isinstance(b, Table) else FigureBlock(b.key, b.title, pngs[b.key])
+            for b in blocks] + cmp_tables
+    summary = summary_lines(a.status)
     title = "Tool use benchmark report"
-    subtitle = (f"Results store {store_root} ({len(records)} trials)"
+    subtitle = (f"Results store {store_root} ({len(a.records)} trials)"
                 + (f", compared with {compare_root}" if compare_root is not None else "")
                 + "; after Holladay 2019, Chapter 6")
     md = [f"# {title}", "", subtitle, ""] + [f"- {s}" for s, _ in summary] + [""]
-    for b in blocks:
-        if isinstance(b, Table):
-            md.append(b.to_markdown())
-        else:
-            md.append(f"### {b.title}\n\n![{b.title}]({b.key}.png)\n")
+    md += [b.to_markdown() if isinstance(b, Table) else
+           f"### {b.title}\n\n![{b.title}]({b.key}.png)\n" for b in page]
     put("report.md", "\n".join(md))
-    put("report.html", render_html(title, blocks, summary, subtitle))
+    put("report.html", render_html(title, page, summary, subtitle))
+    _remove_stale(out, written)
 
     by_exp: dict[str, dict[str, int]] = {}
-    for s in agg.status:
-        d = by_exp.setdefault(s.experiment, {"n": 0, "ok": 0, "failed": 0, "error": 0,
-                                             "timeout": 0})
-        for k, v in (("n", s.n), ("ok", s.ok), ("failed", s.failed), ("error", s.errors),
-                     ("timeout", s.timeouts)):
-            d[k] += v
+    for s in a.status:
+        d = by_exp.setdefault(s.experiment, dict.fromkeys(("n", "ok", "failed", "error",
+                                                           "timeout"), 0))
+        for k, val in (("n", s.n), ("ok", s.tally.ok), ("failed", s.tally.failed),
+                       ("error", s.tally.errors), ("timeout", s.tally.timeouts)):
+            d[k] += val
+    t = total(a.status)
     return {
-        "store": str(store_root),
-        "out_dir": str(out),
+        "store": str(store_root), "out_dir": str(out),
         "compare": str(compare_root) if compare_root is not None else None,
-        "files": sorted(written),
-        "figures": {k: (p.name if p is not None else None) for k, p in fig_paths.items()},
-        "table_6_1": {r.task: {"trials": r.n, "measured": r.measured, "missing": r.missing,
-                               **r.counts} for r in agg.table_6_1},
-        "trials": _tally_dict(agg),
+        "files": sorted(written), "tables": [tb.key for tb in tables], "figures": list(pngs),
+        "trials": {"n": t.n, "ok": t.ok, "failed": t.failed, "error": t.errors,
+                   "timeout": t.timeouts},
         "by_experiment": by_exp,
+        "experiments": {v.experiment: v.summary(agg) for v, agg in a.parts},
         "seconds": round(time.perf_counter() - t0, 3),
     }
+
+
+def _remove_stale(out: Path, written: list[str]) -> None:
+    """Remove what the previous build wrote and this one did not; record this one's files."""
+    manifest = out / MANIFEST
+    try:
+        before = set(manifest.read_text(encoding="utf-8").split())
+    except (FileNotFoundError, UnicodeDecodeError):
+        before = set()
+    for name in sorted(before - set(written)):
+        if "/" not in name and (out / name).is_file():
+            os.remove(out / name)
+    write_atomic(manifest, "\n".join(sorted(written)) + "\n")

@@ -18,83 +18,35 @@ from dataclasses import dataclass
 from typing import Any
 
 from tooluse.bench.record import TrialRecord
-from tooluse.report.aggregate import (
-    CATEGORIES,
-    CONSTRAINTS,
-    TIMED,
-    Aggregates,
-    MeanStd,
-    Rate,
-    Spread,
-    aggregate,
-)
+from tooluse.report.analysis import Analysis, analyse
+from tooluse.report.fmt import fmt_mean, fmt_num, fmt_rate, fmt_spread
+from tooluse.report.rows import MeanStd, Rate, Spread
 from tooluse.report.stats import newcombe_difference
 from tooluse.report.table import Table
-from tooluse.report.tables import fmt_mean, fmt_num, fmt_rate, fmt_spread
+from tooluse.report.view import Quantity, views
 
-__all__ = ["Change", "Quantity", "changes", "compare", "compare_aggregates", "quantities"]
+__all__ = ["FLAG", "Change", "changes", "compare", "compare_analyses", "quantities"]
 
-Leaf = Rate | Spread | MeanStd
 FLAG = "no overlap"
-_SECTIONS = ("Trials", "Table 6.1", "Table 6.3", "Table 6.6", "Section 6.3", "Binding",
-             "Figure 6.7", "IK", "BiRRT", "Follow")
 
 
-@dataclass(frozen=True)
-class Quantity:
-    """One number of the tables: its leaf and unit (``scale`` converts it for display)."""
-
-    leaf: Leaf
-    unit: str = ""
-    scale: float = 1.0
-
-
-def quantities(agg: Aggregates) -> dict[tuple[str, str, str], Quantity]:
-    """Every number of ``agg`` by (section, row, quantity)."""
+def quantities(a: Analysis) -> dict[tuple[str, str, str], Quantity]:
+    """Every number of ``a`` by (section, row, quantity): the trials per experiment and task
+    (section ``trials``), then each experiment's view's quantities (section: the experiment's
+    name)."""
     q: dict[tuple[str, str, str], Quantity] = {}
-    for s in agg.status:
-        q[("Trials", f"{s.experiment} {s.task}", "ok of trials")] = Quantity(Rate(s.ok, s.n))
-    for r in agg.table_6_1:
-        for c in CONSTRAINTS:
-            q[("Table 6.1", r.task, c)] = Quantity(r.rate(c))
-    for r in agg.table_6_3:
-        for lv in r.levels:
-            for j, m in enumerate(r.passing[lv]):
-                q[("Table 6.3", f"{r.task} {lv}", f"w{j}")] = Quantity(m)
-    for r in agg.table_6_6:
-        for c in TIMED:
-            for o in ("success", "failure"):
-                q[("Table 6.6", r.task, f"{c} {o} time")] = Quantity(r.seconds[c][o], "s")
-    for t in agg.transit:
-        row = f"{t.task} {t.variable}"
-        q[("Section 6.3", row, "found")] = Quantity(t.success)
-        q[("Section 6.3", row, "time")] = Quantity(t.seconds, "s")
-        q[("Section 6.3", row, "length")] = Quantity(t.length_rad, "rad")
-    for b in agg.binding:
-        for c, rate in b.rates.items():
-            q[("Binding", f"{b.task} × {b.scale:g}", c)] = Quantity(rate)
-    for s in agg.solve:
-        row = f"{s.task} {s.engine}"
-        q[("Figure 6.7", row, "solved")] = Quantity(s.solved)
-        q[("Figure 6.7", row, "total time")] = Quantity(s.total_seconds, "s")
-        for c in CATEGORIES:
-            q[("Figure 6.7", row, f"{c} mean time")] = Quantity(s.seconds[c], "s")
-            q[("Figure 6.7", row, f"{c} mean count")] = Quantity(s.counts[c])
-    for i in agg.ik:
-        row = f"{i.task} {i.solver}"
-        q[("IK", row, "solved")] = Quantity(i.solved)
-        q[("IK", row, "time per target")] = Quantity(i.seconds, "ms", 1e3)
-        q[("IK", row, "distinct")] = Quantity(i.distinct)
-    for b in agg.birrt:
-        row = f"{b.task} {b.planner} {b.problem}"
-        q[("BiRRT", row, "found")] = Quantity(b.success)
-        q[("BiRRT", row, "time")] = Quantity(b.seconds, "s")
-        q[("BiRRT", row, "length")] = Quantity(b.length_rad, "rad")
-    for f in agg.follow:
-        q[("Follow", f.task, "found")] = Quantity(f.success)
-        q[("Follow", f.task, "time")] = Quantity(f.seconds, "s")
-        q[("Follow", f.task, "Fréchet distance")] = Quantity(f.frechet_m, "mm", 1e3)
+    for s in a.status:
+        q[("trials", f"{s.experiment} {s.task}", "ok of trials")] = Quantity(
+            Rate(s.tally.ok, s.n))
+    for v, agg in a.parts:
+        for (row, quantity), value in v.quantities(agg).items():
+            q[(v.experiment, row, quantity)] = value
     return q
+
+
+def _titles() -> dict[str, str]:
+    """Section -> its title, in catalogue order."""
+    return {"trials": "Trials", **{v.experiment: v.title for v in views()}}
 
 
 @dataclass(frozen=True)
@@ -162,10 +114,11 @@ def _change(a: Quantity, b: Quantity) -> tuple[str, bool, dict[str, Any]]:
     return "different kinds", False, {}
 
 
-def changes(agg_a: Aggregates, agg_b: Aggregates) -> list[Change]:
-    """Every number of either store, with its change from B to A."""
-    qa, qb = quantities(agg_a), quantities(agg_b)
-    order = {s: i for i, s in enumerate(_SECTIONS)}
+def changes(a: Analysis, b: Analysis) -> list[Change]:
+    """Every number of either store, with its change from B to A (sections in catalogue
+    order)."""
+    qa, qb = quantities(a), quantities(b)
+    order = {s: i for i, s in enumerate(_titles())}
     keys = list(dict.fromkeys([*qa, *qb]))
     keys.sort(key=lambda k: order.get(k[0], len(order)))  # stable: A's order within a section
     out = []
@@ -180,22 +133,19 @@ def changes(agg_a: Aggregates, agg_b: Aggregates) -> list[Change]:
     return out
 
 
-def _slug(section: str) -> str:
-    return "".join(ch if ch.isalnum() else "_" for ch in section.lower()).strip("_")
-
-
-def compare_aggregates(agg_a: Aggregates, agg_b: Aggregates, name_a: str = "this",
-                       name_b: str = "other") -> list[Table]:
+def compare_analyses(a: Analysis, b: Analysis, name_a: str = "this",
+                     name_b: str = "other") -> list[Table]:
     """The comparison tables: a summary (per section, numbers compared, flagged, in one store
     only), then one table per section with every number."""
-    cs = changes(agg_a, agg_b)
+    cs = changes(a, b)
     sections = list(dict.fromkeys(c.section for c in cs))
+    titles = _titles()
     summary_rows, tables = [], []
     for sec in sections:
         these = [c for c in cs if c.section == sec]
         both = [c for c in these if c.this is not None and c.other is not None]
         flagged = [c for c in both if c.flagged]
-        summary_rows.append([sec, str(len(both)), str(len(flagged)),
+        summary_rows.append([titles.get(sec, sec), str(len(both)), str(len(flagged)),
                              str(sum(c.other is None for c in these)),
                              str(sum(c.this is None for c in these)),
                              "; ".join(f"{c.row} {c.quantity}" for c in flagged[:4])
@@ -207,7 +157,8 @@ def compare_aggregates(agg_a: Aggregates, agg_b: Aggregates, name_a: str = "this
             raw.append({"section": c.section, "row": c.row, "quantity": c.quantity,
                         "this": _fmt(c.this), "other": _fmt(c.other), "change": c.change,
                         "flagged": c.flagged, **c.raw})
-        tables.append(Table(f"compare_{_slug(sec)}", f"Comparison, {sec}: {name_a} vs {name_b}",
+        tables.append(Table(f"compare_{sec}",
+                            f"Comparison, {titles.get(sec, sec)}: {name_a} vs {name_b}",
                             ["Row", "Quantity", f"This ({name_a})", f"Other ({name_b})",
                              "Change (this − other)", "Flag"], rows,
                             [f"'{FLAG}': the two intervals (Wilson for rates, IQR for medians, "
@@ -227,5 +178,5 @@ def compare_aggregates(agg_a: Aggregates, agg_b: Aggregates, name_a: str = "this
 def compare(records_a: Sequence[TrialRecord], records_b: Sequence[TrialRecord],
             name_a: str = "this", name_b: str = "other") -> list[Table]:
     """The change of every number of the tables from store B (``records_b``, other) to
-    store A (``records_a``, this): :func:`compare_aggregates` of their aggregates."""
-    return compare_aggregates(aggregate(records_a), aggregate(records_b), name_a, name_b)
+    store A (``records_a``, this): :func:`compare_analyses` of their analyses."""
+    return compare_analyses(analyse(records_a), analyse(records_b), name_a, name_b)

@@ -76,8 +76,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from tooluse.bench.birrt import BirrtResult
 from tooluse.bench.record import TrialRecord
+from tooluse.bench.transit import PathRun, TransitResult
 from tooluse.errors import ToolUseError
+from tooluse.report.experiments.birrt import problem_names
 
 __all__ = ["MOTION_EXPERIMENTS", "RUN_PROPERTIES", "STATUS", "export_ompl_db"]
 
@@ -174,11 +177,6 @@ def _finite(x: Any) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def _count(x: Any) -> int | None:
-    v = _finite(x)
-    return None if v is None else round(v)
-
-
 def _failure_status(reason: str) -> int:
     """The OMPL status of a planner run that found no (certified) path, from its reason."""
     r = reason.lower()
@@ -250,46 +248,27 @@ def _problem_name(task: str, problem: str) -> str:
     return problem
 
 
-def _birrt_problems(records: Iterable[TrialRecord]) -> dict[tuple[str, Any], str]:
-    """(task, problem index) -> problem name, from the birrt trials that recorded it (a trial
-    that timed out or raised has only the index in its ``params``)."""
-    out: dict[tuple[str, Any], str] = {}
-    for rec in records:
-        if rec.experiment == "birrt" and rec.result.get("problem"):
-            out.setdefault((rec.task, rec.params.get("problem_index")), str(rec.result["problem"]))
-    return out
-
-
 def _birrt_problem(rec: TrialRecord, known: dict[tuple[str, Any], str]) -> str:
     index = rec.params.get("problem_index")
-    problem = (rec.result.get("problem") or rec.params.get("problem")
-               or known.get((rec.task, index))
-               or (f"problem {index}" if index is not None else "problem ?"))
-    return _problem_name(rec.task, str(problem))
+    problem = (rec.result.problem if rec.result is not None else None) or known.get(
+        (rec.task, index)) or (f"problem {index}" if index is not None else "problem ?")
+    return _problem_name(rec.task, problem)
 
 
 def _birrt_run(rec: TrialRecord) -> _Run:
-    planner = str(rec.result.get("planner") or rec.params.get("planner") or rec.variant or "?")
-    name, settings = f"geometric_{planner}", _settings(rec)
-    res = rec.result
-    if rec.status in ("timeout", "error") or "ok" not in res:
+    name, settings = f"geometric_{rec.variant or '?'}", _settings(rec)
+    res: BirrtResult | None = rec.result
+    if rec.status in ("timeout", "error") or res is None:
         return _unsolved_trial_run(rec, name, settings)
-    solved = bool(res["ok"])
-    time = _finite(res.get("seconds"))
-    if time is None:
-        time = _finite(rec.wall_seconds)
-    return _Run(name, settings, time, solved,
-                EXACT_SOLUTION if solved else _failure_status(str(res.get("reason") or "")),
-                length=_finite(res.get("length_rad")) if solved else None,
-                nodes=_count(res.get("nodes")))
+    return _Run(name, settings, res.seconds, res.ok,
+                EXACT_SOLUTION if res.ok else _failure_status(res.reason),
+                length=res.length_rad if res.ok else None, nodes=res.nodes)
 
 
-def _path_run(rec: TrialRecord, planner: str, run: dict[str, Any]) -> _Run:
-    solved = bool(run.get("ok"))
-    return _Run(planner, _settings(rec), _finite(run.get("seconds")), solved,
-                EXACT_SOLUTION if solved else _failure_status(str(run.get("reason") or "")),
-                length=_finite(run.get("length_rad")) if solved else None,
-                nodes=_count(run.get("nodes")))
+def _path_run(rec: TrialRecord, planner: str, run: PathRun) -> _Run:
+    return _Run(planner, _settings(rec), run.seconds, run.ok,
+                EXACT_SOLUTION if run.ok else _failure_status(run.reason),
+                length=run.length_rad if run.ok else None)
 
 
 def _group(records: Iterable[TrialRecord]) -> tuple[list[_Experiment], int]:
@@ -309,22 +288,22 @@ def _group(records: Iterable[TrialRecord]) -> tuple[list[_Experiment], int]:
         return exp
 
     motion = [r for r in records if r.experiment in MOTION_EXPERIMENTS]
-    problems = _birrt_problems(motion)
+    problems = problem_names([r for r in motion if r.experiment == "birrt"])
     # the path variables (and their kinds) of each task, from the transit trials that ran
     variables: dict[str, dict[str, str]] = {}
     for rec in motion:
-        if rec.experiment == "transit":
-            seen = rec.result.get("kinds") or {}
-            for var in rec.result.get("paths") or {}:
-                variables.setdefault(rec.task, {})[var] = str(seen.get(var, ""))
+        if rec.experiment == "transit" and rec.result is not None:
+            for var in rec.result.paths:
+                variables.setdefault(rec.task, {})[var] = rec.result.kinds.get(var, "")
     for rec in motion:
         if rec.experiment == "birrt":
             exp = experiment(rec, _birrt_problem(rec, problems))
             exp.runs.append(_birrt_run(rec))
             continue
-        planner = f"geometric_{rec.result.get('planner') or TRANSIT_PLANNER}"
-        paths: dict[str, list[dict[str, Any]]] = rec.result.get("paths") or {}
-        kinds: dict[str, str] = rec.result.get("kinds") or {}
+        planner = f"geometric_{TRANSIT_PLANNER}"
+        res: TransitResult | None = rec.result
+        paths = res.paths if res is not None else {}
+        kinds = res.kinds if res is not None else {}
         known = variables.get(rec.task) or {}
         names = list(paths) + [v for v in kinds if v not in paths]
         if not names and rec.status == "failed":
@@ -447,6 +426,5 @@ def export_ompl_db(records: list[TrialRecord], path: Path) -> dict[str, Any]:
             tmp.unlink(missing_ok=True)
             raise
     except (OSError, sqlite3.Error) as exc:  # a file in the way, no permission, a full disk
-        raise ToolUseError(f"--ompl-db {path}: cannot write the database there ({exc})"
-                           ) from None
+        raise ToolUseError(f"{path}: cannot write the database there ({exc})") from None
     return {"path": str(path), **summary, "skipped": skipped}

@@ -1,9 +1,10 @@
 """The thesis's own numbers, as data, each with where it comes from.
 
-Holladay, "Force-and-Motion Constrained Planning for Tool Use", MIT 2019, Chapter 6
-("Experiments"); line numbers are those of ``/work/shared/thesis.md``, the Markdown text of the
-thesis the project works from. Numbers are copied exactly as printed, including where they
-look odd (Table 6.3 prints the same row for None and Easy). The thesis gives no spread for any
+Holladay, "Force-and-Motion Constrained Planning for Tool Use", S.M. thesis, MIT 2019,
+Chapter 6 ("Experiments", pp. 31-35), cited by table, section and page (the pages of the
+thesis's table of contents: §6.1 p. 31, §6.2 p. 32, §6.3 and §6.4 p. 33, §6.5 p. 34). Numbers
+are copied exactly as printed, including where they look odd (Table 6.3 prints the same row
+for None and Easy). The thesis gives no spread for any
 of them and does not say whether Table 6.6's times are means or medians.
 """
 
@@ -85,8 +86,8 @@ TABLE_6_1 = Table61(
         "knife_cutting": dict(C0=299, C1=364, C2=257, C3=388, Kin=279, Force=186, All=186),
         "hammer_pulling": dict(C0=87, C1=186, C2=135, C3=360, Kin=171, Force=87, All=87),
     },
-    source="Holladay 2019, Table 6.1 (thesis.md lines 361-365, caption line 379; "
-           "500 grasps sampled, §6.1 line 355)",
+    source="Holladay 2019, Table 6.1 (§6.1, pp. 31-32: 500 grasps sampled, up to 10 tool "
+           "start poses each)",
 )
 
 TABLE_6_3 = Table63(
@@ -98,8 +99,8 @@ TABLE_6_3 = Table63(
         "easy": (8.69, 9.06, 8.96, 8.99, 8.85, 9.08),
         "hard": (6.23, 6.78, 6.45, 6.68, 6.57, 6.76),
     },
-    source="Holladay 2019, Table 6.3 (thesis.md lines 382-386, caption line 400: knife_cutting, "
-           "averaged over 100 runs; 10 IK solutions per layer, §6.2)",
+    source="Holladay 2019, Table 6.3 (§6.2, pp. 32-33: knife_cutting, averaged over 100 "
+           "runs; 10 IK solutions per layer)",
 )
 
 TABLE_6_6 = Table66(
@@ -118,9 +119,8 @@ TABLE_6_6 = Table66(
                            "C3": {"success": 4.13, "failure": 10.00}},
     },
     timeout_s=10.0,
-    source="Holladay 2019, Table 6.6 (thesis.md lines 407-412, caption line 416; "
-           "screw_driving's C0 failure is printed '-': every grasp was stable; the planner "
-           "timed out after 10 s, §6.5)",
+    source="Holladay 2019, Table 6.6 (§6.5, p. 34; screw_driving's C0 failure is printed "
+           "'-': every grasp was stable; the planner timed out after 10 s)",
 )
 
 FIG_6_7 = Fig67Note(
@@ -128,6 +128,6 @@ FIG_6_7 = Fig67Note(
     mean_counts={"screw_driving": {"sampling": 2.44}},
     quote="for the screwdriver task, the algorithm sampled an average of 2.44 G and T "
           "combinations, but usually only had to plan each of the paths once",
-    source="Holladay 2019, §6.5 on Fig. 6.7 (thesis.md line 422; caption line 428: averaged "
-           "over twenty-five trials)",
+    source="Holladay 2019, §6.5 on Fig. 6.7 (pp. 34-35; the caption: averaged over "
+           "twenty-five trials)",
 )

@@ -1,0 +1,93 @@
+"""The ``follow`` records as the path-following bench's table: actions found, time, the action
+frame's Fréchet distance from the tool path and the IK solutions kept per layer."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from tooluse.bench.follow import FollowResult
+from tooluse.bench.record import TrialRecord
+from tooluse.report.fmt import (
+    DASH,
+    SUCCESS_NOTE,
+    fmt_mean,
+    fmt_rate,
+    fmt_spread,
+    mean_raw,
+    rate_raw,
+    spread_raw,
+    tally_cell,
+    tally_raw,
+)
+from tooluse.report.rows import Counted, MeanStd, Rate, Spread, Tally, group
+from tooluse.report.table import Table
+from tooluse.report.view import Quantity, View
+
+__all__ = ["VIEW", "FollowRow"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class FollowRow(Counted):
+    """The path-following bench for one task: actions found of all trials, time in s, the
+    action frame's Fréchet distance in m (actions found), its tolerance in m, and the IK
+    solutions kept per layer (mean over layers and runs)."""
+
+    success: Rate
+    seconds: Spread
+    frechet_m: Spread
+    tolerance_m: float | None
+    kept_per_layer: MeanStd
+
+
+def _row(task: str, recs: list[TrialRecord]) -> FollowRow:
+    done: list[FollowResult] = [r.result for r in recs if r.result is not None]
+    found = [d for d in done if d.ok]
+    return FollowRow(task=task, tally=Tally.of(recs), success=Rate(len(found), len(recs)),
+                     seconds=Spread.of(d.seconds for d in done),
+                     frechet_m=Spread.of(d.frechet_m for d in found),
+                     tolerance_m=max((d.tolerance_m for d in done), default=None),
+                     kept_per_layer=MeanStd.of(v for d in found for v in d.kept_per_layer))
+
+
+class FollowView(View):
+    experiment = "follow"
+    title = "Follow"
+
+    def aggregate(self, records: Sequence[TrialRecord]) -> list[FollowRow]:
+        return [_row(task, recs) for (task,), recs in group(records, lambda r: r.task).items()]
+
+    def tables(self, agg: list[FollowRow]) -> list[Table]:
+        rows, raw = [], []
+        for f in agg:
+            tol = f"{f.tolerance_m * 1e3:g} mm" if f.tolerance_m is not None else DASH
+            rows.append([f.task, fmt_rate(f.success), fmt_spread(f.seconds),
+                         fmt_spread(f.frechet_m, "mm", scale=1e3), tol,
+                         fmt_mean(f.kept_per_layer), tally_cell(f.tally)])
+            raw.append({"task": f.task, **rate_raw("success", f.success),
+                        **spread_raw("seconds", f.seconds),
+                        **spread_raw("frechet_m", f.frechet_m), "tolerance_m": f.tolerance_m,
+                        **mean_raw("kept_per_layer", f.kept_per_layer), **tally_raw(f.tally)})
+        notes = [SUCCESS_NOTE + " Fréchet distance of the action frame over the actions found."]
+        return [Table("follow", "Path following bench: the action path",
+                      ["Task", "Found", "Time", "Fréchet distance", "Tolerance",
+                       "Kept IK solutions per layer", "Trials"], rows, notes, raw)]
+
+    def quantities(self, agg: list[FollowRow]) -> dict[tuple[str, str], Quantity]:
+        q: dict[tuple[str, str], Quantity] = {}
+        for f in agg:
+            q[(f.task, "found")] = Quantity(f.success)
+            q[(f.task, "time")] = Quantity(f.seconds, "s")
+            q[(f.task, "Fréchet distance")] = Quantity(f.frechet_m, "mm", 1e3)
+        return q
+
+    def summary(self, agg: list[FollowRow]) -> dict[str, Any]:
+        return {"tasks": {f.task: {"found": f.success.k, "trials": f.success.n,
+                                   "median_seconds": f.seconds.median,
+                                   "median_frechet_m": f.frechet_m.median,
+                                   "max_frechet_m": f.frechet_m.hi,
+                                   "tolerance_m": f.tolerance_m} for f in agg}}
+
+
+VIEW = FollowView()

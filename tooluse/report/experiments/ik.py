@@ -1,0 +1,108 @@
+"""The ``ik`` records as the IK bench's table: per solver, targets solved, the time per solved
+target and the distinct solutions, and how much faster the fastest is."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from tooluse.bench.ik import IKResult
+from tooluse.bench.record import TrialRecord
+from tooluse.report.fmt import (
+    fmt_mean,
+    fmt_rate,
+    fmt_spread,
+    mean_raw,
+    rate_raw,
+    spread_raw,
+    tally_cell,
+    tally_raw,
+)
+from tooluse.report.rows import Counted, MeanStd, Rate, Spread, Tally, group
+from tooluse.report.table import Table
+from tooluse.report.view import Quantity, View
+
+__all__ = ["VIEW", "IkRow"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class IkRow(Counted):
+    """The IK bench for one task and solver: targets solved of targets tried (a trial that
+    raised counts all its params ``targets`` as unsolved), the solve time of each solved target
+    (s), all solve time over the targets solved (s; failures included) and the distinct
+    solutions per target."""
+
+    solver: str
+    solved: Rate
+    seconds: Spread
+    total_per_solved: float | None
+    distinct: MeanStd
+
+
+def _row(task: str, solver: str, recs: list[TrialRecord]) -> IkRow:
+    done: list[IKResult] = [r.result for r in recs if r.result is not None]
+    tried = sum(d.targets for d in done) + sum(int(r.params.get("targets", 0)) for r in recs
+                                               if r.result is None)
+    solved = sum(d.solved for d in done)
+    return IkRow(task=task, tally=Tally.of(recs), solver=solver, solved=Rate(solved, tried),
+                 seconds=Spread.of(s for d in done for s in d.seconds),
+                 total_per_solved=sum(d.total_seconds for d in done) / solved if solved
+                 else None, distinct=MeanStd.of(v for d in done for v in d.distinct))
+
+
+class IkView(View):
+    experiment = "ik"
+    title = "IK"
+
+    def aggregate(self, records: Sequence[TrialRecord]) -> list[IkRow]:
+        return [_row(task, solver, recs) for (task, solver), recs in
+                group(records, lambda r: r.task, lambda r: r.variant).items()]
+
+    def tables(self, agg: list[IkRow]) -> list[Table]:
+        rows, raw = [], []
+        for i in agg:
+            per = f"{i.total_per_solved * 1e3:.3f} ms" if i.total_per_solved is not None else "—"
+            rows.append([i.task, i.solver, fmt_rate(i.solved),
+                         fmt_spread(i.seconds, "ms", scale=1e3), per, fmt_mean(i.distinct),
+                         tally_cell(i.tally)])
+            raw.append({"task": i.task, "solver": i.solver, **rate_raw("solved", i.solved),
+                        **spread_raw("seconds", i.seconds),
+                        "total_seconds_per_solved": i.total_per_solved,
+                        **mean_raw("distinct", i.distinct), **tally_raw(i.tally)})
+        notes = ["Targets solved of targets tried (a solution inside the joint limits within "
+                 "1e-4 m and 1e-3 rad by FK, checked by the bench); time per solved target as "
+                 "median [quartiles]; all solve time (failures included) over the targets "
+                 "solved; distinct valid solutions of the first ten targets of each trial with "
+                 "8 asked for (mean ± std)."]
+        fast = [i for i in agg if i.total_per_solved]
+        if len(fast) >= 2:
+            best, worst = min(fast, key=_per), max(fast, key=_per)
+            notes.append(f"{best.solver} takes {_per(worst) / _per(best):.0f}× less solve time "
+                         f"per solved target than {worst.solver}.")
+        return [Table("ik", "IK bench: targets solved and time per solved target",
+                      ["Task", "Solver", "Solved", "Time per solved target",
+                       "All time / solved", "Distinct solutions", "Trials"], rows, notes, raw)]
+
+    def quantities(self, agg: list[IkRow]) -> dict[tuple[str, str], Quantity]:
+        q: dict[tuple[str, str], Quantity] = {}
+        for i in agg:
+            row = f"{i.task} {i.solver}"
+            q[(row, "solved")] = Quantity(i.solved)
+            q[(row, "time per target")] = Quantity(i.seconds, "ms", 1e3)
+            q[(row, "distinct")] = Quantity(i.distinct)
+        return q
+
+    def summary(self, agg: list[IkRow]) -> dict[str, Any]:
+        return {"solvers": {i.solver: {"task": i.task, "solved": i.solved.k,
+                                       "targets": i.solved.n,
+                                       "median_seconds_per_solved": i.seconds.median,
+                                       "seconds_per_solved": i.total_per_solved,
+                                       "mean_distinct": i.distinct.mean} for i in agg}}
+
+
+def _per(i: IkRow) -> float:
+    return i.total_per_solved or 0.0
+
+
+VIEW = IkView()
