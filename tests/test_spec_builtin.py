@@ -170,7 +170,8 @@ def test_builtin_tasks_are_found_by_name_from_any_directory(tmp_path: Path,
     assert res.exit_code == 0, res.output
     assert json.loads((tmp_path / "plan.json").read_text())["task"] == "screw_driving"
     res = CliRunner().invoke(app, ["plan", "screwdriving", "--out", "plan.json"])
-    assert res.exit_code == 2 and "file not found" in res.output
+    assert res.exit_code == 2 and "no built-in task 'screwdriving'" in res.output
+    assert "did you mean screw_driving?" in res.output
 
 
 def test_the_wheel_ships_the_builtin_specs_and_their_meshes(tmp_path: Path) -> None:

@@ -60,11 +60,13 @@ def plan(
     """
     from tooluse.engine.solve import solve_task
     from tooluse.spec.builtin import task_file
+    from tooluse.spec.findings import option_flags
 
     check_output(output)
-    outcome = solve_task(task_file(spec), seed=seed, engine=engine, level=level,
-                         time_budget_s=time_budget, max_samples=max_samples,
-                         without=tuple(without or ()), robot=robot)
+    with option_flags({"robot": "--robot", "without": "--without"}):
+        outcome = solve_task(task_file(spec), seed=seed, engine=engine, level=level,
+                             time_budget_s=time_budget, max_samples=max_samples,
+                             without=tuple(without or ()), robot=robot)
     write_text(output, json.dumps(outcome.record) + "\n")
     summary = {**outcome.summary, "plan_file": str(output)}
     if as_json:

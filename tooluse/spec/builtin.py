@@ -6,9 +6,14 @@ path: ``tooluse plan hammer_pulling``."""
 
 from __future__ import annotations
 
+import difflib
+import os
+from collections.abc import Iterable
 from pathlib import Path
 
-__all__ = ["BUILTIN_TASK_NAMES", "builtin_specs", "builtin_tasks", "task_file"]
+from tooluse.errors import ToolUseError
+
+__all__ = ["BUILTIN_TASK_NAMES", "builtin_specs", "builtin_tasks", "did_you_mean", "task_file"]
 
 BUILTIN_TASK_NAMES = ("hammer_pulling", "screw_driving", "wrench_turning", "knife_cutting")
 """The built-in tasks, in the thesis's order."""
@@ -31,14 +36,23 @@ def builtin_tasks() -> list[Path]:
     return [builtin_specs() / f"{name}.yaml" for name in BUILTIN_TASK_NAMES]
 
 
+def did_you_mean(name: str, names: Iterable[str]) -> str:
+    """`` (did you mean X?)`` for the closest of ``names`` to ``name`` (difflib), else ""."""
+    close = difflib.get_close_matches(name, list(names), n=1)
+    return f" (did you mean {close[0]}?)" if close else ""
+
+
 def task_file(given: Path | str) -> Path:
-    """The task file ``given`` names: the path itself when it exists (or looks like a path),
-    else the built-in task of that name (``hammer_pulling`` or ``hammer_pulling.yaml``); a
-    name that is neither is returned as given, for the loader to say it is not found."""
+    """The task file ``given`` names: the path itself when it exists (or has a directory
+    part, for the loader to say what is wrong with it), else the built-in task of that name
+    (``hammer_pulling`` or ``hammer_pulling.yaml``). A bare name that is neither is a
+    ToolUseError listing the built-in tasks, with the closest one."""
     p = Path(given)
-    if p.exists() or len(p.parts) > 1:
+    if p.exists() or len(p.parts) > 1 or "/" in str(given) or os.sep in str(given):
         return p
     name = p.name.removesuffix(".yaml").removesuffix(".yml")
     if name in BUILTIN_TASK_NAMES:
         return builtin_specs() / f"{name}.yaml"
-    return p
+    raise ToolUseError(f"no task file {str(given)!r} here and no built-in task {name!r}"
+                       f"{did_you_mean(name, BUILTIN_TASK_NAMES)}; the built-in tasks: "
+                       f"{', '.join(BUILTIN_TASK_NAMES)}; or give a task file's path")

@@ -16,11 +16,10 @@ from typing import Any
 
 import numpy as np
 
-from tooluse.errors import ToolUseError
 from tooluse.geometry.grip import grip_width
 from tooluse.geometry.se3 import matrix_to_rpy
-from tooluse.spec.builtin import builtin_specs
-from tooluse.spec.findings import Finding, SpecError
+from tooluse.spec.builtin import builtin_specs, did_you_mean
+from tooluse.spec.findings import Finding, OptionError, SpecError
 from tooluse.spec.load import Parsed, parse_spec
 from tooluse.spec.meshes import check_mesh, mass_mismatch
 from tooluse.spec.robot import PrismaticOpening, RobotSpec
@@ -80,15 +79,15 @@ class LoadedTask:
 
 def without_constraints(loaded: LoadedTask, names: Iterable[str]) -> LoadedTask:
     """A copy of ``loaded`` whose skeleton lists none of ``names`` on any variable (an
-    ablation: plan without a check). Raises ToolUseError for a name the skeleton does not
-    list, with those it does."""
+    ablation: plan without a check). An :class:`OptionError` of ``without`` for a name the
+    skeleton does not list, with those it does."""
     names = tuple(dict.fromkeys(names))
     sk = loaded.task.skeleton
     listed = list(dict.fromkeys(c for v in sk.variables for c in v.constraints))
     unknown = [n for n in names if n not in listed]
     if unknown:
-        raise ToolUseError(f"{loaded.task_file}: --without {unknown[0]}: the skeleton lists no "
-                           f"constraint of that name; it lists {', '.join(listed)}")
+        raise OptionError("without", unknown[0], f"the skeleton of {loaded.task_file} lists no "
+                          f"constraint of that name; it lists {', '.join(listed)}")
     variables = [v.model_copy(update={"constraints": [c for c in v.constraints
                                                       if c not in names]})
                  for v in sk.variables]
@@ -132,7 +131,7 @@ def resolve_ref(from_file: Path, ref: str, kind: str) -> tuple[Path | None, str]
     names = sorted({p.stem for d in (folder, builtin_specs() / _KIND_DIRS[kind]) if d.is_dir()
                     for p in d.glob("*.yaml")})
     valid = ", ".join(names) if names else f"none: no {folder} directory with .yaml files"
-    return None, f"unknown {kind} {ref!r}; valid names: {valid}"
+    return None, f"unknown {kind} {ref!r}{did_you_mean(ref, names)}; valid names: {valid}"
 
 
 def mesh_file(spec_file: Path, ref: str) -> Path:
@@ -301,13 +300,14 @@ def check_file(path: Path) -> list[Finding]:
 def robot_override(task_file: Path | str, robot: str | Path) -> Path:
     """The robot spec file that ``robot`` names for a task (``tooluse plan --robot``): a
     name (the task's ``robots/`` directory, else a built-in robot), or a .yaml path (relative
-    to the working directory). ToolUseError when there is none, with the valid names."""
+    to the working directory). An :class:`OptionError` of ``robot`` when there is none, with
+    the valid names."""
     ref = str(robot)
     if ref.endswith((".yaml", ".yml")):
         ref = str(Path(ref).resolve())
     path, msg = resolve_ref(Path(task_file).resolve(), ref, "robot")
     if path is None:
-        raise ToolUseError(f"--robot {robot}: {msg}")
+        raise OptionError("robot", robot, msg)
     return path
 
 

@@ -63,8 +63,8 @@ def read_yaml(path: Path) -> tuple[Located | None, list[Finding]]:
     Refuses what is not a regular file, files over :data:`MAX_BYTES`, NUL and other
     characters YAML forbids, nesting deeper than :data:`MAX_DEPTH`, aliases that contain
     themselves and aliases that expand past :data:`MAX_NODES` nodes."""
-    def stop(message: str, field: str = "(file)", line: int = 1,
-             col: int = 1) -> tuple[None, list[Finding]]:
+    def stop(message: str, field: str = "(file)", line: int = 0,
+             col: int = 0) -> tuple[None, list[Finding]]:  # line 0: the file as a whole
         return None, [Finding(path, line, col, field, message)]
 
     try:
