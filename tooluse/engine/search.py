@@ -88,6 +88,8 @@ class Search:
         self.frontier: Counter[tuple[int, str]] = Counter()
         """Failures by (how far the assignment had got: the graph position of its last
         assigned variable or of the variable being drawn, constraint or variable name)."""
+        self.why: dict[str, str] = {}
+        """The reason of the latest failed draw of each variable."""
 
     # -- budget ---------------------------------------------------------------------------
 
@@ -133,7 +135,7 @@ class Search:
             return None
         self.plan.count(f"{node.name}_draws")
         self.plan.count(f"{node.name}_blocked")
-        self._failed(a, node.name, node.name)
+        self._failed(a, node.name, node.name, f"no path can exist: {why}")
         return Drawn(None, why, blocked=True)
 
     def draw(self, a: Assignment, node: VariableNode, *, table: bool = False,
@@ -154,7 +156,8 @@ class Search:
         if d.reused:
             self.plan.count("paths_reused")
         if not d.ok:
-            self._failed(a, node.name, node.name)
+            what = "path following" if node.kind == "action" else "path planning"
+            self._failed(a, node.name, node.name, f"{what} found no path: {d.reason}")
         else:
             b = a.assign(node.name, d.value)
             for c in self.checks:
@@ -178,12 +181,34 @@ class Search:
                 self.learn(check, v)
         return v
 
-    def _failed(self, a: Assignment, variable: str, name: str) -> None:
-        """Count a failure of ``name`` (a constraint, or a variable whose draw failed), at
-        the furthest point the assignment had reached."""
+    def _failed(self, a: Assignment, variable: str, name: str, why: str = "") -> None:
+        """Count a failure of ``name`` (a constraint, or the variable ``variable`` whose draw
+        failed, for the reason ``why``), at the furthest point the assignment had reached."""
         self.plan.failures[name] += 1
         reached = max((self.graph.position(n) for n in [*a, variable]), default=0)
         self.frontier[(reached, name)] += 1
+        if name in self.graph:
+            self.why[name] = why
+
+    def _blocked(self) -> tuple[str, str]:
+        """What stopped the samples that got furthest, and a line saying it: the constraint
+        that failed most there (and the variable it guards), or the variable whose draw
+        failed and why."""
+        far = max(p for p, _ in self.frontier)
+        there = Counter({k: v for (p, k), v in self.frontier.items() if p == far})
+        (worst, k), *others = there.most_common()
+        times = f"{k} time{'s' * (k != 1)}"
+        also = "; also " + ", ".join(f"{c} {m}" for c, m in others) if others else ""
+        var = self.graph.order[far].name
+        if worst in self.graph:
+            at = worst + (f" (the furthest any sample got: {var})" if var != worst else
+                          ", the furthest any sample got")
+            why = self.why.get(worst, "")
+            return worst, (f"blocked at {at}: drawing it failed {times}"
+                           + (f" (the last: {why})" if why else "") + also)
+        on = ", ".join(sorted({c.variable for c in self.checks if c.constraint == worst}))
+        return worst, (f"blocked by {worst} (on {on}) at {var}, the furthest any sample got: "
+                       f"it failed there {times}{also}")
 
     # -- ending ---------------------------------------------------------------------------
 
@@ -225,14 +250,8 @@ class Search:
         summary = ", ".join(f"{k}: {v}" for k, v in plan.failures.most_common())
         worst, blocked = "budget", ""
         if self.frontier:
-            far = max(p for p, _ in self.frontier)
-            there = Counter({k: v for (p, k), v in self.frontier.items() if p == far})
-            worst, k = there.most_common(1)[0]
-            var = self.graph.order[far].name
-            blocked = (f"blocked by {worst} at {var}, the furthest any sample got ({worst} "
-                       f"failed there {k} times"
-                       + ("; also " + ", ".join(f"{c} {m}" for c, m in there.most_common()[1:])
-                          if len(there) > 1 else "") + "); ")
+            worst, line = self._blocked()
+            blocked = line + "; "
         plan.failed_constraint = worst
         most, n = plan.failures.most_common(1)[0] if plan.failures else ("budget", 0)
         plan.reason = (f"no plan within {self.budget.seconds:g} s / {self.budget.samples} "
