@@ -78,11 +78,10 @@ def test_quick_run_writes_full_records_for_every_experiment(tmp_path: Path) -> N
         assert rec.result is None or isinstance(rec.result, models[rec.experiment])
         assert rec.task_file == "knife_cutting"  # a built-in task by name: portable
     grasps = [r for r in records if r.experiment == "grasps"]
-    t61 = summary["experiments"]["grasps"]["table_6_1"]["knife_cutting"]
-    assert t61["measured"] == len(grasps)
-    assert t61["C0"] == sum(r.result.C0 for r in grasps)
-    assert t61["All"] == sum(r.result.C0 and r.result.C1 and r.result.C2 and r.result.C3
-                             for r in grasps)
+    t61 = summary["experiments"]["grasps"]["knife_cutting"]
+    assert t61["Table 6.1 C0"] == {"k": sum(r.result.C0 for r in grasps), "n": len(grasps)}
+    assert t61["Table 6.1 All"]["k"] == sum(r.result.C0 and r.result.C1 and r.result.C2
+                                            and r.result.C3 for r in grasps)
     for r in grasps:
         b = r.result.binding
         # at the reference scale the sweep agrees with Table 6.1's own verdicts

@@ -27,13 +27,15 @@ def test_bench_ik_reports_every_solver_from_its_store(tmp_path: Path) -> None:
     assert report["trials"] == len(records) == 4  # 150 targets: 2 trials of 100 per solver
     assert {r.variant for r in records} == {"fast", "dls"} and all(r.master_seed == 7
                                                                    for r in records)
-    solvers = report["experiments"]["ik"]["solvers"]
-    assert solvers["fast"]["targets"] == 200 and solvers["fast"]["solved"] == 200
+    ik = report["experiments"]["ik"]
+    fast, dls = ik["wrench_turning fast"], ik["wrench_turning dls"]
+    assert fast["solved"] == {"k": 200, "n": 200}  # the analytic solver solves every target
     for r in records:  # every solution the bench counts was checked by FK
         assert r.result.max_position_error_m <= 1e-4
         assert r.result.max_orientation_error_rad <= 1e-3
-    assert solvers["fast"]["mean_distinct"] > 1
-    assert solvers["fast"]["seconds_per_solved"] < solvers["dls"]["seconds_per_solved"]
+    assert fast["distinct"]["mean"] > 1
+    assert fast["time per target"]["unit"] == "ms"
+    assert fast["time per target"]["median"] < dls["time per target"]["median"]
     assert report["code"]["commit"] and report["store"] == str(store)
     text = runner.invoke(app, ["bench", "ik", "--task", str(SPECS / "wrench_turning.yaml"),
                                "--targets", "150", "--solvers", "fast,dls", "--seed", "7",
@@ -54,15 +56,17 @@ def test_bench_birrt_and_follow_report_their_problems_as_json(tmp_path: Path) ->
                                 "--runs", "2", "--planners", "tooluse", "--out",
                                 str(tmp_path / "b"), "--json"])
     assert birrt.exit_code == 0, birrt.output
-    problems = json.loads(birrt.stdout)["experiments"]["birrt"]["problems"]
+    problems = json.loads(birrt.stdout)["experiments"]["birrt"]
     assert list(problems) == ["tooluse wrench_turning/transit", "tooluse wrench_turning/transfer",
                               "tooluse wrench_turning/return"]
-    assert all(p["found"] == p["trials"] == 2 and p["median_seconds"] > 0
+    assert all(p["found"] == {"k": 2, "n": 2} and p["time"]["median"] > 0
                for p in problems.values())
     follow = runner.invoke(app, ["bench", "follow", "--task", str(SPECS / "knife_cutting.yaml"),
                                  "--runs", "2", "--out", str(tmp_path / "f"), "--json"])
     assert follow.exit_code == 0, follow.output
-    row = json.loads(follow.stdout)["experiments"]["follow"]["tasks"]["knife_cutting"]
-    assert row["found"] == row["trials"] == 2 and row["max_frechet_m"] <= row["tolerance_m"]
+    row = json.loads(follow.stdout)["experiments"]["follow"]["knife_cutting"]
+    assert row["found"] == {"k": 2, "n": 2} and row["Fréchet distance"]["unit"] == "mm"
+    store = Store(tmp_path / "f")
+    assert all(r.result.frechet_m <= r.result.tolerance_m for r in store.records())
     bad = runner.invoke(app, ["bench", "birrt", "--runs", "1", "--planners", "prm"])
     assert bad.exit_code == 2 and "unknown planner 'prm'" in bad.output

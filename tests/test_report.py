@@ -247,9 +247,12 @@ def test_markdown_csv_latex_files_hold_the_numbers(built: dict[str, Any], store:
 
 def test_the_summary(built: dict[str, Any]) -> None:
     json.dumps(built)  # JSON-able
-    assert built["experiments"]["grasps"]["table_6_1"]["screw_driving"] == {
-        "trials": 10, "measured": 8, "missing": 1, "C0": 7, "C1": 6, "C2": 6, "C3": 6, "Kin": 5,
-        "Force": 5, "All": 3, "C0:one_pad": 8}
+    sd = built["experiments"]["grasps"]["screw_driving"]
+    assert {c: sd[f"Table 6.1 {c}"]["k"] for c in ("C0", "C1", "C2", "C3", "Kin", "Force",
+                                                  "All")} == dict(C0=7, C1=6, C2=6, C3=6, Kin=5,
+                                                                  Force=5, All=3)
+    assert sd["Table 6.1 C0"]["n"] == 8  # of the grasps measured
+    assert sd["Table 6.6 C1C2 success time"] == {"median": 3.0, "n": 5, "unit": "s"}
     assert built["trials"] == {"n": 32, "ok": 24, "failed": 3, "error": 3, "timeout": 2}
     assert built["by_experiment"]["solve"]["timeout"] == 1
     # only the figures of experiments with records (no slip or validate records here)

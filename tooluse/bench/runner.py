@@ -43,7 +43,7 @@ from tooluse.errors import ToolUseError
 from tooluse.provenance import git_commit, machine_info
 
 __all__ = ["RunInfo", "TrialTimeout", "check_fits", "execute", "new_run", "read_line",
-           "run_trials"]
+           "run_trials", "unrun"]
 
 
 class TrialTimeout(Exception):  # noqa: N818 - raised by the alarm
@@ -234,22 +234,42 @@ def _run_pool(todo: Sequence[TrialSpec], run: RunInfo, workers: int,
 
 def _run_dask(todo: Sequence[TrialSpec], run: RunInfo, address: str,
               land: Callable[[TrialRecord], None]) -> None:
+    """The trials on the scheduler at ``address``. A worker that dies mid-trial is Dask's
+    to handle (its tasks run again elsewhere); a trial that kills every worker it runs on
+    (Dask gives up after ``distributed.scheduler.allowed-failures`` deaths, 3 by default:
+    ``KilledWorker``) becomes an ``error`` record with that reason, and the run goes on."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client, KilledWorker, as_completed
     except ImportError:
-        raise ToolUseError("--dask needs the distributed package: pip install "
+        raise ToolUseError("the distributed package is not installed: pip install "
                            "'tooluse[dask]'") from None
     try:
         client = Client(address, timeout="10s")
     except OSError as exc:
-        raise ToolUseError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+        raise ToolUseError(f"{address}: cannot reach the Dask scheduler ({exc})") from None
     try:
-        futures = [client.submit(_work, s.model_dump_json(), run, pure=False, key=_key(s))
-                   for s in todo]
+        specs = {_key(s): s for s in todo}
+        futures = [client.submit(_work, s.model_dump_json(), run, pure=False, key=k)
+                   for k, s in specs.items()]
         for f in as_completed(futures):
-            land(read_line(f.result()))
+            try:
+                land(read_line(f.result()))
+            except KilledWorker as exc:
+                land(unrun(specs[f.key], run, "error", f"KilledWorker: {exc}"))
     finally:
         client.close()
+
+
+def unrun(spec: TrialSpec, run: RunInfo, status: str, reason: str) -> TrialRecord:
+    """The record of a trial that did not run to an outcome (its worker died): ``status``
+    with ``reason``, no result."""
+    return TrialRecord(
+        id=spec.id, experiment=spec.experiment, task=spec.task, task_file=spec.task_file,
+        robot=spec.robot, variant=spec.variant, index=spec.index,
+        master_seed=spec.master_seed, seed=spec.seed, params=spec.params,
+        time_limit_s=spec.time_limit_s, spec_sha256=None, code=run.code, machine=run.machine,
+        run_id=run.run_id, started_utc=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        status=status, reason=reason, wall_seconds=0.0)
 
 
 def _key(spec: TrialSpec) -> str:

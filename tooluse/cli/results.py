@@ -128,8 +128,11 @@ def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
             bar.advance(f"{rec.experiment} {rec.task}: {rec.status}; not ok so far "
                         f"{sum(counts.values()) - counts['ok']}")
 
-        new = run_trials(specs, st, run, workers=workers, dask=dask, on_record=advance,
-                         done=done)
+        try:
+            new = run_trials(specs, st, run, workers=workers, dask=dask, on_record=advance,
+                             done=done)
+        except ToolUseError as exc:
+            raise ToolUseError(f"--dask {exc}" if dask else str(exc)) from None
     wall = time.perf_counter() - t0
     st.add_run({"run_id": run.run_id, "event": "end", "wall_seconds": wall, "ran": len(new),
                 "counts": counts})

@@ -70,9 +70,20 @@ class View:
         """Every number a comparison looks at, by (row, quantity)."""
         return {}
 
-    def summary(self, agg: Any) -> dict[str, Any]:
-        """The headline numbers as JSON (``--json`` of ``bench <name>`` and ``report``)."""
-        return {}
+    def summary(self, agg: Any) -> dict[str, dict[str, Any]]:
+        """Every compared number as JSON (``--json`` of ``bench <name>``, ``bench all`` and
+        ``report``): ``{row: {quantity: value}}``, a rate as ``{"k", "n"}``, a spread as
+        ``{"median", "n"}``, a mean as ``{"mean", "n"}``, with the ``unit`` when it has one."""
+        out: dict[str, dict[str, Any]] = {}
+        for (row, quantity), q in self.quantities(agg).items():
+            leaf = q.leaf
+            value: dict[str, Any] = (
+                {"k": leaf.k, "n": leaf.n} if isinstance(leaf, Rate) else
+                {"median": None if leaf.median is None else leaf.median * q.scale, "n": leaf.n}
+                if isinstance(leaf, Spread) else
+                {"mean": None if leaf.mean is None else leaf.mean * q.scale, "n": leaf.n})
+            out.setdefault(row, {})[quantity] = value | ({"unit": q.unit} if q.unit else {})
+        return out
 
     def console(self, agg: Any) -> list[Table]:
         """What a command prints for people: the first table by default."""

@@ -91,10 +91,6 @@ class BirrtView(View):
             q[(row, "length")] = Quantity(b.length_rad, "rad")
         return q
 
-    def summary(self, agg: list[BirrtRow]) -> dict[str, Any]:
-        return {"problems": {f"{b.planner} {b.problem}": {
-            "found": b.success.k, "trials": b.success.n, "median_seconds": b.seconds.median,
-            "median_length_rad": b.length_rad.median} for b in agg}}
 
 
 def _ratios(agg: list[BirrtRow]) -> list[str]:

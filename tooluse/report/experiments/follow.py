@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from tooluse.bench.follow import FollowResult
 from tooluse.bench.record import TrialRecord
@@ -82,12 +81,6 @@ class FollowView(View):
             q[(f.task, "Fréchet distance")] = Quantity(f.frechet_m, "mm", 1e3)
         return q
 
-    def summary(self, agg: list[FollowRow]) -> dict[str, Any]:
-        return {"tasks": {f.task: {"found": f.success.k, "trials": f.success.n,
-                                   "median_seconds": f.seconds.median,
-                                   "median_frechet_m": f.frechet_m.median,
-                                   "max_frechet_m": f.frechet_m.hi,
-                                   "tolerance_m": f.tolerance_m} for f in agg}}
 
 
 VIEW = FollowView()

@@ -165,11 +165,6 @@ class GraspsView(View):
                       f"(of the grasps measured) / thesis (of {TABLE_6_1.n})",
                       ["task", "grasps", *CONSTRAINTS], rows)]
 
-    def summary(self, agg: GraspsAggregate) -> dict[str, Any]:
-        return {"table_6_1": {r.task: {"trials": r.n, "measured": r.measured,
-                                       "missing": r.missing, **r.counts}
-                              for r in agg.table_6_1}}
-
     def quantities(self, agg: GraspsAggregate) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}
         for r in agg.table_6_1:

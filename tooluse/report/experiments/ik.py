@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from tooluse.bench.ik import IKResult
 from tooluse.bench.record import TrialRecord
@@ -93,12 +92,6 @@ class IkView(View):
             q[(row, "distinct")] = Quantity(i.distinct)
         return q
 
-    def summary(self, agg: list[IkRow]) -> dict[str, Any]:
-        return {"solvers": {i.solver: {"task": i.task, "solved": i.solved.k,
-                                       "targets": i.solved.n,
-                                       "median_seconds_per_solved": i.seconds.median,
-                                       "seconds_per_solved": i.total_per_solved,
-                                       "mean_distinct": i.distinct.mean} for i in agg}}
 
 
 def _per(i: IkRow) -> float:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from matplotlib.figure import Figure
 
@@ -77,10 +76,6 @@ class LayersView(View):
     def quantities(self, agg: list[LayerStats]) -> dict[tuple[str, str], Quantity]:
         return {(f"{r.task} {lv}", f"w{j}"): Quantity(m) for r in agg for lv in r.levels
                 for j, m in enumerate(r.passing[lv])}
-
-    def summary(self, agg: list[LayerStats]) -> dict[str, Any]:
-        return {"table_6_3": {r.task: {lv: [m.mean for m in r.passing[lv]] for lv in r.levels}
-                              for r in agg}}
 
     def figures(self, agg: list[LayerStats]) -> list[Chart]:
         return [Chart("fig_layers", "Table 6.3 as curves: IK solutions per layer by wrench "

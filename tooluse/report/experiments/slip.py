@@ -7,7 +7,6 @@ from __future__ import annotations
 from collections import Counter, defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -144,14 +143,12 @@ class SlipView(View):
                       rows, notes, raw)]
 
     def quantities(self, agg: SlipAggregate) -> dict[tuple[str, str], Quantity]:
-        return {(f"{r.task} {r.model}", "right"): Quantity(r.accuracy) for r in agg.rows}
-
-    def summary(self, agg: SlipAggregate) -> dict[str, Any]:
-        return {"best_model": best_grasp_model(agg.rows),
-                "models": {f"{r.task} {r.model}": {
-                    "stable_held": r.stable_held, "stable_slipped": r.stable_slipped,
-                    "slips_held": r.slips_held, "slips_slipped": r.slips_slipped}
-                    for r in agg.rows}}
+        q: dict[tuple[str, str], Quantity] = {}
+        for r in agg.rows:
+            q[(f"{r.task} {r.model}", "right")] = Quantity(r.accuracy)
+            q[(f"{r.task} {r.model}", "called stable, slipped")] = Quantity(
+                Rate(r.stable_slipped, r.holds))
+        return q
 
     def figures(self, agg: SlipAggregate) -> list[Chart]:
         return [Chart("fig_slip", "Grasp models against friction-contact slip",

@@ -95,12 +95,6 @@ class SolveView(View):
                 q[(row, f"{c} mean count")] = Quantity(s.counts[c])
         return q
 
-    def summary(self, agg: list[SolveRow]) -> dict[str, Any]:
-        return {"plans": {f"{s.task} {s.engine}": {
-            "solved": s.solved.k, "trials": s.solved.n, "median_seconds": s.total_seconds.median,
-            "mean_seconds": {c: s.seconds[c].mean for c in CATEGORIES},
-            "mean_counts": {c: s.counts[c].mean for c in CATEGORIES}} for s in agg}}
-
     def figures(self, agg: list[SolveRow]) -> list[Chart]:
         return [Chart("fig_6_7", "Figure 6.7: time to a complete plan by stage",
                       lambda: fig_6_7(agg))] if agg else []

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from tooluse.bench.record import TrialRecord
 from tooluse.bench.transit import PathRun, TransitResult
@@ -84,9 +83,6 @@ class TransitView(View):
             q[(row, "length")] = Quantity(t.length_rad, "rad")
         return q
 
-    def summary(self, agg: list[TransitRow]) -> dict[str, Any]:
-        return {"paths": {f"{t.task} {t.variable}": {"found": t.success.k, "runs": t.success.n}
-                          for t in agg}}
 
 
 VIEW = TransitView()

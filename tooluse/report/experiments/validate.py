@@ -7,7 +7,6 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from matplotlib.figure import Figure
 
@@ -149,13 +148,6 @@ class ValidateView(View):
             if v.slips is not None:
                 q[(f"{v.task} {v.variant}", "slips")] = Quantity(v.slips)
         return q
-
-    def summary(self, agg: ValidateAggregate) -> dict[str, Any]:
-        return {"variants": {f"{v.task} {v.variant}": {
-            "planned": v.planned.k, "trials": v.planned.n, "faults": v.faults.k,
-            "slips": v.slips.k if v.slips is not None else None,
-            "max_torque_error_over_limit": max(v.torque_error) if v.torque_error else None}
-            for v in agg.rows}}
 
     def figures(self, agg: ValidateAggregate) -> list[Chart]:
         rows = [t for t in agg.torque_points if t.joint]
