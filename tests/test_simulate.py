@@ -103,6 +103,31 @@ def test_a_plan_executes_at_its_load_and_faults_under_a_deeper_cut(knife_plan: P
 FAULT_LIMIT = 0.999
 
 
+def test_the_tracking_error_is_measured_at_the_instant_of_its_reference(knife_plan: Path) -> None:
+    """The arm is compared with where the timing law puts it at the same instant (PyBullet's
+    motor takes the target for now and the velocity for the step): the error is no longer one
+    control step at the speed cap (speed x DT: 2.08 mrad at 0.5 rad/s, 1.04 at 0.25), the lag
+    it used to measure. The command shows progress on stderr when it is not a terminal."""
+    from tooluse.sim.execute import DT, PROGRESS_STEPS, simulation_steps
+
+    plan = read_plan(knife_plan)
+    done: list[int] = []
+    fast = simulate_plan(plan, speed_rad_s=0.5, progress=lambda path, k: done.append(k))
+    assert fast.ok
+    assert fast.max_tracking_error_rad < 0.2 * 0.5 * DT
+    tr = fast.trace
+    assert max(float(np.max(np.abs(np.subtract(q, r)))) for q, r in
+               zip(tr["q"], tr["q_ref"], strict=True)) <= fast.max_tracking_error_rad
+    total = simulation_steps(plan, 0.5)
+    assert 0 <= total - sum(done) < PROGRESS_STEPS and set(done) == {PROGRESS_STEPS}
+    res = runner.invoke(app, ["simulate", str(knife_plan), "--speed", "0.25", "--json"])
+    assert res.exit_code == 0, res.output
+    slow = json.loads(res.stdout)["max_tracking_error_rad"]
+    assert slow < 0.2 * 0.25 * DT and slow != pytest.approx(0.25 * DT, rel=0.1)
+    steps = simulation_steps(plan, 0.25)
+    assert f"simulate: {steps - steps % PROGRESS_STEPS}/{steps} after" in res.stderr
+
+
 def test_simulate_command_exit_codes_json_and_figure(knife_plan: Path, tmp_path: Path) -> None:
     fig = tmp_path / "fig.png"
     res = runner.invoke(app, ["simulate", str(knife_plan), "--wrench-scale", "1",
@@ -118,7 +143,9 @@ def test_simulate_command_exit_codes_json_and_figure(knife_plan: Path, tmp_path:
     res = runner.invoke(app, ["simulate", str(bad)])
     assert res.exit_code == 2 and "not a tooluse.plan/2 file" in res.output
     res = runner.invoke(app, ["simulate", str(knife_plan), "--contact", "glue"])
-    assert res.exit_code == 2 and "expected fixed" in res.output
+    assert res.exit_code == 2 and "--contact glue: expected fixed" in res.output
+    res = runner.invoke(app, ["simulate", str(knife_plan), "--speed", "7"])
+    assert res.exit_code == 2 and "--speed 7.0: expected a number in (0, 5] rad/s" in res.output
 
 
 def test_validate_trials_show_the_torque_model_and_the_ablations(tmp_path: Path) -> None:

@@ -40,7 +40,7 @@ def test_an_offset_grasp_frame_is_the_link_it_stands_for(spec_copy: Path,
         for q in rng.uniform(lo, hi, size=(20, len(lo))):
             np.testing.assert_allclose(b.fk(q), a.fk(q), atol=1e-12)
             b.set_configuration(q)  # PyBullet's link of the added frame, too
-            s = b.client.getLinkState(b.robot_id, b._ee_index, computeForwardKinematics=1)
+            s = b.client.getLinkState(b.robot_id, b.ee_index, computeForwardKinematics=1)
             np.testing.assert_allclose(s[4], a.fk(q)[:3, 3], atol=1e-6)
     out = solve_task(task, seed=0)
     assert out.plan.status == "solved"

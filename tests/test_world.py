@@ -267,8 +267,8 @@ def test_two_worlds_in_one_process_are_independent() -> None:
         qb = qa + 0.3
         a.set_configuration(qa)
         b.set_configuration(qb)
-        ja = [a.client.getJointState(a.robot_id, j)[0] for j in a._arm]
-        jb = [b.client.getJointState(b.robot_id, j)[0] for j in b._arm]
+        ja = [a.client.getJointState(a.robot_id, j)[0] for j in a.arm_indices]
+        jb = [b.client.getJointState(b.robot_id, j)[0] for j in b.arm_indices]
         np.testing.assert_allclose(ja, qa)
         np.testing.assert_allclose(jb, qb)
         assert set(a.fixture_ids) != set(b.fixture_ids)

@@ -183,7 +183,7 @@ def test_screw_driving_plans_on_the_xarm_for_five_seeds(tmp_path: Path) -> None:
     # contact is refused: the linkage has no one joint whose force is the grip
     res = runner.invoke(app, ["simulate", str(out), "--json"])
     assert res.exit_code == 0, res.output
-    sim = json.loads(res.output)
+    sim = json.loads(res.stdout)
     assert sim["completed"] and not sim["torque_fault"]
     res = runner.invoke(app, ["simulate", str(out), "--contact", "friction"])
     assert res.exit_code == 2 and "prismatic fingers" in res.output

@@ -44,8 +44,9 @@ def main(
 
 def run() -> None:
     """The ``tooluse`` console script: the typer app, with a usage error (an unknown option,
-    a missing argument, a value of the wrong type) said on one line of stderr, exit code 2,
-    instead of typer's boxed panel, so it reads like every other input error."""
+    a missing argument or command, a value of the wrong type) said on one line of stderr,
+    exit code 2, instead of typer's boxed panel, so it reads like every other input error. A
+    group given no command prints its help first."""
     from typer.core import _click  # the click typer vendors (typer >= 0.2x)
 
     try:
@@ -53,7 +54,8 @@ def run() -> None:
     except _click.exceptions.UsageError as exc:
         ctx = exc.ctx
         where = f" (see {ctx.command_path} --help)" if ctx is not None else ""
-        print(f"error: {exc.format_message()}{where}", file=sys.stderr)
+        what = exc.format_message() or "missing command"  # a group's no_args_is_help
+        print(f"error: {what}{where}", file=sys.stderr)
         sys.exit(exc.exit_code)
     except _click.exceptions.ClickException as exc:
         print(f"error: {exc.format_message()}", file=sys.stderr)

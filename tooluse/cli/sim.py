@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
 
-from tooluse.cli.common import JsonOption, app, out, user_errors, write_text
+from tooluse.cli.common import JsonOption, Progress, app, out, user_errors, write_text
+from tooluse.spec.findings import option_flags
+
+FLAGS = {"contact": "--contact", "wrench_scale": "--wrench-scale", "speed_rad_s": "--speed",
+         "gui": "--gui"}
+"""The flag of each core parameter whose bad value a command may be told of."""
+
+if TYPE_CHECKING:
+    from tooluse.sim.execute import SimResult
 
 
 @app.command()
@@ -26,8 +34,9 @@ def simulate(
         help="how the hand holds the tool: fixed (a fixed constraint) or friction (the pads "
         "squeeze the handle with the grip force and hold it by friction; slower)")] = "fixed",
     trace: Annotated[Path | None, typer.Option(
-        help="write the traces (time, joint positions, commanded positions, torques, torque "
-        "ratios, wrench, slip) and the verdict of every run to this JSON file")] = None,
+        help="write the traces (time, joint positions, the reference positions at the same "
+        "instant, torques, torque ratios, wrench, slip) and the verdict of every run to this "
+        "JSON file")] = None,
     figure: Annotated[Path | None, typer.Option(
         help="draw the wrench at the tool and the joint torque ratios over time, one column "
         "per run, with the fault marked, to this PNG file")] = None,
@@ -41,12 +50,15 @@ def simulate(
 
     Example: tooluse simulate plan.json --wrench-scale 1 --wrench-scale 4 --figure fig.png
     """
-    from tooluse.sim.execute import read_plan, simulate_plan
+    from tooluse.sim.execute import read_plan, simulate_plan, simulation_steps
 
     plan = read_plan(plan_file)
     scales = wrench_scale or [1.0]
-    results = [simulate_plan(plan, wrench_scale=sc, speed_rad_s=speed, contact=contact)
-               for sc in scales]
+    with option_flags(FLAGS):
+        total = len(scales) * simulation_steps(plan, speed, contact)
+        with Progress("simulate", total) as bar:
+            results = [simulate_plan(plan, wrench_scale=sc, speed_rad_s=speed, contact=contact,
+                                     progress=bar.advance) for sc in scales]
     summaries = [{"plan": str(plan_file), "task": plan.task, **r.summary()} for r in results]
     if trace is not None:
         write_text(trace, json.dumps({"runs": [{**s, "trace": r.trace} for s, r in
@@ -70,20 +82,29 @@ def simulate(
             mark = " ← fault" if result.fault_joint == k else ""
             table.add_row(f"{k + 1} {name}", f"{r:.3f}{mark}")
         out.print(table)
-        if result.torque_fault and result.fault_joint is not None:
-            out.print(f"✗ torque fault at t = {result.fault_time:.2f} s in "
-                      f"{result.fault_path}: joint {result.fault_joint + 1} saturated at its "
-                      f"limit; the robot stops ({result.wall_seconds:.1f} s wall)",
-                      highlight=False)
-        else:
-            out.print(f"✓ executed cleanly: {result.sim_seconds:.1f} s simulated, tracking "
-                      f"error ≤ {result.max_tracking_error_rad * 1e3:.2f} mrad, grasp "
-                      f"constraint error ≤ {result.max_slip_mm:.2f} mm "
-                      f"({result.wall_seconds:.1f} s wall)", highlight=False)
+        out.print(_verdict(result), highlight=False)
     for f in (trace, figure):
         if f is not None:
             out.print(f"wrote {f}")
     raise typer.Exit(0 if ok else 1)
+
+
+def _verdict(r: SimResult) -> str:
+    """One line: the fault, the slip, or a clean execution with its figures."""
+    from tooluse.sim.execute import SLIP_DEG, SLIP_MM
+
+    wall = f"({r.wall_seconds:.1f} s wall)"
+    in_hand = f"{r.max_slip_mm:.2f} mm, {r.max_slip_deg:.2f}° in the hand"
+    if r.torque_fault and r.fault_joint is not None:
+        return (f"✗ torque fault at t = {r.fault_time:.2f} s in {r.fault_path}: joint "
+                f"{r.fault_joint + 1} saturated at its limit; the robot stops {wall}")
+    if r.slip:
+        return (f"✗ the tool slipped: it moved up to {in_hand} (more than {SLIP_MM:g} mm or "
+                f"{SLIP_DEG:g}°) {wall}")
+    held = (f"the tool moved ≤ {in_hand} (friction contact)" if r.contact == "friction" else
+            f"grasp constraint error ≤ {r.max_slip_mm:.2f} mm")
+    return (f"✓ executed cleanly: {r.sim_seconds:.1f} s simulated, tracking error ≤ "
+            f"{r.max_tracking_error_rad * 1e3:.2f} mrad, {held} {wall}")
 
 
 @app.command()
@@ -110,7 +131,8 @@ def render(
 
     plan = read_plan(plan_file)
     if gui:
-        play_in_gui(plan)
+        with option_flags(FLAGS):
+            play_in_gui(plan)
     try:
         result = render_plan(plan, out_dir, frames=frames)
     except OSError as exc:

@@ -37,6 +37,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -48,6 +49,7 @@ from tooluse.engine.plan_file import PlanFile, plan_task, planned_action
 from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
 from tooluse.model.action import ActionReference, task_wrench_world
+from tooluse.spec.findings import OptionError
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.world import World
 
@@ -61,6 +63,7 @@ __all__ = [
     "simulate_plan",
     "simulated_hold",
     "simulated_holds",
+    "simulation_steps",
 ]
 
 Array = NDArray[np.float64]
@@ -92,6 +95,8 @@ SETTLE_S = 0.3
 ACCEL_RAD_S2 = 1.5
 """Peak joint acceleration, rad/s^2: the inertial torques it asks stay a few per cent of the
 Panda's limits, so the execution is close to quasi-static."""
+PROGRESS_STEPS = 240
+"""Steps between two calls of :func:`simulate_plan`'s ``progress``."""
 
 
 def read_plan(path: Path) -> PlanFile:
@@ -176,14 +181,13 @@ class SimTool:
                                              [0, 0, 0], pos, [0, 0, 0, 1], orn)
         c.changeConstraint(self.constraint, maxForce=1e5)
 
-    def grasp(self, robot_id: int, ee_index: int, T_ee_com: Array, T_ee_tool: Array) -> None:
-        """Hold the tool in the hand at ``T_ee_tool`` (fixed constraint from the hand's
-        inertial frame, whose pose in the hand frame is ``T_ee_com``)."""
-        c = self.world.client
+    def grasp(self, T_ee_tool: Array) -> None:
+        """Hold the tool in the hand at ``T_ee_tool`` (a fixed constraint from the hand link's
+        inertial frame, ``World.T_ee_com``)."""
+        w, c = self.world, self.world.client
         self.release()
-        parent = invert(T_ee_com) @ T_ee_tool @ self.T_tool_com
-        ppos, porn = _pose(parent)
-        self.constraint = c.createConstraint(robot_id, ee_index, self.id, -1, c.JOINT_FIXED,
+        ppos, porn = _pose(invert(w.T_ee_com) @ T_ee_tool @ self.T_tool_com)
+        self.constraint = c.createConstraint(w.robot_id, w.ee_index, self.id, -1, c.JOINT_FIXED,
                                              [0, 0, 0], ppos, [0, 0, 0], porn, [0, 0, 0, 1])
         c.changeConstraint(self.constraint, maxForce=1e5)
 
@@ -297,19 +301,21 @@ class _Runner:
         self.c = world.client
         self.loaded: LoadedTask = world.loaded
         if contact == "friction" and self.loaded.robot.gripper.opening.kind != "prismatic":
-            raise ToolUseError(
-                f"robot {self.loaded.robot.name!r}: friction contact needs prismatic fingers "
-                f"(its gripper's opening is a {self.loaded.robot.gripper.opening.kind} of "
-                "linked joints, which PyBullet does not couple, so no joint force is the grip "
-                "force); execute with --contact fixed")
+            raise OptionError(
+                "contact", contact, f"robot {self.loaded.robot.name!r}: friction contact needs "
+                f"prismatic fingers (its gripper's opening is a "
+                f"{self.loaded.robot.gripper.opening.kind} of linked joints, which PyBullet "
+                "does not couple, so no joint force is the grip force); execute it with the "
+                "fixed grasp (fixed)")
         self.scale, self.speed = wrench_scale, speed
-        self.arm = list(world._arm)
-        self.fingers = list(world._fingers)
+        self.arm = list(world.arm_indices)
+        self.fingers = list(world.finger_indices)
         self.limits = np.asarray(world.torque_limits, dtype=float)
         self.t = 0.0
         self.steps = 0
         self.q_cmd = np.asarray(self.loaded.robot.start_configuration, dtype=float)
         self.qd_cmd = np.zeros(len(self.arm))
+        self.q_ref: Array | None = None  # where the timing law puts the arm after the step
         self.finger_targets = list(world.finger_positions)
         self.max_ratio = np.zeros(len(self.arm))
         self.max_track = 0.0
@@ -324,15 +330,15 @@ class _Runner:
         self.action_t0 = 0.0
         self.release_t0: float | None = None
         self.trace: dict[str, list[Any]] = {k: [] for k in (
-            "t", "path", "q", "q_cmd", "tau", "torque_ratio", "wrench_world", "slip_mm",
+            "t", "path", "q", "q_ref", "tau", "torque_ratio", "wrench_world", "slip_mm",
             "slip_deg")}
-        self.T_ee_com = invert(world._ee_com_inv)
         self.contact = contact
         self.dt = DT / FRICTION_STEPS_PER_DT if contact == "friction" else DT
         self.every = record_every * round(DT / self.dt)  # the same trace rate
         self.tool = SimTool(world, world.T_world_tool_rest, collide=contact == "friction")
         self.settled: Array | None = None  # friction: the tool in the hand once it settled
         self.grip_force = float(self.loaded.robot.gripper.max_grip_force_n)
+        self.progress: Callable[[str, int], None] | None = None
 
     def setup(self) -> None:
         c, w = self.c, self.w
@@ -364,7 +370,7 @@ class _Runner:
             c.resetJointState(w.robot_id, j, float(v), 0.0)
 
     def ee_pose(self) -> Array:
-        s = self.c.getLinkState(self.w.robot_id, self.w._ee_index, computeForwardKinematics=1)
+        s = self.c.getLinkState(self.w.robot_id, self.w.ee_index, computeForwardKinematics=1)
         return _matrix(s[4], s[5])
 
     def step(self) -> None:
@@ -394,12 +400,15 @@ class _Runner:
         c.stepSimulation()
         self.t += self.dt
         self.steps += 1
+        if self.progress is not None and self.steps % PROGRESS_STEPS == 0:
+            self.progress(self.path_name or "", PROGRESS_STEPS)
         states = c.getJointStates(w.robot_id, self.arm)
         q = np.array([s[0] for s in states])
         tau = np.array([s[3] for s in states])
         ratio = np.abs(tau) / self.limits
         self.max_ratio = np.maximum(self.max_ratio, ratio)
-        self.max_track = max(self.max_track, float(np.max(np.abs(q - self.q_cmd))))
+        q_ref = self.q_cmd if self.q_ref is None else self.q_ref
+        self.max_track = max(self.max_track, float(np.max(np.abs(q - q_ref))))
         faulted = self.fault is None and bool(np.any(ratio >= FAULT_RATIO))
         if faulted:
             self.fault = (self.t, int(np.argmax(ratio)), self.path_name or "")
@@ -416,7 +425,7 @@ class _Runner:
             tr["t"].append(round(self.t, 6))
             tr["path"].append(self.path_name)
             tr["q"].append(q.tolist())
-            tr["q_cmd"].append(self.q_cmd.tolist())
+            tr["q_ref"].append(q_ref.tolist())
             tr["tau"].append(tau.tolist())
             tr["torque_ratio"].append(ratio.tolist())
             tr["wrench_world"].append(wrench.tolist())
@@ -431,7 +440,7 @@ class _Runner:
         test it loaded joint 7 with 0.65 N·m where J^T m gives 0.04 N·m), while a moment on
         the hand's link gives J^T m exactly (and ``applyExternalTorque`` swaps its frames on
         a body's base in some releases: bullet3 issues 1949, 3950)."""
-        c, body, link = self.c, self.w.robot_id, self.w._ee_index
+        c, body, link = self.c, self.w.robot_id, self.w.ee_index
         if self.contact == "friction":  # the pads must carry it: on the tool itself
             body, link = self.tool.id, -1
         c.applyExternalForce(body, link, wrench[:3].tolist(), point.tolist(), c.WORLD_FRAME)
@@ -458,17 +467,22 @@ class _Runner:
             self.action_t0 = self.t
         duration, at = _timed(Q, self.speed)
         for k in range(math.ceil(duration / self.dt)):
-            self.q_cmd, self.qd_cmd = at((k + 1) * self.dt)
+            # PyBullet's position motor takes the target for now and the target velocity for
+            # the step: it ends the step near q_cmd + dt qd_cmd, where the timing law is then
+            self.q_cmd, self.qd_cmd = at(k * self.dt)
+            self.q_ref = at((k + 1) * self.dt)[0]
             self.step()
             if self.fault is not None:  # a torque fault stops the robot (as the Panda's
                 break  # reflex does): the trace ends at the fault
         else:
             self.q_cmd, self.qd_cmd = Q[-1], np.zeros(Q.shape[1])
+            self.q_ref = None
             if self.action is not None:  # at the end of the action the wrench ramps off
                 self.release_t0 = self.t
                 self.hold(RAMP_S)
         self.action = None
         self.release_t0 = None
+        self.q_ref = None
 
     def close_gripper(self, grasp: str, opening: float | None) -> None:
         assert self.plan is not None
@@ -498,7 +512,7 @@ class _Runner:
             self.max_slip = (0.0, 0.0)
             return
         self.finger_targets = self.w.finger_values(width)
-        self.tool.grasp(self.w.robot_id, self.w._ee_index, self.T_ee_com, T_ee_tool)
+        self.tool.grasp(T_ee_tool)
         self.hold(SETTLE_S)
 
     def open_gripper(self) -> None:
@@ -532,8 +546,7 @@ def simulated_holds(loaded: LoadedTask, Q: Array, T_ee_tool: Array, points_tool:
                 c.resetJointState(world.robot_id, j, float(v), 0.0)
             r.q_cmd = q.copy()
             r.tool.fix_to_world(r.ee_pose() @ np.asarray(T_ee_tool, dtype=float))
-            r.tool.grasp(world.robot_id, world._ee_index, r.T_ee_com,
-                         np.asarray(T_ee_tool, dtype=float))
+            r.tool.grasp(np.asarray(T_ee_tool, dtype=float))
             r.extra = (np.asarray(p, dtype=float), np.asarray(w, dtype=float))
             r.hold(seconds)
             out[i] = [s[3] for s in c.getJointStates(world.robot_id, r.arm)]
@@ -567,25 +580,44 @@ def simulated_hold(loaded: LoadedTask, q: Array, T_ee_tool: Array, point_tool: A
                            np.asarray(wrench_world)[None], seconds)[0]
 
 
+def simulation_steps(plan: PlanFile, speed_rad_s: float = 0.5, contact: str = "fixed") -> int:
+    """The steps :func:`simulate_plan` takes to execute ``plan`` without a fault."""
+    dt = DT / FRICTION_STEPS_PER_DT if contact == "friction" else DT
+    settle, ramp = round(SETTLE_S / dt), round(RAMP_S / dt)
+    n = 2 * settle
+    for step in plan.execution:
+        if step.step != "path":
+            n += settle
+            continue
+        v = plan.values[step.variable or ""]
+        duration, _ = _timed(np.asarray(v.joint_path, dtype=float), speed_rad_s)  # type: ignore[union-attr]
+        n += math.ceil(duration / dt) + (ramp if v.kind == "action" else 0)
+    return n
+
+
 def simulate_plan(plan: PlanFile, *, wrench_scale: float = 1.0, speed_rad_s: float = 0.5,
                   record_every: int = 4, contact: str = "fixed",
-                  loaded: LoadedTask | None = None) -> SimResult:
+                  loaded: LoadedTask | None = None,
+                  progress: Callable[[str, int], None] | None = None) -> SimResult:
     """Execute ``plan`` in dynamics (see the module docstring); stops at the first torque
     fault. With the fixed grasp ``slip`` is never set (``max_slip_mm``, ``max_slip_deg``
     measure the constraint's compliance). ``speed_rad_s``: the fastest joint's peak speed;
     ``record_every``: steps between trace samples; ``loaded``: the task as planned when it is
-    not the plan's task file as it stands (e.g. with a wrench level added)."""
+    not the plan's task file as it stands (e.g. with a wrench level added); ``progress``:
+    called as ``progress(path, k)`` after every ``k`` = :data:`PROGRESS_STEPS` steps (of
+    :func:`simulation_steps` in all), ``path`` the variable being executed or ""."""
     if contact not in ("fixed", "friction"):
-        raise ToolUseError(f"--contact {contact!r}: expected fixed (a fixed constraint holds "
-                           "the tool in the hand) or friction (the pads hold it by friction)")
+        raise OptionError("contact", contact, "expected fixed (a fixed constraint holds the "
+                          "tool in the hand) or friction (the pads hold it by friction)")
     if not (math.isfinite(wrench_scale) and wrench_scale >= 0):
-        raise ToolUseError(f"--wrench-scale: expected a finite number >= 0, got {wrench_scale}")
+        raise OptionError("wrench_scale", wrench_scale, "expected a finite number >= 0")
     if not (math.isfinite(speed_rad_s) and 0 < speed_rad_s <= 5):
-        raise ToolUseError(f"--speed: expected a number in (0, 5] rad/s, got {speed_rad_s}")
+        raise OptionError("speed_rad_s", speed_rad_s, "expected a number in (0, 5] rad/s")
     loaded = loaded or plan_task(plan)
     t0 = time.perf_counter()
     with World(loaded) as world:
         r = _Runner(world, plan, wrench_scale, speed_rad_s, max(1, record_every), contact)
+        r.progress = progress
         r.setup()
         r.hold(SETTLE_S)
         completed = True

@@ -22,8 +22,8 @@ from numpy.typing import NDArray
 
 from tooluse.atomic import save_figure, write_atomic
 from tooluse.engine.plan_file import PathValue, PlanFile, plan_task, planned_action
-from tooluse.errors import ToolUseError
 from tooluse.sim.diagrams import grasp_model_values, grasp_set_figure, limit_surface_figure
+from tooluse.spec.findings import OptionError
 from tooluse.spec.scene import MeshShape
 from tooluse.world.world import World
 
@@ -178,11 +178,12 @@ def play_in_gui(plan: PlanFile, *, seconds_per_frame: float = 0.05, loops: int =
     """Play the plan's configurations in PyBullet's GUI (kinematically: the key frames'
     sequence of :func:`render_plan`, the tool where the plan puts it), ``seconds_per_frame``
     apart, again and again until the window is closed (``loops`` > 0: that many times).
-    Needs a display: a ToolUseError when ``DISPLAY`` (or ``WAYLAND_DISPLAY``) is unset.
+    Needs a display: an :class:`OptionError` of ``gui`` when ``DISPLAY`` (or
+    ``WAYLAND_DISPLAY``) is unset.
     Returns the number of frames shown."""
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise ToolUseError("--gui: no display (DISPLAY is unset); PyBullet's GUI needs one. "
-                           "The PNG and GIF of `tooluse render` work headless")
+        raise OptionError("gui", None, "no display (DISPLAY is unset); PyBullet's GUI needs "
+                          "one. The PNG and GIF of render_plan work headless")
     import pybullet  # its error type (imported quietly by the World already)
 
     seq, _ = _frames(plan)
@@ -249,7 +250,7 @@ def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
         scene.put(action_frames[min(k, len(action_frames) - 1)])
         w, c = scene.world, scene.world.client
         for j, r in enumerate(ratio):
-            link = w._arm[j]  # the link a joint moves is the joint's child link
+            link = w.arm_indices[j]  # the link a joint moves is the joint's child link
             rgb = (min(1.0, 2 * r), min(1.0, 2 * (1 - r)), 0.1) if r <= 1 else (1.0, 0.0, 0.0)
             c.changeVisualShape(w.robot_id, link, rgbaColor=(*rgb, 1.0))
         torque = out_dir / "torque.png"

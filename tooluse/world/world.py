@@ -1,8 +1,11 @@
 """The :class:`World`: one PyBullet client (DIRECT) holding the robot, the tool and the scene.
 
-The World is the only owner of PyBullet state in tooluse. It is built from a
+The World owns every PyBullet client of tooluse. It is built from a
 :class:`~tooluse.spec.resolve.LoadedTask` and passed explicitly to whatever needs it; several
-worlds can live in one process (each has its own client, never the global default one).
+worlds can live in one process (each has its own client, never the global default one). The
+sim layer drives a World's client in dynamics (motors, stepping, constraints, forces) and
+renders with it, through the ids the World gives: ``robot_id``, ``tool_id``, ``fixture_ids``,
+``arm_indices``, ``finger_indices``, ``ee_index`` and ``T_ee_com``.
 
 Kinematics (FK, Jacobians, gravity torques) come from the numpy
 :class:`~tooluse.world.kinematics.KinematicModel`; PyBullet is used for collision checking and
@@ -13,7 +16,7 @@ a collision when its signed distance is below ``-tolerance`` (default 0: touchin
 penetrating is not), unless the pair is allowed: the robot spec's allowed self-collisions
 always, the finger links against a held tool always, and the pairs a stage allows.
 
-Why one module of ~430 lines: the World is one object, the owner of the client; its
+Why one module over 400 lines: the World is one object, the owner of the client; its
 configuration, tool holding and collision queries share its private state (body and link
 ids, the collision filters in force, the held grasp). Loading the bodies
 (:mod:`~tooluse.world.loading`), body names and contacts (:mod:`~tooluse.world.contacts`) and
@@ -96,8 +99,11 @@ class World:
             self.joint_index[info[1].decode()] = j
             self.link_index[info[12].decode()] = j
         self.link_name = {i: n for n, i in self.link_index.items()}
-        self._arm = [self.joint_index[n] for n in robot.arm_joints]
-        self._fingers = [self.joint_index[n] for n in robot.gripper.finger_joints]
+        self.arm_indices = [self.joint_index[n] for n in robot.arm_joints]
+        """PyBullet joint indices of the arm joints (the robot spec's order); each joint's
+        child link has the same index."""
+        self.finger_indices = [self.joint_index[n] for n in robot.gripper.finger_joints]
+        """PyBullet joint indices of the finger joints (the gripper spec's order)."""
         opening = robot.gripper.max_opening_m if finger_opening_m is None else finger_opening_m
         self.finger_positions = self.finger_values(opening)
         self.kinematics = KinematicModel(
@@ -106,10 +112,14 @@ class World:
                                      strict=True)))
         self._models = {tuple(round(v, 9) for v in self.finger_positions): self.kinematics}
         self.ee_link = loaded.ee_link
-        self._ee_index = self.link_index[self.ee_link]
+        self.ee_index = self.link_index[self.ee_link]
+        """PyBullet link index of the end-effector (hand) link, ``ee_link``."""
         inertial = loaded.urdf.inertials.get(self.ee_link) if loaded.urdf.inertials else None
-        self._ee_com_inv = invert(make_pose(inertial.com_xyz, rpy_to_matrix(inertial.com_rpy))) \
+        self.T_ee_com = make_pose(inertial.com_xyz, rpy_to_matrix(inertial.com_rpy)) \
             if inertial is not None else np.eye(4)
+        """The hand link's inertial frame in its link frame (4x4): PyBullet's link state
+        (indices 0, 1) and its constraints on the link refer to that frame."""
+        self._com_ee = invert(self.T_ee_com)
         for link in self.link_index.values():  # exact geometry: no 1 mm hull margin
             c.changeDynamics(self.robot_id, link, collisionMargin=0.0)
         for a, b in robot.allowed_collisions:
@@ -118,7 +128,7 @@ class World:
         # always allowed: the robot's own allowed pairs, and the fingers on a held tool
         self.self_allowed = [(f"{ROBOT}.{a}", f"{ROBOT}.{b}") for a, b in robot.allowed_collisions]
         pads = robot.gripper.pad_links or [c.getJointInfo(self.robot_id, j)[12].decode()
-                                           for j in self._fingers]
+                                           for j in self.finger_indices]
         self.finger_links = [f"{ROBOT}.{link}" for link in pads]
         """The links that may touch a held tool (the pads), as body names."""
         self.fixture_ids: dict[str, int] = {}
@@ -177,21 +187,21 @@ class World:
     def set_configuration(self, q: ArrayLike) -> None:
         """Put the arm at ``q`` (rad; arm joint order of the robot spec); a held tool follows."""
         q = np.asarray(q, dtype=float)
-        if q.shape != (len(self._arm),):
-            raise ValueError(f"q: expected shape ({len(self._arm)},), got {q.shape}")
-        self._reset_joints(self.robot_id, self._arm, [[v] for v in q.tolist()])
+        if q.shape != (len(self.arm_indices),):
+            raise ValueError(f"q: expected shape ({len(self.arm_indices)},), got {q.shape}")
+        self._reset_joints(self.robot_id, self.arm_indices, [[v] for v in q.tolist()])
         self.q = q.copy()
         if self.T_ee_tool is not None:
             # the tool from PyBullet's (double precision) COM frame of the hand, composed in
             # plain floats (PyBullet's multiplyTransforms rounds to ~1e-7): the same pose as
             # fk(q) @ T_ee_tool to ~1e-15 m, no numpy on the way
-            state = self._link_state(self.robot_id, self._ee_index,
+            state = self._link_state(self.robot_id, self.ee_index,
                                      computeForwardKinematics=True)
             pos, orn = compose_xyzw(state[0], state[1], *self._com_to_tool)
             self._reset_base(self.tool_id, pos, orn)
 
     def _set_fingers(self) -> None:
-        for j, v in zip(self._fingers, self.finger_positions, strict=True):
+        for j, v in zip(self.finger_indices, self.finger_positions, strict=True):
             self.client.resetJointState(self.robot_id, j, float(v))
 
     def set_finger_opening(self, opening_m: float) -> None:
@@ -241,7 +251,7 @@ class World:
             self.set_finger_opening(self.grip_width(T_ee_tool))
         self.T_ee_tool = T_ee_tool
         self._resting = False
-        C = self._ee_com_inv @ T_ee_tool  # the tool in the hand's COM frame
+        C = self._com_ee @ T_ee_tool  # the tool in the hand's COM frame
         self._com_to_tool = (C[:3, 3].tolist(), matrix_to_quat_xyzw(C[:3, :3]).tolist())
         self._put_tool(self.fk(self.q) @ self.T_ee_tool)
 
