@@ -140,6 +140,62 @@ def test_limit_surface_parameters() -> None:
         limit_surface_value(w, N, MU, R, "three_pads")
 
 
+def _limit_surface_value_before(w: np.ndarray, N: float, mu: float, r: float, model: str,
+                                width_m: float | None) -> float:
+    """limit_surface_value as it was before the grasp models' pieces were named once."""
+    if model == "soft_fingers":
+        assert width_m is not None
+        n1, n2 = N + 0.5 * w[1], N - 0.5 * w[1]
+        if min(n1, n2) <= 0.0:
+            return math.inf
+        d = width_m
+        t1 = (0.5 * w[0] - w[5] / d, 0.5 * w[2] + w[3] / d)
+        t2 = (0.5 * w[0] + w[5] / d, 0.5 * w[2] - w[3] / d)
+        value = 0.0
+        for (tx, tz), n in ((t1, n1), (t2, n2)):
+            m_share = w[4] * n / (n1 + n2)
+            value = max(value, (tx * tx + tz * tz) / (mu * n) ** 2
+                        + m_share**2 / (0.6 * r * mu * n) ** 2)
+        return float(value)
+    n_eff = N * (2.0 if model == "two_pads" else 1.0)
+    cap_f, cap_m = mu * n_eff, 0.6 * r * mu * n_eff
+    return float((w[0] ** 2 + w[2] ** 2) / cap_f ** 2 + w[4] ** 2 / cap_m ** 2)
+
+
+def test_the_grasp_models_judge_as_before_and_their_points_are_what_they_judge() -> None:
+    """Bit-for-bit the values of before; the diagram's points (each patch in its own
+    limit-surface units) have the value as their largest squared norm, for every model."""
+    from tooluse.constraints.stability import MODELS, surface_points
+
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        w = rng.normal(scale=[20, 40, 20, 0.5, 0.2, 0.5])
+        for model in MODELS:
+            value = limit_surface_value(w, N, MU, R, model, 0.02)
+            assert value == _limit_surface_value_before(w, N, MU, R, model, 0.02)
+            pts = surface_points(w, N, MU, R, model, 0.02)
+            assert len(pts) == (2 if model == "soft_fingers" else 1)
+            assert np.max(np.sum(pts**2, axis=1)) == pytest.approx(value, rel=1e-12)
+
+
+@pytest.mark.parametrize("model", ["one_pad", "two_pads", "soft_fingers"])
+def test_the_limit_surface_diagram_draws_what_its_model_judges(model: str) -> None:
+    """The diagram's points for each grasp model: one per waypoint with N' (N or 2N), two per
+    waypoint for soft_fingers (each patch's share and normal force); the worst is C0's value
+    under that model (it was drawn with 2N for soft_fingers before)."""
+    from tooluse.constraints.stability import c0_values
+    from tooluse.sim.diagrams import surface_diagram_points
+
+    loaded = _loaded("knife_cutting", model)
+    rng = np.random.default_rng(5)
+    action = ActionReference(loaded, sample_grasp(loaded, rng).T_ee_tool,
+                             sample_tool_start(loaded, rng), "easy")
+    pts = surface_diagram_points(loaded, action)
+    assert len(pts) == len(action) * (2 if model == "soft_fingers" else 1)
+    assert np.max(np.sum(pts**2, axis=1)) == pytest.approx(
+        c0_values(loaded, action, (model,))[model], rel=1e-12)
+
+
 # -- C0 on the built-in tasks -------------------------------------------------------------------
 
 def test_c0_knife_hard_depends_on_the_grasp_face() -> None:
@@ -417,6 +473,61 @@ def test_the_limit_surface_in_moving_action_axes_matches_a_hand_computation(knif
         m_tot = m + np.cross(T_act[:3, 3] - T_ee[:3, 3], f) + np.cross(com - T_ee[:3, 3],
                                                                        weight)
         np.testing.assert_allclose(g, np.concatenate([R.T @ f_tot, R.T @ m_tot]), atol=1e-9)
+
+
+def _grasp_wrenches_before(loaded: LoadedTask, action: ActionReference,
+                           T_world_ee: np.ndarray) -> np.ndarray:
+    """grasp_wrenches as it was before ActionReference.task_wrench (issue 19), with the
+    ``expressed_in`` rule written out again: the reference the one rule is held to."""
+    from tooluse.constraints.stability import GRAVITY, _cross
+
+    T_ee = np.asarray(T_world_ee, dtype=float).reshape(-1, 4, 4)
+    R_t = np.swapaxes(T_ee[:, :3, :3], 1, 2)
+    ts, mass = loaded.task.tool_start, loaded.tool.mass
+    C = action.T_ee_tool @ loaded.tool.action_frames[ts.action_frame].pose.matrix()
+    com_ee = (action.T_ee_tool @ np.array([*mass.com_m, 1.0]))[:3]
+    w = np.asarray(loaded.task.wrench.levels[action.level].wrench, dtype=float)
+    if loaded.task.wrench.expressed_in == "start":
+        R0 = action.T_world_start[:3, :3]
+        f_task, m_task = R_t @ (R0 @ w[:3]), R_t @ (R0 @ w[3:])
+    else:
+        f_task = np.broadcast_to(C[:3, :3] @ w[:3], (len(T_ee), 3))
+        m_task = np.broadcast_to(C[:3, :3] @ w[3:], (len(T_ee), 3))
+    weight = R_t @ (mass.mass_kg * GRAVITY)
+    moment = m_task + _cross(C[:3, 3], f_task) + _cross(com_ee, weight)
+    return np.concatenate([f_task + weight, moment], axis=1)
+
+
+@pytest.mark.parametrize("expressed_in", ["start", "action"])
+def test_grasp_wrenches_from_the_action_reference_are_the_wrenches_of_before(
+        knife, expressed_in: str) -> None:
+    """The task wrench in world axes comes from one rule (ActionReference.task_wrench); the
+    contact wrenches C0 and stable judge are those of the rule written twice before:
+    bit-for-bit in start axes (every built-in task), within 1e-12 in moving axes, at the
+    reference and at hand poses off it (as stable's configurations put the hand)."""
+    loaded, _, _ = knife
+    spec = loaded.task.model_copy(update={"wrench": loaded.task.wrench.model_copy(
+        update={"expressed_in": expressed_in})})
+    task = dataclasses.replace(loaded, task=spec)
+    rng = np.random.default_rng(19)
+    for _ in range(5):
+        action = ActionReference(task, sample_grasp(task, rng).T_ee_tool,
+                                 sample_tool_start(task, rng), "hard")
+        off = action.reference.copy()
+        off[:, :3, 3] += rng.normal(scale=0.01, size=(len(off), 3))
+        off[:, :3, :3] = off[:, :3, :3] @ _rotation_about_z(rng.normal(scale=0.1))
+        for poses in (action.reference, off, off[3]):
+            got, before = grasp_wrenches(task, action, poses), _grasp_wrenches_before(
+                task, action, poses)
+            if expressed_in == "start":
+                assert np.array_equal(got, before)
+            else:
+                np.testing.assert_allclose(got, before, rtol=0, atol=1e-12)
+
+
+def _rotation_about_z(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 # -- C3 ---------------------------------------------------------------------------------------

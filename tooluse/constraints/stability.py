@@ -3,11 +3,16 @@ the tool, along the reference tool path (C0, on the grasp and tool pose) or at t
 configurations of the action path (``stable``).
 
 Frames: the contact frame is the end-effector frame (``panda_grasptarget``): origin between
-the pads, y along the pad normal (the closing direction), x and z in the pad plane. The
-frictional patch contact resists tangential forces ``f_x, f_z`` up to ``mu N'`` and the torsion
-``m_y`` about the pad normal up to ``k mu N'`` with ``k = 0.6 r``; ``N' = N`` (``one_pad``,
-thesis eq. 4.1) or ``2 N`` (``two_pads``). ``f_y`` is taken by the normal force and ``m_x, m_z``
-by the pads' pressure distribution, so they do not enter (as in the thesis).
+the pads, y along the pad normal (the closing direction), x and z in the pad plane. A
+frictional patch contact with normal force ``n`` resists the tangential forces ``t_x, t_z``
+up to ``mu n`` and the torsion ``m_y`` about the pad normal up to ``k mu n``, ``k = 0.6 r``
+(:data:`TORSION_PER_RADIUS`). The grasp models (``gripper.friction_model``,
+:data:`~tooluse.spec.robot.GRASP_MODELS`) say which patches carry what
+(:func:`patch_loads`): ``one_pad`` (thesis eq. 4.1) and ``two_pads`` one patch with all of
+``f_x, f_z, m_y`` and ``n = N'``, ``N`` or ``2 N`` (:func:`normal_force`); ``f_y``, ``m_x`` and
+``m_z`` do not enter them, as in the thesis. ``soft_fingers``: two patches the handle's width
+apart, so ``f_y`` shifts normal force between them and ``m_x, m_z`` are couples of their
+friction forces: all six components enter.
 
 Sign: the external wrench on the tool (its weight plus the task wrench the part exerts on it)
 must be balanced by the hand, which supplies its negative. The limit surface is symmetric
@@ -27,54 +32,87 @@ from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 from tooluse.spec.resolve import LoadedTask
+from tooluse.spec.robot import GRASP_MODELS
 from tooluse.world.poses import grip_width
 
-__all__ = ["C0", "GRAVITY", "MODELS", "Stable", "c0_stable", "c0_values", "grasp_wrenches",
-           "limit_surface_value", "limit_surface_verdict", "model_values", "surface_values"]
+__all__ = ["C0", "GRAVITY", "MODELS", "TORSION_PER_RADIUS", "Stable", "c0_stable", "c0_values",
+           "grasp_wrenches", "limit_surface_value", "limit_surface_verdict", "model_values",
+           "normal_force", "patch_loads", "surface_points", "surface_values"]
 
 Array = NDArray[np.float64]
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world frame
-MODELS = ("one_pad", "two_pads", "soft_fingers")
+MODELS = GRASP_MODELS
 """The grasp models a robot spec's ``gripper.friction_model`` may name."""
+TORSION_PER_RADIUS = 0.6
+"""``k / r``: a circular patch of radius ``r`` with a uniform pressure resists a torsion about
+its normal up to ``k mu n`` with ``k = 0.6 r`` (thesis §4.1, after eq. 4.1, citing Xydas and
+Kao 1999 and Shi et al. 2017). The limit surfaces here and the pads' torsional friction in
+simulation (:mod:`tooluse.sim.execute`) use it."""
+
+
+def normal_force(N: float, model: str) -> float:
+    """``N'``, the normal force of the one patch of ``one_pad`` (``N``, thesis eq. 4.1) or
+    ``two_pads`` (``2 N``: each of the two pads presses with the grip force ``N``)."""
+    return N * (2.0 if model == "two_pads" else 1.0)
+
+
+def patch_loads(w_contact: ArrayLike, N: float, model: str,
+                width_m: float | None = None) -> list[tuple[float, float, float, float]]:
+    """What each patch contact of ``model`` must carry of the external wrench ``w_contact``
+    (``[f, m]``, N and N·m, contact axes about the contact origin), with grip force ``N``:
+    ``(t_x, t_z, m_y, n)``, its tangential forces, its torsion and its normal force.
+
+    ``one_pad``, ``two_pads``: one patch, ``(f_x, f_z, m_y, N')``. ``soft_fingers``: two
+    patches at ``y = +-width_m / 2`` (the handle's width between the pads): normal forces
+    ``N +- f_y / 2``, tangential forces ``f_x / 2 -+ m_z / d`` and ``f_z / 2 +- m_x / d``, the
+    torsion ``m_y`` split in proportion to the normal forces."""
+    if model not in MODELS:
+        raise ValueError(f"model: expected one of {', '.join(MODELS)}, got {model!r}")
+    w = np.asarray(w_contact, dtype=float)
+    if model != "soft_fingers":
+        return [(w[0], w[2], w[4], normal_force(N, model))]
+    if width_m is None or not width_m > 0:
+        raise ValueError("soft_fingers needs the handle's width between the pads (m)")
+    n1, n2 = N + 0.5 * w[1], N - 0.5 * w[1]
+    d = width_m
+    t1 = (0.5 * w[0] - w[5] / d, 0.5 * w[2] + w[3] / d)
+    t2 = (0.5 * w[0] + w[5] / d, 0.5 * w[2] - w[3] / d)
+    return [(tx, tz, w[4] * n / (n1 + n2), n) for (tx, tz), n in ((t1, n1), (t2, n2))]
 
 
 def limit_surface_value(w_contact: ArrayLike, N: float, mu: float, r: float,
                         model: str = "one_pad", width_m: float | None = None) -> float:
     """How far the external wrench ``w_contact`` (``[f, m]``, N and N·m, contact axes about the
     contact origin) is from making the grasp slip: < 1 holds, >= 1 slips. ``N`` the grip force
-    (N), ``mu`` the friction coefficient, ``r`` the pad radius (m), ``k = 0.6 r``.
+    (N), ``mu`` the friction coefficient, ``r`` the pad radius (m), ``width_m`` the handle's
+    width between the pads (``soft_fingers``).
 
-    ``one_pad`` (eq. 4.1) and ``two_pads`` (``N' = 2 N``):
-    ``f_x^2/(mu N')^2 + f_z^2/(mu N')^2 + m_y^2/(k mu N')^2``; ``f_y``, ``m_x``, ``m_z`` do not
-    enter. ``soft_fingers``: two patches at ``y = +-width_m / 2`` (the handle's width between
-    the pads), each an ellipsoidal limit surface of its own normal force. ``f_y`` shifts the
-    normal forces to ``N +- f_y / 2``; the tangential forces split as ``f_x / 2 -+ m_z / d`` and
-    ``f_z / 2 +- m_x / d`` (the moments about the in-plane axes are couples of the two patches'
-    friction forces); the torsion ``m_y`` splits in proportion to the normal forces; the value
-    is the larger of the two patches'. With ``f_y = m_x = m_z = 0`` it equals ``two_pads``.
-    """
-    if model not in MODELS:
-        raise ValueError(f"model: expected 'one_pad', 'two_pads' or 'soft_fingers', got {model!r}")
-    w = np.asarray(w_contact, dtype=float)
-    if model == "soft_fingers":
-        if width_m is None or not width_m > 0:
-            raise ValueError("soft_fingers needs the handle's width between the pads (m)")
-        n1, n2 = N + 0.5 * w[1], N - 0.5 * w[1]
-        if min(n1, n2) <= 0.0:
-            return math.inf  # the push along the pad normal lifts one pad off
-        d = width_m
-        t1 = (0.5 * w[0] - w[5] / d, 0.5 * w[2] + w[3] / d)
-        t2 = (0.5 * w[0] + w[5] / d, 0.5 * w[2] - w[3] / d)
-        value = 0.0
-        for (tx, tz), n in ((t1, n1), (t2, n2)):
-            m_share = w[4] * n / (n1 + n2)
-            value = max(value, (tx * tx + tz * tz) / (mu * n) ** 2
-                        + m_share**2 / (0.6 * r * mu * n) ** 2)
-        return float(value)
-    n_eff = N * (2.0 if model == "two_pads" else 1.0)
-    cap_f = mu * n_eff
-    cap_m = 0.6 * r * mu * n_eff
-    return float((w[0] ** 2 + w[2] ** 2) / cap_f ** 2 + w[4] ** 2 / cap_m ** 2)
+    The largest over the patches of :func:`patch_loads` of the ellipsoid
+    ``(t_x^2 + t_z^2)/(mu n)^2 + m_y^2/(k mu n)^2``, ``k = 0.6 r``; infinite when a patch lifts
+    off (``n <= 0``). For ``one_pad`` that is eq. 4.1; with ``f_y = m_x = m_z = 0``
+    ``soft_fingers`` equals ``two_pads``."""
+    patches = patch_loads(w_contact, N, model, width_m)
+    k = TORSION_PER_RADIUS * r
+    if model != "soft_fingers":
+        ((fx, fz, my, n_eff),) = patches
+        cap_f, cap_m = mu * n_eff, k * mu * n_eff
+        return float((fx ** 2 + fz ** 2) / cap_f ** 2 + my ** 2 / cap_m ** 2)
+    if min(n for *_, n in patches) <= 0.0:
+        return math.inf  # the push along the pad normal lifts one pad off
+    return float(max((tx * tx + tz * tz) / (mu * n) ** 2 + m_share**2 / (k * mu * n) ** 2
+                     for tx, tz, m_share, n in patches))
+
+
+def surface_points(w_contact: ArrayLike, N: float, mu: float, r: float, model: str = "one_pad",
+                   width_m: float | None = None) -> Array:
+    """The wrench as each patch of ``model`` carries it, in that patch's limit-surface units
+    ``(t_x / mu n, t_z / mu n, m_y / k mu n)`` ((p, 3), one row per patch; a patch that lifts
+    off is a row of infinities): inside the unit sphere it holds, and the largest squared norm
+    is :func:`limit_surface_value`. What the limit-surface diagram draws."""
+    k = TORSION_PER_RADIUS * r
+    return np.array([(tx / (mu * n), tz / (mu * n), m / (k * mu * n)) if n > 0 else
+                     (math.inf,) * 3 for tx, tz, m, n in patch_loads(w_contact, N, model,
+                                                                     width_m)])
 
 
 def _cross(a: Array, b: Array) -> Array:
@@ -88,25 +126,23 @@ def grasp_wrenches(loaded: LoadedTask, action: ActionReference, T_world_ee: Arra
     """The external wrench on the tool in contact axes about the contact origin (k, 6), with
     the hand at each pose of ``T_world_ee`` ((4, 4) or (k, 4, 4)) holding the tool at the
     grasp of ``action``: the tool's weight at its centre of mass plus the task wrench of the
-    action's level at the action frame (carried by the hand; its axes those of the action
-    frame at the start pose, or of the moving action frame, as the task's ``expressed_in``
-    says). Moments are moved to the contact origin: ``m + r x f``.
+    action's level at the action frame the hand carries (:meth:`ActionReference.task_wrench`,
+    in the axes the task's ``expressed_in`` says). Moments are moved to the contact origin:
+    ``m + r x f``.
 
     C0 evaluates it at the reference poses of the hand, ``stable`` where the action path's
     configurations put the hand."""
     T_ee = np.asarray(T_world_ee, dtype=float).reshape(-1, 4, 4)
     R_t = np.swapaxes(T_ee[:, :3, :3], 1, 2)  # world -> contact axes
-    ts, mass = loaded.task.tool_start, loaded.tool.mass
-    C = action.T_ee_tool @ loaded.tool.action_frames[ts.action_frame].pose.matrix()
+    mass = loaded.tool.mass
+    C = action.T_ee_action
     com_ee = (action.T_ee_tool @ np.array([*mass.com_m, 1.0]))[:3]
-    w = np.asarray(loaded.task.wrench.levels[action.level].wrench, dtype=float)
-    if loaded.task.wrench.expressed_in == "start":
-        R0 = action.T_world_start[:3, :3]
-        f_task = R_t @ (R0 @ w[:3])
-        m_task = R_t @ (R0 @ w[3:])
-    else:  # in the action frame, which the hand carries: fixed in contact axes
-        f_task = np.broadcast_to(C[:3, :3] @ w[:3], (len(T_ee), 3))
-        m_task = np.broadcast_to(C[:3, :3] @ w[3:], (len(T_ee), 3))
+    w = action.task_wrench(T_ee @ C)  # world axes: (6,) fixed in the world, else (k, 6)
+    if w.ndim == 1:
+        f_task, m_task = R_t @ w[:3], R_t @ w[3:]
+    else:
+        f_task = np.einsum("kij,kj->ki", R_t, w[:, :3])
+        m_task = np.einsum("kij,kj->ki", R_t, w[:, 3:])
     weight = R_t @ (mass.mass_kg * GRAVITY)
     force = f_task + weight
     moment = m_task + _cross(C[:3, 3], f_task) + _cross(com_ee, weight)

@@ -30,15 +30,18 @@ Array = NDArray[np.float64]
 
 def task_wrench_world(loaded: LoadedTask, level: str, T_world_start: Array,
                       T_world_action: Array) -> Array:
-    """The task wrench of ``level`` in world axes, about the action frame origin (6,).
+    """The task wrench of ``level`` in world axes, about the action frame origin: the one
+    place the task's ``expressed_in`` is read.
 
     ``T_world_start`` is the action frame at the start of the path (the axes of
-    ``expressed_in: start``), ``T_world_action`` its pose at this waypoint (``action``).
+    ``expressed_in: start``, fixed in the world), ``T_world_action`` its pose now ((4, 4) or
+    (k, 4, 4): the axes of ``action``, which move with it). Shape (6,) when the axes are the
+    start's, else (6,) or (k, 6) as ``T_world_action``.
     """
     spec = loaded.task.wrench
     w = np.asarray(spec.levels[level].wrench, dtype=float)
-    R = (T_world_start if spec.expressed_in == "start" else T_world_action)[:3, :3]
-    return np.concatenate([R @ w[:3], R @ w[3:]])
+    R = (T_world_start if spec.expressed_in == "start" else T_world_action)[..., :3, :3]
+    return np.concatenate([R @ w[:3], R @ w[3:]], axis=-1)
 
 
 class ActionReference:
@@ -56,8 +59,13 @@ class ActionReference:
         self.T_ee_action = self.T_ee_tool @ T_tool_action  # (4, 4) action frame in the hand
         self.T_action_ee = invert(self.T_ee_action)
         self.reference = self.actions @ self.T_action_ee
-        self.wrenches = np.stack([task_wrench_world(loaded, self.level, self.T_world_start, T)
-                                  for T in self.actions])
+        self.wrenches = np.stack([self.task_wrench(T) for T in self.actions])
+
+    def task_wrench(self, T_world_action: Array) -> Array:
+        """The task wrench of this level in world axes about the action frame's origin, the
+        action frame at ``T_world_action`` ((4, 4) or (k, 4, 4)): :func:`task_wrench_world`,
+        (6,) when it is fixed in the world (``expressed_in: start``), else one per pose."""
+        return task_wrench_world(self.loaded, self.level, self.T_world_start, T_world_action)
 
     def __len__(self) -> int:
         return len(self.reference)

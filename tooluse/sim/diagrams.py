@@ -6,12 +6,15 @@ shown in the handle frame (mm) around the handle box: each grasp's two pad centr
 effector's origin ± half the grip width along its y, the closing direction) joined by a line,
 and its approach direction (the end effector's z) as a short arrow, coloured by family.
 
-Limit surface: the eq. 4.1 ellipsoid in normalised contact-frame coordinates
-``(f_x / mu N', f_z / mu N', m_y / (k mu N'))`` — the unit sphere — with the external wrench
-on the tool at every waypoint of the plan's action (:func:`grasp_wrenches`, the tool's weight
-and the task wrench at its level, as C0 judges them) as points; a point inside is a grasp that
-holds. The moments ``m_x, m_z`` the model ignores are printed beside (thesis §4.1 and the
-stability issue this project found: a grasp can pass with a large moment on those axes).
+Limit surface: the ellipsoid of a patch contact in its own units ``(t_x / mu n, t_z / mu n,
+m_y / (k mu n))`` — the unit sphere — with the external wrench on the tool at every waypoint
+of the plan's action (:func:`grasp_wrenches`, the tool's weight and the task wrench at its
+level, as C0 judges them) as each patch of the robot's grasp model carries it
+(:func:`~tooluse.constraints.stability.surface_points`): one point per waypoint for
+``one_pad`` and ``two_pads`` (``n = N'``), two for ``soft_fingers`` (each patch with its own
+share and normal force ``N +- f_y / 2``). A point inside is a patch that holds. For eq. 4.1's
+models the moments ``m_x, m_z`` they ignore are printed beside (thesis §4.1 and the stability
+issue this project found: a grasp can pass with a large moment on those axes).
 """
 
 from __future__ import annotations
@@ -21,13 +24,22 @@ from pathlib import Path
 import numpy as np
 
 from tooluse.atomic import save_figure
-from tooluse.constraints.stability import c0_values, grasp_wrenches, pad_width
+from tooluse.constraints.stability import (
+    TORSION_PER_RADIUS,
+    c0_values,
+    grasp_wrenches,
+    normal_force,
+    pad_width,
+    surface_points,
+)
 from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.geometry.se3 import invert
+from tooluse.model.action import ActionReference
 from tooluse.model.samplers import sample_grasp
 from tooluse.spec.resolve import LoadedTask
 
-__all__ = ["grasp_model_values", "grasp_set_figure", "limit_surface_figure"]
+__all__ = ["grasp_model_values", "grasp_set_figure", "limit_surface_figure",
+           "surface_diagram_points"]
 
 
 def grasp_set_figure(loaded: LoadedTask, path: Path, n: int = 60, seed: int = 0) -> Path:
@@ -85,18 +97,32 @@ def grasp_model_values(loaded: LoadedTask, plan: PlanFile) -> dict[str, float]:
     return c0_values(loaded, planned_action(plan, loaded).action)
 
 
+def surface_diagram_points(loaded: LoadedTask, action: ActionReference) -> np.ndarray:
+    """The points the limit-surface diagram draws for ``action``: the external wrench at each
+    waypoint of its reference as each patch of the robot's grasp model carries it, in that
+    patch's units ((m * patches, 3); a patch that lifts off is a row of infinities)."""
+    grip = loaded.robot.gripper
+    w = grasp_wrenches(loaded, action, action.reference)  # (m, 6) contact axes
+    width = pad_width(loaded, action.T_ee_tool)
+    return np.concatenate([surface_points(x, grip.grip_force_n, loaded.friction_coefficient(),
+                                          grip.pad_radius_m, grip.friction_model, width)
+                           for x in w])
+
+
 def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path:
-    """Draw eq. 4.1's limit surface and the plan's action wrenches into ``path`` (PNG)."""
+    """Draw the limit surface of the robot's grasp model and the plan's action wrenches, as
+    its patches carry them (:func:`surface_diagram_points`), into ``path`` (PNG)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     action = planned_action(plan, loaded).action
     w = grasp_wrenches(loaded, action, action.reference)  # (m, 6) contact axes
     grip = loaded.robot.gripper
-    mu = loaded.friction_coefficient()
-    n_eff = grip.grip_force_n * (1.0 if grip.friction_model == "one_pad" else 2.0)
-    cap_f, cap_m = mu * n_eff, 0.6 * grip.pad_radius_m * mu * n_eff
-    pts = np.column_stack([w[:, 0] / cap_f, w[:, 2] / cap_f, w[:, 4] / cap_m])
+    model, mu = grip.friction_model, loaded.friction_coefficient()
+    pts = surface_diagram_points(loaded, action)
+    lifted = ~np.all(np.isfinite(pts), axis=1)
+    pts = pts[~lifted]
+    unit = "patches" if model == "soft_fingers" else "waypoints"
     fig = Figure(figsize=(7.5, 5.5), dpi=110)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d")
@@ -105,22 +131,30 @@ def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path
                       color="#9999cc", lw=0.4)
     inside = np.sum(pts**2, axis=1) < 1.0
     if inside.any():
-        ax.scatter(*pts[inside].T, color="#2ca02c", s=18, label="waypoints inside (holds)")
+        ax.scatter(*pts[inside].T, color="#2ca02c", s=18, label=f"{unit} inside (holds)")
     if (~inside).any():
-        ax.scatter(*pts[~inside].T, color="#d62728", s=18, label="outside (slips)")
-    ax.set_xlabel("f_x / μN'")
-    ax.set_ylabel("f_z / μN'")
-    ax.set_zlabel("m_y / kμN'")
-    r = max(1.2, float(np.max(np.abs(pts))) * 1.1)
+        ax.scatter(*pts[~inside].T, color="#d62728", s=18, label=f"{unit} outside (slips)")
+    ax.set_xlabel("t_x / μn")
+    ax.set_ylabel("t_z / μn")
+    ax.set_zlabel("m_y / kμn")
+    r = max(1.2, float(np.max(np.abs(pts))) * 1.1) if len(pts) else 1.2
     ax.set_xlim(-r, r)
     ax.set_ylim(-r, r)
     ax.set_zlim(-r, r)
     ax.legend(fontsize=7, loc="upper left")
-    ignored = float(np.max(np.hypot(w[:, 3], w[:, 5])))
-    soft = c0_values(loaded, action, ("soft_fingers",))["soft_fingers"]
-    ax.set_title(f"{plan.task}: eq. 4.1 limit surface (N' = {n_eff:g} N), grip "
-                 f"{grip.grip_force_n:g} N, μ {mu:g}; {len(pts)} waypoints at level "
-                 f"{plan.wrench_level}\nmoments eq. 4.1 ignores: |(m_x, m_z)| up to "
-                 f"{ignored:.2f} N·m (k μ N' = {cap_m:.2f} N·m); soft-finger value, all six "
-                 f"components: {soft:.2f} (< 1 holds)", fontsize=8)
+    head = (f"{plan.task}: limit surface of {model}, grip {grip.grip_force_n:g} N, μ {mu:g}; "
+            f"{len(w)} waypoints at level {plan.wrench_level}")
+    if model == "soft_fingers":
+        width = pad_width(loaded, action.T_ee_tool)
+        note = (f"two patches {width * 1e3:.0f} mm apart, n = N ± f_y/2 each"
+                + (f"; {int(lifted.sum())} lifted off (n ≤ 0: slips)" if lifted.any() else ""))
+    else:
+        n_eff = normal_force(grip.grip_force_n, model)
+        k_mu_n = TORSION_PER_RADIUS * grip.pad_radius_m * mu * n_eff
+        ignored = float(np.max(np.hypot(w[:, 3], w[:, 5])))
+        soft = c0_values(loaded, action, ("soft_fingers",))["soft_fingers"]
+        note = (f"n = N' = {n_eff:g} N; moments eq. 4.1 ignores: |(m_x, m_z)| up to "
+                f"{ignored:.2f} N·m (k μ N' = {k_mu_n:.2f} N·m); soft-finger value, all six "
+                f"components: {soft:.2f} (< 1 holds)")
+    ax.set_title(f"{head}\n{note}", fontsize=8)
     return save_figure(fig, Path(path))

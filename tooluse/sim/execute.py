@@ -8,7 +8,10 @@ needs more than its limit saturates: a **torque fault** is a step where some joi
 torque reaches ``FAULT_RATIO`` of its limit. Each path of the plan's execution order is timed
 by a trapezoidal profile of its arc length between the points where it turns (where it
 stops), the fastest joint at most ``speed_rad_s`` and ``ACCEL_RAD_S2`` (so the motion is
-close to quasi-static, where C2's model applies). During the action the task wrench ramps up
+close to quasi-static, where C2's model applies). PyBullet's position motor takes the target
+position for the start of the step and the target velocity for the step, so it is sent the
+profile at the step's start; the **tracking error** is the largest joint deviation, after a
+step, from where the profile is at that instant. During the action the task wrench ramps up
 over its first ``RAMP_S`` (the tool meets the part), holds at the level planned for, times
 ``wrench_scale``, and after the action's last waypoint ramps off over ``RAMP_S``, the arm
 still.
@@ -20,16 +23,22 @@ default): a fixed constraint from the hand at the plan's grasp, so the grasp can
 ``slip`` is never set (the constraint's compliance is reported). With ``contact="friction"``
 the tool carries its convex parts and only the two pads touch it: the fingers, geared to move
 as one, are put on the handle and driven ``SQUEEZE_M`` further closed at the gripper's grip
-force, friction ``mu`` (the tool's, else the gripper's) with torsional friction ``0.6 r mu``
-as in eq. 4.1; steps of DT / 4 and 200 solver iterations keep the patch contacts from
-chattering; ``slip`` is the tool moving more than ``SLIP_MM`` or ``SLIP_DEG`` in the hand from
-the pose it settled at after closing. Resting: a fixed constraint to the world. The plan was
+force, friction ``mu`` (the tool's, else the gripper's) with torsional friction ``k mu``,
+``k = 0.6 r`` as in eq. 4.1 (:data:`~tooluse.constraints.stability.TORSION_PER_RADIUS`);
+steps of DT / 4 and 200 solver iterations keep the patch contacts from chattering; ``slip``
+is the tool moving more than ``SLIP_MM`` or ``SLIP_DEG`` in the hand from the pose it settled
+at after closing. Resting: a fixed constraint to the world. The plan was
 certified collision-free kinematically and its contacts with the part stand for the task
 wrench, so contacts are switched off here and the task wrench of the plan's level (times
 ``wrench_scale``) is applied at the tool's action frame on every step of the action, as the
 part would (thesis §4.3: ``w_ext`` at the end effector through the grasp); with the fixed grasp
 it is applied to the hand's link, which holds the tool rigidly (see ``_Runner._apply``).
 Units: s, rad, N·m, N; poses 4x4 in the world frame.
+
+Why one module over 400 lines: a plan's execution, a hold and a friction hold are one
+stepping loop (:class:`_Runner`) on one World's client, sharing its motors, the tool body,
+the applied wrench and the slip measurement; the timing law and the tool body are the parts
+it steps.
 """
 
 from __future__ import annotations
@@ -45,10 +54,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tooluse.constraints.stability import TORSION_PER_RADIUS
 from tooluse.engine.plan_file import PlanFile, plan_task, planned_action
 from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
-from tooluse.model.action import ActionReference, task_wrench_world
+from tooluse.model.action import ActionReference
 from tooluse.spec.findings import OptionError
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.world import World
@@ -356,7 +366,7 @@ class _Runner:
             c.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=1000)
         if self.contact == "friction":  # only the pads touch the tool, with the grip's mu
             mu = float(self.loaded.friction_coefficient())
-            spin = 0.6 * float(self.loaded.robot.gripper.pad_radius_m) * mu
+            spin = TORSION_PER_RADIUS * float(self.loaded.robot.gripper.pad_radius_m) * mu
             for j in self.fingers:
                 c.setCollisionFilterPair(w.robot_id, self.tool.id, j, -1, 1)
                 c.changeDynamics(w.robot_id, j, lateralFriction=mu, spinningFriction=spin)
@@ -394,8 +404,7 @@ class _Runner:
             ramp = min(1.0, (self.t - self.action_t0) / RAMP_S)
             if self.release_t0 is not None:  # the load comes off before the tool does
                 ramp = max(0.0, 1.0 - (self.t - self.release_t0) / RAMP_S)
-            wrench = ramp * self.scale * task_wrench_world(
-                self.loaded, self.action.level, self.action.T_world_start, T_action)
+            wrench = ramp * self.scale * self.action.task_wrench(T_action)
             self._apply(wrench, T_action[:3, 3])
         c.stepSimulation()
         self.t += self.dt

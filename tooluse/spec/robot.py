@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Literal, get_args
 
 import numpy as np
 from pydantic import Field, PositiveFloat, field_validator, model_validator
 
 from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, require_distinct
 
-__all__ = ["GripperSpec", "OpeningRow", "PrismaticOpening", "RobotSpec", "TableOpening"]
+__all__ = ["GRASP_MODELS", "GraspModel", "GripperSpec", "OpeningRow", "PrismaticOpening",
+           "RobotSpec", "TableOpening"]
+
+GraspModel = Literal["one_pad", "two_pads", "soft_fingers"]
+GRASP_MODELS: tuple[GraspModel, ...] = get_args(GraspModel)
+"""The grasp models a gripper's ``friction_model`` names (thesis §4.1): ``one_pad``, eq. 4.1 with
+the grip force N; ``two_pads``, eq. 4.1 with 2N; ``soft_fingers``, two patch contacts bounding
+all six wrench components. Judged by :mod:`tooluse.constraints.stability`."""
 
 
 class PrismaticOpening(StrictModel):
@@ -99,7 +106,7 @@ class GripperSpec(StrictModel):
         le=2.0, description="pad-to-tool friction coefficient mu, used unless the tool gives "
         "its own (at most 2: dry rubber on smooth solids is 0.5-1.5)"
     )
-    friction_model: Literal["one_pad", "two_pads", "soft_fingers"] = Field(
+    friction_model: GraspModel = Field(
         description="one_pad: N of eq. 4.1 as in the thesis; two_pads: 2N (both pads carry N); "
         "soft_fingers: two patch contacts the handle's width apart, all six components bounded"
     )
