@@ -7,6 +7,9 @@
 Frames and units: poses are world-frame unless named otherwise (``T_a_b``: frame b in frame
 a, 4x4 row-major lists); ``*_xyz_qxyzw`` rows are ``[x, y, z, qx, qy, qz, qw]`` (m, unit
 quaternion); joint values in rad in the order of ``arm_joints``; lengths in m, times in s.
+
+Why one module over 400 lines: the format is one thing, its models, the record built to fit
+them and the reading back (the task, the planned action) change together.
 """
 
 from __future__ import annotations

@@ -2,6 +2,11 @@
 
 A task names its robot, tool and scene; ``load_task`` loads all four, checks every reference
 between them, and returns a :class:`LoadedTask` with resolved absolute file paths.
+
+Why one module over 400 lines: every check here reads the same parsed files of one task
+(robot, tool, scene, URDF, meshes) and reports into one list of findings; parsing
+(:mod:`~tooluse.spec.load`), URDF reading (:mod:`~tooluse.spec.urdf`) and mesh checks
+(:mod:`~tooluse.spec.meshes`) live apart.
 """
 
 from __future__ import annotations

@@ -40,7 +40,7 @@ joint transforms, cross-checked against the KinematicModel to 1e-9 when the solv
 polished by a Newton step in the rare case they miss the tolerance by a little, made distinct
 and ordered. When a grid finds nothing, a finer one is tried.
 
-Why one module of ~430 lines: the closed form is one derivation (geometry from the URDF, the
+Why one module over 400 lines: the closed form is one derivation (geometry from the URDF, the
 elbow, shoulder and wrist solutions, the q7 sweep, the batched verification) whose steps use
 each other's intermediate quantities; splitting it would scatter the derivation.
 """
