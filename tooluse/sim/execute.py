@@ -315,8 +315,8 @@ class _Runner:
                 "contact", contact, f"robot {self.loaded.robot.name!r}: friction contact needs "
                 f"prismatic fingers (its gripper's opening is a "
                 f"{self.loaded.robot.gripper.opening.kind} of linked joints, which PyBullet "
-                "does not couple, so no joint force is the grip force); execute it with the "
-                "fixed grasp (fixed)")
+                "does not couple, so no joint force is the grip force); it executes with "
+                "the fixed grasp only (fixed)")
         self.scale, self.speed = wrench_scale, speed
         self.arm = list(world.arm_indices)
         self.fingers = list(world.finger_indices)
