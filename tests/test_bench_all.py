@@ -104,6 +104,7 @@ def test_quick_run_writes_full_records_for_every_experiment(tmp_path: Path) -> N
     assert again.exit_code == 0, again.output
     assert json.loads(again.stdout)["ran_now"] == 0  # nothing to do, nothing duplicated
     assert len((store / "trials.jsonl").read_text().splitlines()) == len(records)
+    assert len(Store(store).runs()) == 2  # a run with nothing to run only read the store
 
     # replay one trial alone: the same record, times aside
     trial = next(r for r in records if r.experiment == "grasps").id

@@ -231,12 +231,12 @@ def print_table(t: Any, notes: bool = True) -> None:
     its title, then its notes as lines."""
     from rich.table import Table as Rich
 
-    rt = Rich(*t.columns, title=t.title or None)
+    rt = Rich(*map(escape, t.columns), title=escape(t.title) if t.title else None)
     for row in t.rows:
-        rt.add_row(*row)
+        rt.add_row(*map(escape, row))
     out.print(rt)
     for n in t.notes if notes else []:
-        out.print(n, highlight=False, markup=False)
+        out.print(n, highlight=False, markup=False, soft_wrap=True)
 
 
 def show(report: dict[str, Any], as_json: bool, output: Path | None,

@@ -105,7 +105,8 @@ def selection_meta(names: list[str], sel: Any) -> dict[str, Any]:
 def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
                   dask: str | None = None, title: str = "bench") -> RunSummary:
     """Run the trials of ``names`` for ``sel`` that ``st`` lacks, with progress on stderr;
-    record the invocation in ``runs.jsonl``."""
+    record the invocation in ``runs.jsonl`` (unless it has nothing to run: then it only reads
+    the store, and ``tooluse bench <name> --out STORE --resume`` is a view of it)."""
     from tooluse.bench.catalogue import expand
     from tooluse.bench.runner import check_fits, new_run, run_trials
 
@@ -114,11 +115,12 @@ def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
     check_fits(specs, st, done)
     todo = sum(s.id not in done for s in specs)
     run = new_run()
-    st.add_run({"run_id": run.run_id, "event": "start", "argv": sys.argv[1:],
-                **selection_meta(names, sel), "workers": workers, "dask": dask,
-                "selected": len(specs), "to_run": todo, "code": run.code,
-                "machine": run.machine, "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
-                                                             time.gmtime())})
+    if todo:
+        st.add_run({"run_id": run.run_id, "event": "start", "argv": sys.argv[1:],
+                    **selection_meta(names, sel), "workers": workers, "dask": dask,
+                    "selected": len(specs), "to_run": todo, "code": run.code,
+                    "machine": run.machine, "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                                 time.gmtime())})
     t0 = time.perf_counter()
     counts = {"ok": 0, "failed": 0, "error": 0, "timeout": 0}
     with Progress(f"{title} ({st.root})", todo) as bar:
@@ -134,8 +136,9 @@ def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
         except ToolUseError as exc:
             raise ToolUseError(f"--dask {exc}" if dask else str(exc)) from None
     wall = time.perf_counter() - t0
-    st.add_run({"run_id": run.run_id, "event": "end", "wall_seconds": wall, "ran": len(new),
-                "counts": counts})
+    if todo:
+        st.add_run({"run_id": run.run_id, "event": "end", "wall_seconds": wall,
+                    "ran": len(new), "counts": counts})
     by_id = st.by_id()
     return RunSummary(st.root, names, [by_id[s.id] for s in specs if s.id in by_id], len(new),
                       len(specs) - todo, wall, run.run_id, run.code)

@@ -9,12 +9,15 @@ numbers unformatted for a table's CSV.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from tooluse.report.rows import MeanStd, Rate, Spread, Tally
+from tooluse.report.table import Table
 
-__all__ = ["DASH", "MEASURED_NOTE", "SUCCESS_NOTE", "empty_note", "fmt_mean", "fmt_num",
-           "fmt_rate", "fmt_spread", "mean_raw", "pct", "plural", "rate_raw", "spread_raw",
+__all__ = ["DASH", "MEASURED_NOTE", "SUCCESS_NOTE", "Col", "fmt_mean", "fmt_num", "fmt_rate",
+           "fmt_spread", "mean_raw", "pct", "plural", "rate_raw", "spread_raw", "tabulate",
            "tally_cell", "tally_raw"]
 
 DASH = "—"
@@ -118,5 +121,53 @@ def mean_raw(prefix: str, m: MeanStd) -> dict[str, Any]:
     return {f"{prefix}_n": m.n, f"{prefix}_mean": m.mean, f"{prefix}_std": m.std}
 
 
-def empty_note(exp: str) -> str:
-    return f"No '{exp}' records in this store."
+@dataclass(frozen=True)
+class Col:
+    """A column of a table: its header, the prefix of its raw CSV fields and how to get its
+    value from a row. A value is shown and kept by its kind: a :class:`Rate` (``fmt_rate``,
+    ``ci``), a :class:`Spread` (``fmt_spread`` in ``unit`` times ``scale``, ``decimals``), a
+    :class:`MeanStd` (``fmt_mean``), a :class:`Tally` (``tally_cell``), a number (``fmt_num``),
+    a string as it is, None as a dash."""
+
+    header: str
+    key: str
+    get: Callable[[Any], Any]
+    unit: str = "s"
+    scale: float = 1.0
+    ci: bool = True
+    decimals: int | None = None
+
+    def cell(self, row: Any) -> str:
+        v = self.get(row)
+        if isinstance(v, Rate):
+            return fmt_rate(v, ci=self.ci)
+        if isinstance(v, Spread):
+            return fmt_spread(v, self.unit, scale=self.scale, decimals=self.decimals)
+        if isinstance(v, MeanStd):
+            return fmt_mean(v)
+        if isinstance(v, Tally):
+            return tally_cell(v)
+        if isinstance(v, int | float) and not isinstance(v, bool):
+            return fmt_num(float(v))
+        return DASH if v is None or v == "" else str(v)
+
+    def raw(self, row: Any) -> dict[str, Any]:
+        v = self.get(row)
+        if isinstance(v, Rate):
+            return rate_raw(self.key, v)
+        if isinstance(v, Spread):
+            return spread_raw(self.key, v)
+        if isinstance(v, MeanStd):
+            return mean_raw(self.key, v)
+        if isinstance(v, Tally):
+            return tally_raw(v)
+        return {self.key: v}
+
+
+def tabulate(key: str, title: str, cols: Sequence[Col], rows: Iterable[Any],
+             notes: Sequence[str] = ()) -> Table:
+    """A :class:`~tooluse.report.table.Table` of ``rows`` with one cell per column and the
+    raw numbers of every column for its CSV."""
+    rows = list(rows)
+    return Table(key, title, [c.header for c in cols], [[c.cell(r) for c in cols] for r in rows],
+                 list(notes), [{k: v for c in cols for k, v in c.raw(r).items()} for r in rows])

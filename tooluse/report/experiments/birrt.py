@@ -9,15 +9,7 @@ from typing import Any
 
 from tooluse.bench.birrt import BirrtResult
 from tooluse.bench.record import TrialRecord
-from tooluse.report.fmt import (
-    SUCCESS_NOTE,
-    fmt_rate,
-    fmt_spread,
-    rate_raw,
-    spread_raw,
-    tally_cell,
-    tally_raw,
-)
+from tooluse.report.fmt import SUCCESS_NOTE, Col, tabulate
 from tooluse.report.rows import Counted, Rate, Spread, Tally, group
 from tooluse.report.table import Table
 from tooluse.report.view import Quantity, View
@@ -66,21 +58,17 @@ class BirrtView(View):
         return out
 
     def tables(self, agg: list[BirrtRow]) -> list[Table]:
-        rows, raw = [], []
-        for b in agg:
-            rows.append([b.task, b.planner, b.problem.rpartition("/")[2], fmt_rate(b.success),
-                         fmt_spread(b.seconds), fmt_spread(b.length_rad, "rad"),
-                         fmt_spread(b.nodes, "", decimals=0), tally_cell(b.tally)])
-            raw.append({"task": b.task, "planner": b.planner, "problem": b.problem,
-                        **rate_raw("success", b.success), **spread_raw("seconds", b.seconds),
-                        **spread_raw("length_rad", b.length_rad),
-                        **spread_raw("nodes", b.nodes), **tally_raw(b.tally)})
         notes = [SUCCESS_NOTE + " Length (after shortcutting, for tooluse) and nodes over the "
                  "paths found; a path of pybullet-planning counts as found only when it "
                  "certifies as ours do.", *_ratios(agg)]
-        return [Table("birrt", "BiRRT bench: transit and transfer problems",
-                      ["Task", "Planner", "Problem", "Found", "Time", "Length", "Nodes",
-                       "Trials"], rows, notes, raw)]
+        return [tabulate("birrt", "BiRRT bench: transit and transfer problems", [
+            Col("Task", "task", lambda b: b.task), Col("Planner", "planner", lambda b: b.planner),
+            Col("Problem", "problem", lambda b: b.problem.rpartition("/")[2]),
+            Col("Found", "success", lambda b: b.success),
+            Col("Time", "seconds", lambda b: b.seconds),
+            Col("Length", "length_rad", lambda b: b.length_rad, unit="rad"),
+            Col("Nodes", "nodes", lambda b: b.nodes, unit="", decimals=0),
+            Col("Trials", "trials", lambda b: b.tally)], agg, notes)]
 
     def quantities(self, agg: list[BirrtRow]) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}
@@ -100,9 +88,10 @@ def _ratios(agg: list[BirrtRow]) -> list[str]:
     for b in agg:
         mine = ours.get(b.problem)
         if b.planner != "tooluse" and mine and b.seconds.median is not None:
-            out.append(f"{b.problem}: {b.planner} / tooluse median time "
-                       f"{b.seconds.median / mine:.2f}")
-    return ["Median time over tooluse's: " + "; ".join(out) + "."] if out else []
+            out.append(f"{b.problem} {b.seconds.median / mine:.2f}")
+    planners = sorted({b.planner for b in agg} - {"tooluse"})
+    return [f"Median time of {', '.join(planners)} over tooluse's: " + ", ".join(out) + "."
+            ] if out else []
 
 
 VIEW = BirrtView()

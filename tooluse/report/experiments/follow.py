@@ -8,18 +8,7 @@ from dataclasses import dataclass
 
 from tooluse.bench.follow import FollowResult
 from tooluse.bench.record import TrialRecord
-from tooluse.report.fmt import (
-    DASH,
-    SUCCESS_NOTE,
-    fmt_mean,
-    fmt_rate,
-    fmt_spread,
-    mean_raw,
-    rate_raw,
-    spread_raw,
-    tally_cell,
-    tally_raw,
-)
+from tooluse.report.fmt import SUCCESS_NOTE, Col, tabulate
 from tooluse.report.rows import Counted, MeanStd, Rate, Spread, Tally, group
 from tooluse.report.table import Table
 from tooluse.report.view import Quantity, View
@@ -58,20 +47,15 @@ class FollowView(View):
         return [_row(task, recs) for (task,), recs in group(records, lambda r: r.task).items()]
 
     def tables(self, agg: list[FollowRow]) -> list[Table]:
-        rows, raw = [], []
-        for f in agg:
-            tol = f"{f.tolerance_m * 1e3:g} mm" if f.tolerance_m is not None else DASH
-            rows.append([f.task, fmt_rate(f.success), fmt_spread(f.seconds),
-                         fmt_spread(f.frechet_m, "mm", scale=1e3), tol,
-                         fmt_mean(f.kept_per_layer), tally_cell(f.tally)])
-            raw.append({"task": f.task, **rate_raw("success", f.success),
-                        **spread_raw("seconds", f.seconds),
-                        **spread_raw("frechet_m", f.frechet_m), "tolerance_m": f.tolerance_m,
-                        **mean_raw("kept_per_layer", f.kept_per_layer), **tally_raw(f.tally)})
         notes = [SUCCESS_NOTE + " Fréchet distance of the action frame over the actions found."]
-        return [Table("follow", "Path following bench: the action path",
-                      ["Task", "Found", "Time", "Fréchet distance", "Tolerance",
-                       "Kept IK solutions per layer", "Trials"], rows, notes, raw)]
+        return [tabulate("follow", "Path following bench: the action path", [
+            Col("Task", "task", lambda f: f.task), Col("Found", "success", lambda f: f.success),
+            Col("Time", "seconds", lambda f: f.seconds),
+            Col("Fréchet distance", "frechet_m", lambda f: f.frechet_m, unit="mm", scale=1e3),
+            Col("Tolerance (mm)", "tolerance_mm", lambda f: f.tolerance_m * 1e3
+                if f.tolerance_m is not None else None),
+            Col("Kept IK solutions per layer", "kept_per_layer", lambda f: f.kept_per_layer),
+            Col("Trials", "trials", lambda f: f.tally)], agg, notes)]
 
     def quantities(self, agg: list[FollowRow]) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}

@@ -155,15 +155,16 @@ class GraspsView(View):
         return [table_6_1(agg), table_6_6(agg), binding_table(agg)]
 
     def console(self, agg: GraspsAggregate) -> list[Table]:
-        """Table 6.1 as counts, ours / the thesis's."""
+        """Table 6.1 as counts, ours / the thesis's, and C0 by the thesis's eq. 4.1."""
         rows = []
         for r in agg.table_6_1:
-            theirs = TABLE_6_1.counts.get(r.task.partition("@")[0], {})
+            th = TABLE_6_1.counts.get(r.task.partition("@")[0], {})
             rows.append([r.task, str(r.measured),
-                         *(f"{r.counts[c]} / {theirs.get(c, DASH)}" for c in CONSTRAINTS)])
+                         *(f"{r.counts[c]} / {th.get(c, DASH)}" for c in CONSTRAINTS),
+                         f"{r.counts.get('C0:one_pad', DASH)} / {th.get('C0', DASH)}"])
         return [Table("table_6_1_counts", "Table 6.1: grasps satisfying each constraint, ours "
                       f"(of the grasps measured) / thesis (of {TABLE_6_1.n})",
-                      ["task", "grasps", *CONSTRAINTS], rows)]
+                      ["task", "grasps", *CONSTRAINTS, "C0 eq. 4.1"], rows)]
 
     def quantities(self, agg: GraspsAggregate) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}

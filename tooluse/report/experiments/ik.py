@@ -8,16 +8,7 @@ from dataclasses import dataclass
 
 from tooluse.bench.ik import IKResult
 from tooluse.bench.record import TrialRecord
-from tooluse.report.fmt import (
-    fmt_mean,
-    fmt_rate,
-    fmt_spread,
-    mean_raw,
-    rate_raw,
-    spread_raw,
-    tally_cell,
-    tally_raw,
-)
+from tooluse.report.fmt import Col, tabulate
 from tooluse.report.rows import Counted, MeanStd, Rate, Spread, Tally, group
 from tooluse.report.table import Table
 from tooluse.report.view import Quantity, View
@@ -59,16 +50,6 @@ class IkView(View):
                 group(records, lambda r: r.task, lambda r: r.variant).items()]
 
     def tables(self, agg: list[IkRow]) -> list[Table]:
-        rows, raw = [], []
-        for i in agg:
-            per = f"{i.total_per_solved * 1e3:.3f} ms" if i.total_per_solved is not None else "—"
-            rows.append([i.task, i.solver, fmt_rate(i.solved),
-                         fmt_spread(i.seconds, "ms", scale=1e3), per, fmt_mean(i.distinct),
-                         tally_cell(i.tally)])
-            raw.append({"task": i.task, "solver": i.solver, **rate_raw("solved", i.solved),
-                        **spread_raw("seconds", i.seconds),
-                        "total_seconds_per_solved": i.total_per_solved,
-                        **mean_raw("distinct", i.distinct), **tally_raw(i.tally)})
         notes = ["Targets solved of targets tried (a solution inside the joint limits within "
                  "1e-4 m and 1e-3 rad by FK, checked by the bench); time per solved target as "
                  "median [quartiles]; all solve time (failures included) over the targets "
@@ -79,9 +60,14 @@ class IkView(View):
             best, worst = min(fast, key=_per), max(fast, key=_per)
             notes.append(f"{best.solver} takes {_per(worst) / _per(best):.0f}× less solve time "
                          f"per solved target than {worst.solver}.")
-        return [Table("ik", "IK bench: targets solved and time per solved target",
-                      ["Task", "Solver", "Solved", "Time per solved target",
-                       "All time / solved", "Distinct solutions", "Trials"], rows, notes, raw)]
+        return [tabulate("ik", "IK bench: targets solved and time per solved target", [
+            Col("Task", "task", lambda i: i.task), Col("Solver", "solver", lambda i: i.solver),
+            Col("Solved", "solved", lambda i: i.solved),
+            Col("Time per solved target", "seconds", lambda i: i.seconds, unit="ms", scale=1e3),
+            Col("All time / solved (ms)", "total_ms_per_solved",
+                lambda i: i.total_per_solved * 1e3 if i.total_per_solved else None),
+            Col("Distinct solutions", "distinct", lambda i: i.distinct),
+            Col("Trials", "trials", lambda i: i.tally)], agg, notes)]
 
     def quantities(self, agg: list[IkRow]) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}

@@ -73,17 +73,6 @@ class SolveView(View):
     def tables(self, agg: list[SolveRow]) -> list[Table]:
         return [_table(agg)]
 
-    def console(self, agg: list[SolveRow]) -> list[Table]:
-        rows = [[s.task, s.engine, f"{s.solved.k}/{s.solved.n}",
-                 fmt_spread(s.total_seconds, decimals=2),
-                 *(f"{fmt_num(s.seconds[c].mean)} (× {fmt_num(s.counts[c].mean)})"
-                   for c in CATEGORIES), fmt_spread(s.recheck_seconds, decimals=2)]
-                for s in agg]
-        return [Table("solve_console", "Time to a re-checked plan: median [quartiles]; per "
-                      "stage the mean seconds (× mean count)",
-                      ["task", "engine", "solved", "time", "sampling (G, T)", "action",
-                       "paths", "re-check"], rows)]
-
     def quantities(self, agg: list[SolveRow]) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}
         for s in agg:

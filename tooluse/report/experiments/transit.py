@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from tooluse.bench.record import TrialRecord
 from tooluse.bench.transit import PathRun, TransitResult
-from tooluse.report.fmt import fmt_rate, fmt_spread, rate_raw, spread_raw, tally_cell, tally_raw
+from tooluse.report.fmt import Col, tabulate
 from tooluse.report.rows import Counted, Rate, Spread, Tally, group
 from tooluse.report.table import Table
 from tooluse.report.view import Quantity, View
@@ -57,22 +57,17 @@ class TransitView(View):
                 for row in _rows(task, recs)]
 
     def tables(self, agg: list[TransitRow]) -> list[Table]:
-        rows, raw = [], []
-        for t in agg:
-            rows.append([t.task, t.variable, t.kind or "—", fmt_rate(t.success),
-                         fmt_spread(t.seconds), fmt_spread(t.length_rad, "rad"),
-                         tally_cell(t.tally)])
-            raw.append({"task": t.task, "variable": t.variable, "kind": t.kind,
-                        **rate_raw("success", t.success), **spread_raw("seconds", t.seconds),
-                        **spread_raw("length_rad", t.length_rad), **tally_raw(t.tally)})
         notes = ["Per planner run: the rate is of runs that found a path, time over every run, "
                  "length over the runs that found one. Trials that raised or timed out have no "
                  "runs; they are in the last column.",
                  "Thesis §6.3 (p. 33): 'The planner rarely, if ever, fails to find a solution' "
                  "(no numbers)."]
-        return [Table("transit_6_3", "Section 6.3: collision-free paths",
-                      ["Task", "Path", "Kind", "Found", "Time", "Length", "Trials"], rows, notes,
-                      raw)]
+        return [tabulate("transit_6_3", "Section 6.3: collision-free paths", [
+            Col("Task", "task", lambda t: t.task), Col("Path", "variable", lambda t: t.variable),
+            Col("Kind", "kind", lambda t: t.kind), Col("Found", "success", lambda t: t.success),
+            Col("Time", "seconds", lambda t: t.seconds),
+            Col("Length", "length_rad", lambda t: t.length_rad, unit="rad"),
+            Col("Trials", "trials", lambda t: t.tally)], agg, notes)]
 
     def quantities(self, agg: list[TransitRow]) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}
