@@ -163,22 +163,21 @@ def test_validate_trials_show_the_torque_model_and_the_ablations(tmp_path: Path)
     recs = {r.variant: r for r in Store(store).records()}
     on, off = recs["torque_on"], recs["torque_off"]
     assert on.status == off.status == "ok"
-    assert on.result["torque_fault"] is False
-    assert max(on.result["torque_error"]["max_error_over_limit"]) < 0.001
-    assert off.result["torque_fault"] is True and off.result["fault_path"] == "xi_a"
+    assert on.result.torque_fault is False
+    assert max(on.result.torque_error.max_error_over_limit) < 0.001
+    assert off.result.torque_fault is True and off.result.fault_path == "xi_a"
     g_on, g_off = recs["grasp_on"], recs["grasp_off"]
     assert g_on.status == "failed" and g_on.failed_constraint == "C0"
-    assert g_off.status == "ok" and g_off.result["contact"] == "friction"
-    assert g_off.result["slip"] is True and g_off.result["max_slip_deg"] > 2.0
+    assert g_off.status == "ok" and g_off.result.contact == "friction"
+    assert g_off.result.slip is True and g_off.result.max_slip_deg > 2.0
     report = runner.invoke(app, ["report", str(store), "--out", str(tmp_path / "rep")])
     assert report.exit_code == 0, report.output
     text = (tmp_path / "rep" / "validate.md").read_text()
     assert "| knife_cutting | torque_off | 4 × hard | fixed |" in text and "joint 6: 1" in text
     assert "| knife_cutting | grasp_on | 1 × hard | friction | 0/1 (0 %) (none: C0 1) |" in text
     assert "| knife_cutting | grasp_off | 1 × hard | friction | 1/1 (100 %) |" in text
-    held = on.result["torque_error"]
-    assert len(held["predicted_over_limit"]) == len(held["held_over_limit"]) == \
-        held["waypoints"] > 5
+    held = on.result.torque_error
+    assert len(held.predicted_over_limit) == len(held.held_over_limit) == held.waypoints > 5
     assert (tmp_path / "rep" / "fig_torque_model.png").read_bytes()[:4] == b"\x89PNG"
 
 

@@ -28,18 +28,19 @@ class ToyView(View):
                       [[v, fmt_mean(m), tally_cell(t)] for v, t, m in agg])]
 
     def figures(self, agg: list[tuple[str, Tally, MeanStd]]) -> list[Chart]:
-        def draw() -> Figure:
-            fig = Figure(figsize=(3, 2))
-            fig.subplots().bar([v for v, _, _ in agg], [m.mean or 0 for _, _, m in agg])
-            return fig
-
-        return [Chart("fig_toy", "Toy draws", draw)]
+        return [Chart("fig_toy", "Toy draws", _bars, agg)]
 
     def quantities(self, agg: list[tuple[str, Tally, MeanStd]]) -> dict[tuple[str, str], Quantity]:
         return {(v, "draw"): Quantity(m) for v, _, m in agg}
 
     def summary(self, agg: list[tuple[str, Tally, MeanStd]]) -> dict[str, Any]:
         return {"mean_draw": {v: m.mean for v, _, m in agg}}
+
+
+def _bars(agg: list[tuple[str, Tally, MeanStd]]) -> Figure:
+    fig = Figure(figsize=(3, 2))
+    fig.subplots().bar([v for v, _, _ in agg], [m.mean or 0 for _, _, m in agg])
+    return fig
 
 
 VIEW = ToyView()

@@ -6,13 +6,18 @@ experiment that has records (catalogue order) with its tables and figures, then 
 with every table and ``report.html`` (one self-contained page); with ``compare_root``, the
 comparison tables too. Every file is written atomically (:func:`~tooluse.atomic.write_atomic`);
 ``.report-files`` lists what one build wrote, so the next removes what it no longer makes (an
-experiment's tables after its records are gone) and nothing else. Figures are drawn in two
-processes where the machine has two cores (each figure is independent).
+experiment's tables after its records are gone) and nothing else, and with each figure the
+digest of what it is drawn from (its data, its drawing code, matplotlib's version): a figure
+whose digest is unchanged is not drawn again. Figures are drawn in two processes where the
+machine has two cores (each figure is independent).
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import os
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
@@ -36,19 +41,39 @@ _CHARTS: list[Chart] = []
 
 
 def _draw(i: int) -> bytes:
-    return render_png(_CHARTS[i].draw())
+    c = _CHARTS[i]
+    return render_png(c.draw(c.data))
 
 
-def render_charts(charts: list[Chart]) -> list[bytes]:
-    """The PNG of every chart, in order (in two forked processes when there are two cores
-    and several charts: the report process holds no PyBullet client or threads)."""
+def chart_digest(c: Chart) -> str:
+    """What a chart's PNG is a function of: its key, its data, the source of the module that
+    draws it and of the shared plotting code, matplotlib's version (SHA-256, hex)."""
+    import matplotlib
+
+    from tooluse.report import plot
+
+    h = hashlib.sha256()
+    for part in (c.key, repr(c.data), inspect.getsource(sys.modules[c.draw.__module__]),
+                 inspect.getsource(plot), matplotlib.__version__):
+        h.update(part.encode("utf-8"))
+    return h.hexdigest()
+
+
+def render_charts(charts: list[Chart], reuse: dict[str, bytes] | None = None) -> list[bytes]:
+    """The PNG of every chart, in order: ``reuse`` [key] when given (the same digest drew it
+    before), else drawn, in two forked processes when there are two cores and several to draw
+    (the report process holds no PyBullet client or threads)."""
     global _CHARTS
-    _CHARTS = list(charts)
-    workers = min(len(charts), os.cpu_count() or 1, 2)
+    reuse = reuse or {}
+    _CHARTS = [c for c in charts if c.key not in reuse]
+    workers = min(len(_CHARTS), os.cpu_count() or 1, 2)
     if workers < 2 or os.name != "posix":
-        return [_draw(i) for i in range(len(charts))]
-    with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
-        return list(pool.map(_draw, range(len(charts))))
+        drawn = [_draw(i) for i in range(len(_CHARTS))]
+    else:
+        with ProcessPoolExecutor(workers, mp_context=get_context("fork")) as pool:
+            drawn = list(pool.map(_draw, range(len(_CHARTS))))
+    new = dict(zip((c.key for c in _CHARTS), drawn, strict=True))
+    return [reuse[c.key] if c.key in reuse else new[c.key] for c in charts]
 
 
 def build_report(store_root: Path, out_dir: Path | None = None,
@@ -92,7 +117,9 @@ def _write(store_root: Path, out: Path, compare_root: Path | None, a: Analysis,
     cmp_tables = (compare_analyses(a, other, str(store_root), str(compare_root))
                   if other is not None else [])
     charts = [b for b in blocks if isinstance(b, Chart)]
-    pngs = dict(zip((c.key for c in charts), render_charts(charts), strict=True))
+    digests = {c.key: chart_digest(c) for c in charts}
+    pngs = dict(zip((c.key for c in charts), render_charts(charts, _drawn_before(out, digests)),
+                    strict=True))
     written: list[str] = []
 
     def put(name: str, data: str | bytes) -> None:
@@ -118,7 +145,7 @@ def _write(store_root: Path, out: Path, compare_root: Path | None, a: Analysis,
            f"### {b.title}\n\n![{b.title}]({b.key}.png)\n" for b in page]
     put("report.md", "\n".join(md))
     put("report.html", render_html(title, page, summary, subtitle))
-    _remove_stale(out, written)
+    _remove_stale(out, written, {f"{k}.png": d for k, d in digests.items()})
 
     by_exp: dict[str, dict[str, int]] = {}
     for s in a.status:
@@ -140,14 +167,31 @@ def _write(store_root: Path, out: Path, compare_root: Path | None, a: Analysis,
     }
 
 
-def _remove_stale(out: Path, written: list[str]) -> None:
-    """Remove what the previous build wrote and this one did not; record this one's files."""
-    manifest = out / MANIFEST
+def _manifest(out: Path) -> dict[str, str]:
+    """The previous build's files: name -> digest ('' for all but figures)."""
     try:
-        before = set(manifest.read_text(encoding="utf-8").split())
+        lines = (out / MANIFEST).read_text(encoding="utf-8").splitlines()
     except (FileNotFoundError, UnicodeDecodeError):
-        before = set()
-    for name in sorted(before - set(written)):
+        return {}
+    return {p[0]: (p[1] if len(p) > 1 else "") for p in (line.split() for line in lines) if p}
+
+
+def _drawn_before(out: Path, digests: dict[str, str]) -> dict[str, bytes]:
+    """The PNGs of the previous build whose digest is the one a chart has now."""
+    before = _manifest(out)
+    found = {}
+    for key, d in digests.items():
+        path = out / f"{key}.png"
+        if before.get(path.name) == d and path.is_file():
+            found[key] = path.read_bytes()
+    return found
+
+
+def _remove_stale(out: Path, written: list[str], digests: dict[str, str]) -> None:
+    """Remove what the previous build wrote and this one did not; record this one's files
+    (with the figures' digests)."""
+    for name in sorted(set(_manifest(out)) - set(written)):
         if "/" not in name and (out / name).is_file():
             os.remove(out / name)
-    write_atomic(manifest, "\n".join(sorted(written)) + "\n")
+    write_atomic(out / MANIFEST, "".join(f"{n} {digests.get(n, '')}".rstrip() + "\n"
+                                         for n in sorted(written)))

@@ -30,11 +30,14 @@ __all__ = ["Chart", "Quantity", "View", "view", "views"]
 
 @dataclass(frozen=True)
 class Chart:
-    """A figure of the report: ``key`` names its PNG, ``draw()`` makes it."""
+    """A figure of the report: ``key`` names its PNG, ``draw(data)`` makes it from ``data``
+    alone (so that the same data and drawing code give the same figure, which the report
+    then need not draw again)."""
 
     key: str
     title: str
-    draw: Callable[[], Figure]
+    draw: Callable[[Any], Figure]
+    data: Any
 
 
 @dataclass(frozen=True)

@@ -185,10 +185,10 @@ class GraspsView(View):
         if any(r.seconds[c][o].n for r in agg.table_6_6 for c in TIMED
                for o in ("success", "failure")):
             out.append(Chart("fig_timing", "Table 6.6 as boxes: time to evaluate each grasp "
-                             "constraint", lambda: fig_timing(agg)))
+                             "constraint", fig_timing, agg))
         if agg.binding:
             out.append(Chart("fig_binding", "Binding sweep: grasps passing vs wrench scale",
-                             lambda: fig_binding(agg)))
+                             fig_binding, agg))
         return out
 
 

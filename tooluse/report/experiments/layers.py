@@ -79,7 +79,7 @@ class LayersView(View):
 
     def figures(self, agg: list[LayerStats]) -> list[Chart]:
         return [Chart("fig_layers", "Table 6.3 as curves: IK solutions per layer by wrench "
-                      "level", lambda: fig_layers(agg))] if agg else []
+                      "level", fig_layers, agg)] if agg else []
 
 
 def _table(o: LayerStats) -> Table:

@@ -152,7 +152,7 @@ class SlipView(View):
 
     def figures(self, agg: SlipAggregate) -> list[Chart]:
         return [Chart("fig_slip", "Grasp models against friction-contact slip",
-                      lambda: fig_slip(agg))] if agg.holds else []
+                      fig_slip, agg)] if agg.holds else []
 
 
 def _g(x: float | None) -> str:

@@ -86,7 +86,7 @@ class SolveView(View):
 
     def figures(self, agg: list[SolveRow]) -> list[Chart]:
         return [Chart("fig_6_7", "Figure 6.7: time to a complete plan by stage",
-                      lambda: fig_6_7(agg))] if agg else []
+                      fig_6_7, agg)] if agg else []
 
 
 def _table(agg: list[SolveRow]) -> Table:

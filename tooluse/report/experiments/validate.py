@@ -152,7 +152,7 @@ class ValidateView(View):
     def figures(self, agg: ValidateAggregate) -> list[Chart]:
         rows = [t for t in agg.torque_points if t.joint]
         return [Chart("fig_torque_model", "Torque model against dynamics",
-                      lambda: fig_torque_model(rows))] if rows else []
+                      fig_torque_model, rows)] if rows else []
 
 
 def fig_torque_model(rows: list[TorquePoints]) -> Figure:
