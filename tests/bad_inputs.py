@@ -35,6 +35,12 @@ KNIFE_HARD = "wrench: [-14.0, 0.0, 28.0, 0.0, 0.0, 0.0]"
 PLAN = ("plan", "{specs}/screw_driving.yaml", "--out", "{tmp}/plan.json")
 
 
+STORED = next(line for line in (Path(__file__).resolve().parents[1] / "results" /
+                               "trials.jsonl").read_text().splitlines()
+              if '"experiment":"birrt"' in line and '"ok":true' in line) + "\n"
+"""A birrt trial of the committed store that found its path."""
+
+
 def _xarm_opening(block: str) -> str:
     """The built-in xArm robot file with its opening map (the block under ``opening:``)
     replaced by ``block``."""
@@ -246,8 +252,23 @@ CASES: list[Bad] = [
     Bad("render-too-few-frames", ("render", "{tmp}/nope.json", "--frames", "1"),
         ("--frames",)),
     Bad("report-no-store", ("report", "{tmp}/nostore"), ("no results store",)),
-    Bad("replay-bad-id", ("bench", "replay", "nonsense", "--out", "{tmp}/store"),
+    Bad("replay-bad-id", ("bench", "replay", "nonsense", "--store", "{tmp}/store"),
         ("nonsense",)),
+    Bad("bench-all-into-a-store-without-resume", ("bench", "all", "--out", "{specs}/store"),
+        ("--out", "already holds a results store (1 trial)", "--resume"),
+        files=(("store/trials.jsonl", STORED),)),
+    Bad("bench-all-resume-without-out", ("bench", "all", "--resume"), ("--resume", "--out")),
+    Bad("report-result-that-does-not-fit", ("report", "{specs}/store"),
+        ("trials.jsonl:1: result.ok: Input should be a valid boolean", "'maybe'"),
+        files=(("store/trials.jsonl", STORED.replace('"ok":true', '"ok":"maybe"', 1)),)),
+    Bad("report-unknown-experiment", ("report", "{specs}/store"),
+        ("trials.jsonl:1:", "unknown experiment 'birrd'", "grasps"),
+        files=(("store/trials.jsonl", STORED.replace('"experiment":"birrt"',
+                                                     '"experiment":"birrd"', 1)),)),
+    Bad("bench-solve-unknown-robot", ("bench", "solve", "--robot", "xarm7", "--trials", "1"),
+        ("--robot xarm7", "did you mean xarm6")),
+    Bad("bench-all-unknown-task", ("bench", "all", "--task", "knife_cuting"),
+        ("knife_cuting", "did you mean knife_cutting")),
     Bad("bench-all-unknown-experiment", ("bench", "all", "--experiment", "nope", "--out",
                                          "{tmp}/store"), ("nope", "grasps", "slip")),
     Bad("bench-birrt-unknown-planner", ("bench", "birrt", "--planners", "nope"), ("nope",)),

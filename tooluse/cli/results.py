@@ -59,10 +59,11 @@ def open_store(given: Path | None, name: str, resume: bool) -> Any:
     except ToolUseError as exc:
         raise ToolUseError(f"--out {exc}") from None
     if st.holds_trials() and not resume:
-        n = len(st.done_ids())
-        raise ToolUseError(f"--out {given}: already holds a results store ({n} trials); add "
-                           "--resume to run only the trials it lacks into it, or give a new "
-                           "--out")
+        from tooluse.report.fmt import plural
+
+        n = plural(len(st.done_ids()), "trial")
+        raise ToolUseError(f"--out {given}: already holds a results store ({n}); add --resume "
+                           "to run only the trials it lacks into it, or give a new --out")
     return st
 
 
@@ -239,9 +240,11 @@ def _robot(tasks: list[Path] | None, robot: str | None) -> str | None:
     """``--robot``, checked now (a bad name fails before any trial)."""
     if robot is None:
         return None
+    from tooluse.spec.findings import option_flags
     from tooluse.spec.resolve import robot_override
 
-    robot_override(task_files(tasks)[0], robot)
+    with option_flags({"robot": "--robot"}):
+        robot_override(task_files(tasks)[0], robot)
     return robot
 
 

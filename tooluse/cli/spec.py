@@ -62,15 +62,24 @@ def schema(
                                            "of the JSON Schema")] = False,
     plan: Annotated[bool, typer.Option("--plan", help="of plan.json instead of the spec "
                                        "files")] = False,
+    trial: Annotated[bool, typer.Option("--trial", help="of a results store's lines "
+                                        "(trials.jsonl) instead of the spec files")] = False,
     output: Annotated[Path | None, typer.Option("--out", help="write to this file")] = None,
 ) -> None:
     """Print the JSON Schema of spec files (for editors) or the Markdown language reference;
-    with --plan, those of plan.json.
+    with --plan, those of plan.json; with --trial, those of a results store's records.
 
     Example: tooluse schema --out tooluse.schema.json ; tooluse schema --markdown --out
-    docs/spec-reference.md ; tooluse schema --plan --markdown --out docs/plan-format.md
+    docs/spec-reference.md ; tooluse schema --plan --markdown --out docs/plan-format.md ;
+    tooluse schema --trial --markdown --out docs/trial-format.md
     """
-    if plan:
+    if plan and trial:
+        raise ToolUseError("--plan, --trial: give one of them")
+    if trial:
+        from tooluse.bench.trial_schema import trial_json_schema, trial_markdown
+
+        text = trial_markdown() if markdown else json.dumps(trial_json_schema(), indent=2)
+    elif plan:
         from tooluse.engine.plan_file import plan_json_schema, plan_markdown
 
         text = plan_markdown() if markdown else json.dumps(plan_json_schema(), indent=2)

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["MassProperties", "mass_properties"]
 
@@ -32,6 +35,8 @@ def mass_properties(mesh: trimesh.Trimesh, density_kg_m3: float, infill: float =
     ignores shells). ``volume_m3`` is the geometric (solid) volume. Raises ValueError for a
     mesh that is not a closed, consistently wound volume of positive volume.
     """
+    import trimesh  # when used: reading a store needs no mesh library
+
     if density_kg_m3 <= 0.0:
         raise ValueError("density must be positive")
     if not 0.0 < infill <= 1.0:

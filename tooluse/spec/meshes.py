@@ -8,11 +8,14 @@ from __future__ import annotations
 import functools
 import stat
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from tooluse.geometry.mass import MassProperties, mass_properties
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["MASS_TOLERANCE", "MAX_MESH_BYTES", "MeshCheck", "check_mesh", "mass_mismatch"]
 
@@ -49,6 +52,8 @@ def check_mesh(path: Path, closed: bool) -> MeshCheck:
 
 @functools.lru_cache(maxsize=64)
 def _check(path: str, size: int, mtime_ns: int, closed: bool) -> MeshCheck:
+    import trimesh  # here, not at import: reading a results store needs no mesh library
+
     if size == 0:
         return MeshCheck(None, f"not a mesh: {path} is empty")
     try:

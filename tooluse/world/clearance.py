@@ -35,7 +35,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from tooluse.geometry.se3 import quat_xyzw_to_matrix
@@ -60,6 +59,8 @@ def link_radii(client: Any, body: int, links: Sequence[int]) -> dict[int, float]
     """For each link of ``body`` with collision geometry: the largest distance (m) from its
     link frame origin to its collision geometry (mesh vertices, or the corners of a primitive's
     bounding box), margin included. Rigid, so one configuration tells."""
+    import trimesh  # when used: reading a store needs no mesh library
+
     out: dict[int, float] = {}
     for link in links:
         shapes = client.getCollisionShapeData(body, link)

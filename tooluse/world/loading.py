@@ -12,8 +12,6 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
-import trimesh
-
 from tooluse.atomic import write_atomic
 from tooluse.geometry.se3 import matrix_to_quat_xyzw
 from tooluse.spec.resolve import LoadedTask
@@ -27,6 +25,8 @@ __all__ = ["load_fixture", "load_tool", "robot_urdf"]
 def load_fixture(c: Any, fixture: Fixture, mesh_file: Path | None) -> int:
     """Add ``fixture`` (static) to the client ``c``; its body id. ``mesh_file`` is the
     resolved mesh of a mesh fixture."""
+    import trimesh  # when used: reading a store needs no mesh library
+
     p = c  # a BulletClient passes pybullet's constants through
     shape = fixture.shape
     if isinstance(shape, MeshShape) and shape.collision == "exact":

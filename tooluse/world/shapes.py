@@ -20,7 +20,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 __all__ = ["DecompositionParams", "cache_dir", "convex_decomposition", "read_obj_parts"]
 
@@ -41,6 +40,7 @@ def cache_dir() -> Path:
 def convex_decomposition(mesh_file: Path, params: DecompositionParams | None = None) -> Path:
     """An OBJ file of convex parts covering ``mesh_file`` (same units as the mesh)."""
     import coacd
+    import trimesh  # when used: reading a store needs no mesh library
 
     params = params or DecompositionParams()
     data = Path(mesh_file).read_bytes()
