@@ -118,3 +118,42 @@ def test_the_robot_listing_validates_and_plans_a_task(tmp_path: Path) -> None:
     assert plan["robot_file"] == str(robot) and plan["recheck"]["ok"]
     c0 = next(v for v in plan["verdicts"] if v["constraint"] == "C0")
     assert c0["detail"]["friction_model"] == "one_pad"
+
+
+def test_the_experiment_listings_run_through_bench_all_replay_and_report(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The page's experiment as a package (its bench and report modules and the entry): it
+    runs into a store, a trial replays to the same record, and the report has its table."""
+    from tooluse.bench.store import Store
+
+    site = tmp_path / "site"
+    pkg = site / "my_margins"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text(listing("experiment-entry"))
+    (pkg / "bench.py").write_text(listing("experiment-bench"))
+    (pkg / "report.py").write_text(listing("experiment-report"))
+    dist = site / "my_margins-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: my_margins\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[tooluse.experiments]\nmargins = my_margins:ENTRY\n")
+    monkeypatch.syspath_prepend(str(site))
+    store = tmp_path / "margins"
+    try:
+        run = runner.invoke(app, ["bench", "all", "--experiment", "margins", "--task",
+                                  "screw_driving", "--trials", "4", "--out", str(store)])
+        assert run.exit_code == 0, run.output
+        records = Store(store).records()
+        assert len(records) == 4 and all(r.status == "ok" for r in records)
+        assert set(records[0].result.values) == {"none", "easy", "hard"}
+        rep = runner.invoke(app, ["bench", "replay", records[2].id, "--store", str(store)])
+        assert rep.exit_code == 0 and "the same record as stored" in rep.output
+        out = runner.invoke(app, ["report", str(store), "--json"])
+        assert out.exit_code == 0, out.output
+        summary = json.loads(out.stdout)["experiments"]["margins"]
+        holds = summary["screw_driving none soft_fingers"]["holds"]
+        assert holds["n"] == 4 and holds["k"] == 4  # the tool's weight alone: every grasp holds
+        table = (store / "report" / "margins.md").read_text()
+        assert "| screw_driving | hard | soft_fingers |" in table
+    finally:
+        for module in ("my_margins", "my_margins.bench", "my_margins.report"):
+            sys.modules.pop(module, None)
