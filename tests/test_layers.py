@@ -28,3 +28,18 @@ def test_the_architecture_doc_lists_the_layers_of_the_contract() -> None:
     table = doc[doc.index("## Layers"):]
     rows = [m for m in re.findall(r"^\| [^|]+ \| `(tooluse/[a-z_]+)(?:/|\.py)`", table, re.M)]
     assert [r.replace("/", ".") for r in rows] == contract
+
+
+def test_a_module_over_400_lines_says_why_at_its_top() -> None:
+    """Small modules of one concept: a module of tooluse/ longer than 400 lines gives its
+    reason in its docstring ("Why one module over 400 lines: ...")."""
+    import ast
+
+    long = []
+    for path in sorted((ROOT / "tooluse").rglob("*.py")):
+        text = path.read_text(encoding="utf-8")
+        if text.count("\n") > 400:
+            doc = ast.get_docstring(ast.parse(text)) or ""
+            if "Why one module over 400 lines:" not in doc:
+                long.append(str(path.relative_to(ROOT)))
+    assert not long, f"over 400 lines without a reason at the top: {long}"

@@ -20,6 +20,10 @@ measured in the last TSR's w frame exactly as for a single TSR (the distance of
 
 A :class:`TsrUnion` is a named union of chains (e.g. a grasp set): it samples a member by
 weight, and its distance to a pose is the minimum over its members.
+
+Why one module over 400 lines: a chain's sampling, membership, distance and projection share
+its parametrisation and the bounded Levenberg-Marquardt solver; split, each half would import
+the other's internals.
 """
 
 from __future__ import annotations

@@ -7,6 +7,9 @@ solution is a vertex only if it passes a filter (the torque check of eq. 4.2, co
 
 The planner is pure: it takes functions and a ``numpy.random.Generator``.
 
+Why one module over 400 lines: the layers, the edge costs, the bottleneck search and its
+report are one algorithm on one set of arrays, documented step by step below.
+
 Conventions: poses are 4x4 ``T_world_ee`` (:mod:`tooluse.geometry.se3`), lengths in metres,
 angles and joint values in radians; layer and waypoint indices are 0-based.
 

@@ -62,6 +62,9 @@ left out (counted in the summary's ``skipped``). Experiment columns: ``version``
 HH:MM:SS``, UTC), ``seed`` the master seed, ``timelimit`` the largest ``time_limit_s``,
 ``memorylimit`` 0 (none), ``runcount`` the most runs of one planner, ``totaltime`` the wall time
 of its trials (for transit, whose trials span several experiments, the sum of its runs' times).
+
+Why one module over 400 lines: about a third of it is this description of a foreign format,
+and the mapping from records to runs and the writing of its tables are one schema.
 """
 
 from __future__ import annotations
