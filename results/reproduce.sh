@@ -2,7 +2,7 @@
 # Regenerate everything in results/ from the committed code, one step after another (the
 # commands results/README.md lists). Run from a clean checkout with tooluse installed
 # (`pip install -e '.[test]'`, and `pip install --no-deps pybullet-planning` for the second
-# BiRRT); about an hour on a 2-core machine. The old store is moved aside, not deleted.
+# BiRRT); about an hour on a 2-core machine. The old stores are moved aside, not deleted.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
@@ -12,52 +12,55 @@ fi
 TU=${TOOLUSE:-tooluse}
 PY=${PYTHON:-python}
 stamp=$(date -u +%Y%m%dT%H%M%SZ)
-if [ -e results/trials.jsonl ]; then
-    mkdir -p "/tmp/tooluse-results-$stamp"
-    mv results/trials.jsonl results/runs.jsonl "/tmp/tooluse-results-$stamp/"
-fi
+aside="/tmp/tooluse-results-$stamp"
+mkdir -p "$aside"
+for f in results/trials.jsonl results/runs.jsonl results/quick; do
+    if [ -e "$f" ]; then mv "$f" "$aside/"; fi
+done
 
-# the bench all store (every experiment at its full size) and its report
-$TU bench all --workers 2
+# one store, results/: every experiment at its full size, then the engine option and the
+# second robot added to it (the single benches are views of the same store)
+$TU bench all --workers 2 --out results --resume
+$TU bench solve --engines adaptive,adaptive:retries=2 --out results --resume --workers 2
+$TU bench solve --robot xarm6 --engines adaptive --trials 5 --out results --resume
 rm -rf results/report
 $TU report results
-
-# the single benches
+# the quick run the README shows
+$TU bench all --quick --workers 2 --out results/quick
 $TU bench work --out results/bench_work.json
-$TU bench ik --targets 1000 --solvers fast,dls,pybullet --out results/bench_ik.json
-$TU bench follow --runs 20 --out results/bench_follow.json
-$TU bench birrt --runs 20 --planners tooluse,pybullet-planning --out results/bench_birrt.json
-$TU bench solve --trials 25 --out results/bench_solve.json
-$TU bench solve --trials 25 --engines adaptive,adaptive:retries=2 \
-    --out results/bench_solve_retries.json
-$TU bench solve --robot xarm6 --engines adaptive --trials 5 --out results/bench_solve_xarm6.json
 
 # the independent referee over 60 plans
 plans=$(mktemp -d)
 for task in hammer_pulling screw_driving wrench_turning knife_cutting; do
     for seed in 0 1 2 3 4 5 6 7 8 9; do
-        $TU plan "specs/$task.yaml" --seed "$seed" --engine adaptive \
+        $TU plan "$task" --seed "$seed" --engine adaptive \
             --out "$plans/${task}_adaptive_$seed.json" --json > /dev/null
     done
     for seed in 0 1 2 3 4; do
-        $TU plan "specs/$task.yaml" --seed "$seed" --engine rejection \
+        $TU plan "$task" --seed "$seed" --engine rejection \
             --out "$plans/${task}_rejection_$seed.json" --json > /dev/null
     done
 done
 $PY -m tests.referee --out results/referee.json "$plans"/*.json
 
 # thesis §6.4's domain change (Fig. 6.5) and the drawings
-$TU plan specs/knife_cutting.yaml --level hard --without C0 --without stable \
+$TU plan knife_cutting --level hard --without C0 --without stable \
     --out "$plans/knife_hard.json" --json > /dev/null
 $TU simulate "$plans/knife_hard.json" --wrench-scale 1 --wrench-scale 10 \
     --figure results/fig_6_5_knife.png || true  # exit 1: the deeper cut faults, as it should
 rm -rf results/render_knife
 $TU render "$plans/knife_hard.json" --out results/render_knife
-$TU plan specs/hammer_pulling.yaml --seed 0 --out "$plans/hammer.json" --json > /dev/null
+$TU plan hammer_pulling --seed 0 --out "$plans/hammer.json" --json > /dev/null
 rm -rf results/render_hammer
 $TU render "$plans/hammer.json" --out results/render_hammer
 $TU plan screw_driving --robot xarm6 --seed 1 --out "$plans/xarm6_screw.json" --json > /dev/null
 $TU render "$plans/xarm6_screw.json" --out "$plans/render_xarm6"
 mkdir -p results/render_xarm6_screw
 cp "$plans/render_xarm6/keyframes.png" "$plans/render_xarm6/torque.png" results/render_xarm6_screw/
-echo "done: results/ regenerated at $(git rev-parse --short HEAD)"
+
+# the old single-bench files of the second pipeline, gone since the benches are views
+rm -f results/bench_birrt.json results/bench_follow.json results/bench_ik.json \
+    results/bench_solve.json results/bench_solve_retries.json results/bench_solve_xarm6.json
+# the results the docs quote, from what was just made
+$PY -m tests.doc_blocks
+echo "done: results/ regenerated at $(git rev-parse --short HEAD); the old stores in $aside"
