@@ -265,7 +265,7 @@ CASES: list[Bad] = [
         ("trials.jsonl:1:", "unknown experiment 'birrd'", "grasps"),
         files=(("store/trials.jsonl", STORED.replace('"experiment":"birrt"',
                                                      '"experiment":"birrd"', 1)),)),
-    Bad("bench-solve-unknown-robot", ("bench", "solve", "--robot", "xarm7", "--trials", "1"),
+    Bad("bench-solve-misspelt-robot", ("bench", "solve", "--robot", "xarm7", "--trials", "1"),
         ("--robot xarm7", "did you mean xarm6")),
     Bad("bench-all-unknown-task", ("bench", "all", "--task", "knife_cuting"),
         ("knife_cuting", "did you mean knife_cutting")),
