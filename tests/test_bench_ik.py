@@ -29,13 +29,13 @@ def test_bench_ik_reports_every_solver_from_its_store(tmp_path: Path) -> None:
                                                                    for r in records)
     ik = report["experiments"]["ik"]
     fast, dls = ik["wrench_turning fast"], ik["wrench_turning dls"]
-    assert fast["solved"] == {"k": 200, "n": 200}  # the analytic solver solves every target
+    assert fast["Solved"] == {"k": 200, "n": 200}  # the analytic solver solves every target
     for r in records:  # every solution the bench counts was checked by FK
         assert r.result.max_position_error_m <= 1e-4
         assert r.result.max_orientation_error_rad <= 1e-3
-    assert fast["distinct"]["mean"] > 1
-    assert fast["time per target"]["unit"] == "ms"
-    assert fast["time per target"]["median"] < dls["time per target"]["median"]
+    assert fast["Distinct solutions"]["mean"] > 1
+    assert fast["Time per solved target"]["unit"] == "ms"
+    assert fast["Time per solved target"]["median"] < dls["Time per solved target"]["median"]
     assert report["code"]["commit"] and report["store"] == str(store)
     text = runner.invoke(app, ["bench", "ik", "--task", str(SPECS / "wrench_turning.yaml"),
                                "--targets", "150", "--solvers", "fast,dls", "--seed", "7",
@@ -57,15 +57,15 @@ def test_bench_birrt_and_follow_report_their_problems_as_json(tmp_path: Path) ->
                                 str(tmp_path / "b"), "--json"])
     assert birrt.exit_code == 0, birrt.output
     problems = json.loads(birrt.stdout)["experiments"]["birrt"]
-    assert list(problems) == ["tooluse wrench_turning/transit", "tooluse wrench_turning/transfer",
-                              "tooluse wrench_turning/return"]
-    assert all(p["found"] == {"k": 2, "n": 2} and p["time"]["median"] > 0
+    assert list(problems) == ["wrench_turning tooluse transit", "wrench_turning tooluse transfer",
+                              "wrench_turning tooluse return"]
+    assert all(p["Found"] == {"k": 2, "n": 2} and p["Time"]["median"] > 0
                for p in problems.values())
     follow = runner.invoke(app, ["bench", "follow", "--task", str(SPECS / "knife_cutting.yaml"),
                                  "--runs", "2", "--out", str(tmp_path / "f"), "--json"])
     assert follow.exit_code == 0, follow.output
     row = json.loads(follow.stdout)["experiments"]["follow"]["knife_cutting"]
-    assert row["found"] == {"k": 2, "n": 2} and row["Fréchet distance"]["unit"] == "mm"
+    assert row["Found"] == {"k": 2, "n": 2} and row["Fréchet distance"]["unit"] == "mm"
     store = Store(tmp_path / "f")
     assert all(r.result.frechet_m <= r.result.tolerance_m for r in store.records())
     bad = runner.invoke(app, ["bench", "birrt", "--runs", "1", "--planners", "prm"])

@@ -150,7 +150,7 @@ def test_the_experiment_listings_run_through_bench_all_replay_and_report(
         out = runner.invoke(app, ["report", str(store), "--json"])
         assert out.exit_code == 0, out.output
         summary = json.loads(out.stdout)["experiments"]["margins"]
-        holds = summary["screw_driving none soft_fingers"]["holds"]
+        holds = summary["screw_driving none soft_fingers"]["Holds (value < 1)"]
         assert holds["n"] == 4 and holds["k"] == 4  # the tool's weight alone: every grasp holds
         table = (store / "report" / "margins.md").read_text()
         assert "| screw_driving | hard | soft_fingers |" in table

@@ -351,8 +351,8 @@ def test_compare_flags_changes_whose_intervals_do_not_overlap() -> None:
     # a store without a task: numbers present in one store only
     c = [r for r in a if r.task != "hammer_pulling"]
     t = {t.key: t for t in compare(a, c)}["compare_follow"]
-    assert _row(t, "hammer_pulling", "found")[3] == "absent"
-    assert _row(t, "hammer_pulling", "found")[4] == "only in this store"
+    assert _row(t, "hammer_pulling", "Found")[3] == "absent"
+    assert _row(t, "hammer_pulling", "Found")[4] == "only in this store"
 
 
 def test_build_report_with_a_comparison(store: Path, tmp_path: Path) -> None:

@@ -126,8 +126,8 @@ class Col:
     """A column of a table: its header, the prefix of its raw CSV fields and how to get its
     value from a row. A value is shown and kept by its kind: a :class:`Rate` (``fmt_rate``,
     ``ci``), a :class:`Spread` (``fmt_spread`` in ``unit`` times ``scale``, ``decimals``), a
-    :class:`MeanStd` (``fmt_mean``), a :class:`Tally` (``tally_cell``), a number (``fmt_num``),
-    a string as it is, None as a dash."""
+    :class:`MeanStd` (``fmt_mean``), a :class:`Tally` (``tally_cell``), an int as it is, a
+    float by ``fmt_num``, a string as it is, None as a dash."""
 
     header: str
     key: str
@@ -147,8 +147,10 @@ class Col:
             return fmt_mean(v)
         if isinstance(v, Tally):
             return tally_cell(v)
-        if isinstance(v, int | float) and not isinstance(v, bool):
-            return fmt_num(float(v))
+        if isinstance(v, int) and not isinstance(v, bool):
+            return str(v)
+        if isinstance(v, float):
+            return fmt_num(v)
         return DASH if v is None or v == "" else str(v)
 
     def raw(self, row: Any) -> dict[str, Any]:
@@ -166,8 +168,16 @@ class Col:
 
 def tabulate(key: str, title: str, cols: Sequence[Col], rows: Iterable[Any],
              notes: Sequence[str] = ()) -> Table:
-    """A :class:`~tooluse.report.table.Table` of ``rows`` with one cell per column and the
-    raw numbers of every column for its CSV."""
+    """A :class:`~tooluse.report.table.Table` of ``rows`` with one cell per column, the raw
+    numbers of every column for its CSV, and its rates, spreads and means as the table's
+    ``numbers``: the row named by its string cells, the quantity by its column's header."""
     rows = list(rows)
+    numbers = []
+    for r in rows:
+        values = [(c, c.get(r)) for c in cols]
+        label = " ".join(v for _, v in values if isinstance(v, str) and v)
+        numbers += [(label, c.header, v, c.unit if isinstance(v, Spread) else "", c.scale)
+                    for c, v in values if isinstance(v, Rate | Spread | MeanStd)]
     return Table(key, title, [c.header for c in cols], [[c.cell(r) for c in cols] for r in rows],
-                 list(notes), [{k: v for c in cols for k, v in c.raw(r).items()} for r in rows])
+                 list(notes), [{k: v for c in cols for k, v in c.raw(r).items()} for r in rows],
+                 numbers)

@@ -26,6 +26,9 @@ class Table:
     rows: list[list[str]]
     notes: list[str] = field(default_factory=list)
     raw: list[dict[str, Any]] = field(default_factory=list)
+    numbers: list[tuple[str, str, Any, str, float]] = field(default_factory=list)
+    """(row, quantity, leaf, unit, scale) of every rate, spread and mean the table shows (the
+    numbers a comparison of two stores reads), where the table was made from columns."""
 
     def to_markdown(self) -> str:
         def esc(s: str) -> str:

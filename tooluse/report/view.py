@@ -70,8 +70,11 @@ class View:
         return []
 
     def quantities(self, agg: Any) -> dict[tuple[str, str], Quantity]:
-        """Every number a comparison looks at, by (row, quantity)."""
-        return {}
+        """Every number a comparison looks at, by (row, quantity): by default the rates,
+        spreads and means of the tables made from columns (:func:`~tooluse.report.fmt.tabulate`),
+        the numbers the report shows."""
+        return {(row, q): Quantity(leaf, unit, scale) for t in self.tables(agg)
+                for row, q, leaf, unit, scale in t.numbers}
 
     def summary(self, agg: Any) -> dict[str, dict[str, Any]]:
         """Every compared number as JSON (``--json`` of ``bench <name>``, ``bench all`` and

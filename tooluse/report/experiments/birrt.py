@@ -12,7 +12,7 @@ from tooluse.bench.record import TrialRecord
 from tooluse.report.fmt import SUCCESS_NOTE, Col, tabulate
 from tooluse.report.rows import Counted, Rate, Spread, Tally, group
 from tooluse.report.table import Table
-from tooluse.report.view import Quantity, View
+from tooluse.report.view import View
 
 __all__ = ["VIEW", "BirrtRow", "problem_names"]
 
@@ -70,14 +70,6 @@ class BirrtView(View):
             Col("Nodes", "nodes", lambda b: b.nodes, unit="", decimals=0),
             Col("Trials", "trials", lambda b: b.tally)], agg, notes)]
 
-    def quantities(self, agg: list[BirrtRow]) -> dict[tuple[str, str], Quantity]:
-        q: dict[tuple[str, str], Quantity] = {}
-        for b in agg:
-            row = f"{b.planner} {b.problem}"
-            q[(row, "found")] = Quantity(b.success)
-            q[(row, "time")] = Quantity(b.seconds, "s")
-            q[(row, "length")] = Quantity(b.length_rad, "rad")
-        return q
 
 
 

@@ -11,7 +11,7 @@ from tooluse.bench.record import TrialRecord
 from tooluse.report.fmt import SUCCESS_NOTE, Col, tabulate
 from tooluse.report.rows import Counted, MeanStd, Rate, Spread, Tally, group
 from tooluse.report.table import Table
-from tooluse.report.view import Quantity, View
+from tooluse.report.view import View
 
 __all__ = ["VIEW", "FollowRow"]
 
@@ -57,13 +57,6 @@ class FollowView(View):
             Col("Kept IK solutions per layer", "kept_per_layer", lambda f: f.kept_per_layer),
             Col("Trials", "trials", lambda f: f.tally)], agg, notes)]
 
-    def quantities(self, agg: list[FollowRow]) -> dict[tuple[str, str], Quantity]:
-        q: dict[tuple[str, str], Quantity] = {}
-        for f in agg:
-            q[(f.task, "found")] = Quantity(f.success)
-            q[(f.task, "time")] = Quantity(f.seconds, "s")
-            q[(f.task, "Fréchet distance")] = Quantity(f.frechet_m, "mm", 1e3)
-        return q
 
 
 

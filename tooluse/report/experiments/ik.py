@@ -11,7 +11,7 @@ from tooluse.bench.record import TrialRecord
 from tooluse.report.fmt import Col, tabulate
 from tooluse.report.rows import Counted, MeanStd, Rate, Spread, Tally, group
 from tooluse.report.table import Table
-from tooluse.report.view import Quantity, View
+from tooluse.report.view import View
 
 __all__ = ["VIEW", "IkRow"]
 
@@ -69,14 +69,6 @@ class IkView(View):
             Col("Distinct solutions", "distinct", lambda i: i.distinct),
             Col("Trials", "trials", lambda i: i.tally)], agg, notes)]
 
-    def quantities(self, agg: list[IkRow]) -> dict[tuple[str, str], Quantity]:
-        q: dict[tuple[str, str], Quantity] = {}
-        for i in agg:
-            row = f"{i.task} {i.solver}"
-            q[(row, "solved")] = Quantity(i.solved)
-            q[(row, "time per target")] = Quantity(i.seconds, "ms", 1e3)
-            q[(row, "distinct")] = Quantity(i.distinct)
-        return q
 
 
 

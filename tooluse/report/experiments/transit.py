@@ -11,7 +11,7 @@ from tooluse.bench.transit import PathRun, TransitResult
 from tooluse.report.fmt import Col, tabulate
 from tooluse.report.rows import Counted, Rate, Spread, Tally, group
 from tooluse.report.table import Table
-from tooluse.report.view import Quantity, View
+from tooluse.report.view import View
 
 __all__ = ["VIEW", "TransitRow"]
 
@@ -69,14 +69,6 @@ class TransitView(View):
             Col("Length", "length_rad", lambda t: t.length_rad, unit="rad"),
             Col("Trials", "trials", lambda t: t.tally)], agg, notes)]
 
-    def quantities(self, agg: list[TransitRow]) -> dict[tuple[str, str], Quantity]:
-        q: dict[tuple[str, str], Quantity] = {}
-        for t in agg:
-            row = f"{t.task} {t.variable}"
-            q[(row, "found")] = Quantity(t.success)
-            q[(row, "time")] = Quantity(t.seconds, "s")
-            q[(row, "length")] = Quantity(t.length_rad, "rad")
-        return q
 
 
 
