@@ -29,7 +29,7 @@ from tooluse.errors import ToolUseError
 
 OutOption = Annotated[Path | None, typer.Option(
     "--out", help="the results store (a directory); default: a new folder "
-    "tooluse-runs/<name>-<UTC time>")]
+    "tooluse-runs/NAME-UTCTIME (NAME: the command)")]
 ResumeOption = Annotated[bool, typer.Option(
     "--resume", help="run only the trials the --out store lacks, into it (without it, a "
     "store that holds trials is refused)")]
