@@ -203,7 +203,7 @@ def check_fits(specs: Sequence[TrialSpec], store: Store, done: dict[str, TrialRe
         raise ToolUseError(
             f"{store.root}: trial {s.id} is in the store with other params "
             f"({_params_diff(done[s.id].params, s.params)}): a store holds the trials of one "
-            f"selection; give another store for these sizes ({len(clash)} trials differ)")
+            f"selection; give another store for these sizes ({len(clash)} of {len(specs)} differ)")
 
 
 def _params_diff(stored: dict[str, Any], wanted: dict[str, Any]) -> str:

@@ -254,8 +254,9 @@ class Search:
             blocked = line + "; "
         plan.failed_constraint = worst
         most, n = plan.failures.most_common(1)[0] if plan.failures else ("budget", 0)
+        grasps = plan.counts.get("grasps", 0)
         plan.reason = (f"no plan within {self.budget.seconds:g} s / {self.budget.samples} "
                        f"samples ({budget} budget reached): {tried} (G, T) samples of "
-                       f"{plan.counts.get('grasps', 0)} grasps; {blocked}failures "
+                       f"{grasps} grasp{'' if grasps == 1 else 's'}; {blocked}failures "
                        f"{summary or 'none'}; {most} failed most ({n})")
         return plan

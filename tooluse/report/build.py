@@ -28,6 +28,7 @@ from tooluse.atomic import write_atomic
 from tooluse.errors import ToolUseError
 from tooluse.report.analysis import Analysis, analyse, load_records
 from tooluse.report.compare import compare_analyses
+from tooluse.report.fmt import plural
 from tooluse.report.html import FigureBlock, render_html
 from tooluse.report.plot import render_png
 from tooluse.report.table import Table
@@ -137,7 +138,7 @@ def _write(store_root: Path, out: Path, compare_root: Path | None, a: Analysis,
             for b in blocks] + cmp_tables
     summary = summary_lines(a.status)
     title = "Tool use benchmark report"
-    subtitle = (f"Results store {store_root} ({len(a.records)} trials)"
+    subtitle = (f"Results store {store_root} ({plural(len(a.records), 'trial')})"
                 + (f", compared with {compare_root}" if compare_root is not None else "")
                 + "; after Holladay 2019, Chapter 6")
     md = [f"# {title}", "", subtitle, ""] + [f"- {s}" for s, _ in summary] + [""]

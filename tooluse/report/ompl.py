@@ -84,6 +84,7 @@ from tooluse.bench.record import TrialRecord
 from tooluse.bench.transit import PathRun, TransitResult
 from tooluse.errors import ToolUseError
 from tooluse.report.experiments.birrt import problem_names
+from tooluse.report.fmt import plural
 
 __all__ = ["MOTION_EXPERIMENTS", "RUN_PROPERTIES", "STATUS", "export_ompl_db"]
 
@@ -407,7 +408,8 @@ def export_ompl_db(records: list[TrialRecord], path: Path) -> dict[str, Any]:
         found = sorted({r.experiment for r in records})
         held = (f"only {', '.join(found)} trials" if found and set(found).isdisjoint(
                     MOTION_EXPERIMENTS) else
-                f"{skipped} transit trials that found no feasible assignment" if found else
+                f"{plural(skipped, 'transit trial')} that found no feasible assignment"
+                if found else
                 "no trials")
         raise ToolUseError(
             f"no motion-planning trials to export to OMPL: the records hold {held} "

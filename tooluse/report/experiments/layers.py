@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 from tooluse.bench.layers import LayersResult
 from tooluse.bench.record import TrialRecord
-from tooluse.report.fmt import fmt_mean, mean_raw, tally_cell
+from tooluse.report.fmt import fmt_mean, mean_raw, plural, tally_cell
 from tooluse.report.plot import COLOURS, grid
 from tooluse.report.rows import Counted, MeanStd, Tally, group
 from tooluse.report.table import Table
@@ -141,7 +141,7 @@ def fig_layers(agg: list[LayerStats]) -> Figure:
         ax.set_ylim(0, (cap or max([m.mean or 0 for m in r.ik_solutions] + [1])) * 1.08)
         ax.set_xlabel("layer (waypoint)")
         ax.set_ylabel("IK solutions")
-        ax.set_title(f"{r.task} ({r.measured} of {r.n} trials)", fontsize=10)
+        ax.set_title(f"{r.task} ({r.measured} of {plural(r.n, 'trial')})", fontsize=10)
         ax.legend(fontsize=7, ncols=2)
         ax.grid(alpha=0.3)
     fig.suptitle("Table 6.3: IK solutions per layer passing the torque check", fontsize=11)
