@@ -173,9 +173,9 @@ def fig_slip(agg: SlipAggregate) -> Figure:
     holds = agg.holds
     models = list(dict.fromkeys(m for h in holds for m in h.values))
     tasks = list(dict.fromkeys(h.task for h in holds))
-    fig = Figure(figsize=(4.4 * len(models), 4.2))  # one row: the models side by side
+    fig = Figure(figsize=(4.4 * len(models), 4.6))  # one row: the models side by side
     axes = fig.subplots(1, len(models), squeeze=False).ravel().tolist()
-    margins(fig, bottom=1.0)
+    margins(fig, bottom=1.4)
     for ax, model in zip(axes, models, strict=True):
         for k, task in enumerate(tasks):
             for slipped, colour in ((False, _HELD), (True, _SLIPPED)):
@@ -206,8 +206,9 @@ def fig_slip(agg: SlipAggregate) -> Figure:
                       label=t) for k, t in enumerate(tasks)]
     handles += [Line2D([], [], ls="none", marker="o", color=_HELD, label="held"),
                 Line2D([], [], ls="none", marker="o", color=_SLIPPED, label="slipped")]
-    axes[0].legend(handles=handles, fontsize=7, title="marker: task; colour: hold",
-                   title_fontsize=7)
+    fig.legend(handles=handles, loc="lower center", ncols=len(handles), fontsize=8,
+               title="marker: the task; colour: whether the hold slipped", title_fontsize=8,
+               frameon=False)
     fig.suptitle("Grasp models against friction-contact simulation (one point per grasp "
                  "and wrench level; dashed: the slip threshold)", fontsize=11)
     return fig
