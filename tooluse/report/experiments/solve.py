@@ -122,13 +122,28 @@ def _table(agg: list[SolveRow]) -> Table:
 
 
 def fig_6_7(rows: list[SolveRow]) -> Figure:
-    """Per task and engine, the mean seconds of each stage stacked, the mean count of the
-    stage written on its segment, solved / trials above the bar."""
+    """One panel per robot (the tasks' own, then each other robot: tasks ``name@robot``):
+    per task and engine, the mean seconds of each stage stacked, the stage's mean count written
+    on its segment where it fits, solved / trials above the bar."""
+    robots = list(dict.fromkeys(r.task.partition("@")[2] for r in rows))
+    groups = [[r for r in rows if r.task.partition("@")[2] == robot] for robot in robots]
+    width_in = max(6.0, max(1.6 * len({r.task for r in g}) * len({r.engine for r in g}) ** 0.7
+                            for g in groups))
+    fig = Figure(figsize=(width_in, 3.9 * len(groups)))
+    axes = fig.subplots(len(groups), 1, squeeze=False).ravel().tolist()
+    margins(fig, top=0.55, bottom=0.9, hspace=1.15)
+    for ax, robot, mine in zip(axes, robots, groups, strict=True):
+        _panel(ax, mine)
+        ax.set_title(f"on {robot}" if robot else "on each task's own robot", fontsize=9)
+    axes[0].legend(fontsize=8, loc="upper left", ncols=3)
+    fig.suptitle("Fig. 6.7: time to a complete plan by stage (× mean count; solved/trials "
+                 "above)", fontsize=10)
+    return fig
+
+
+def _panel(ax: Any, rows: list[SolveRow]) -> None:
     tasks = list(dict.fromkeys(r.task for r in rows))
     engines = list(dict.fromkeys(r.engine for r in rows))
-    fig = Figure(figsize=(max(6.0, 1.9 * len(tasks) * max(1, len(engines)) ** 0.6), 4.6))
-    ax = fig.subplots()
-    margins(fig, top=0.45, bottom=0.75 if len(tasks) > 1 else 0.5)
     width = 0.8 / len(engines)
     top = max(sum(r.seconds[c].mean or 0.0 for c in CATEGORIES) for r in rows) or 1.0
     ticks, labels = [], []
@@ -138,27 +153,23 @@ def fig_6_7(rows: list[SolveRow]) -> Figure:
         for c in CATEGORIES:
             h = r.seconds[c].mean or 0.0
             ax.bar(x, h, width * 0.92, bottom=bottom, color=_CAT_COLOURS[c],
-                   edgecolor="white", linewidth=0.6,
-                   label=_CAT_NAMES[c] if r is rows[0] else None)
+                   edgecolor="white", linewidth=0.6, label=_CAT_NAMES[c] if r is rows[0] else None)
             count = r.counts[c].mean
-            if count is not None and h > 0:
-                inside = h > 0.06 * top
-                ax.text(x, bottom + h / 2 if inside else bottom + h, f"×{count:.3g}",
-                        ha="center", va="center" if inside else "bottom", fontsize=7.5,
-                        color="white" if inside else "black")
+            if count is not None and h > 0.08 * top:
+                ax.text(x, bottom + h / 2, f"×{count:.3g}", ha="center", va="center",
+                        fontsize=7, color="white")
             bottom += h
         ax.text(x, bottom + 0.01 * top, f"{r.solved.k}/{r.solved.n}", ha="center",
                 va="bottom", fontsize=7, color="#555555")
         ticks.append(x)
-        labels.append(r.engine if len(tasks) == 1 else f"{r.engine}\n{r.task}")
-    ax.set_xticks(ticks, labels, fontsize=7.5)
+        labels.append(r.engine.replace(":", "\n"))
+    ax.set_xticks(ticks, labels, fontsize=7)
+    for i, task in enumerate(tasks):  # the task under its group of engines
+        ax.text(i, -0.2, task.partition("@")[0], transform=ax.get_xaxis_transform(),
+                ha="center", va="top", fontsize=8.5)
     ax.set_ylabel("mean time per trial (s)")
     ax.set_ylim(0, top * 1.3)  # room for the legend above the bars
-    ax.set_title("Fig. 6.7: time to a complete plan by stage (× mean count; solved/trials "
-                 "above)", fontsize=10)
-    ax.legend(fontsize=8, loc="upper left", ncols=3)
     ax.grid(axis="y", alpha=0.3)
-    return fig
 
 
 VIEW = SolveView()
