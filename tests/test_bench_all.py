@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 from tooluse.bench import catalogue
 from tooluse.bench.catalogue import Entry, expand, resolve_names
 from tooluse.bench.experiment import Context, Selection
-from tooluse.bench.record import RESULT_MODELS, TrialRecord, trial_seed
+from tooluse.bench.record import TrialRecord, trial_seed
 from tooluse.bench.runner import execute, new_run, run_trials
 from tooluse.bench.store import Store
 from tooluse.cli import app
@@ -217,18 +217,19 @@ def test_the_store_drops_a_torn_tail_and_names_the_line_and_field_of_a_bad_recor
         store.records()
 
 
-def test_a_store_of_the_first_schema_reads_as_the_second() -> None:
-    line = (ROOT / "results" / "trials.jsonl").read_text().splitlines()[0]
-    old = json.loads(line)
-    if old["schema"] != "tooluse.trial/1":
-        pytest.skip("the committed store is of the current schema")
-    (rec,) = [r for r in Store(ROOT / "results").records() if r.id == old["id"]]
+def test_a_store_of_the_first_schema_reads_as_the_second(tmp_path: Path) -> None:
+    """A ``tooluse.trial/1`` store (before results were typed and robots recorded: as
+    dbdf7ba wrote them) reads as ``/2``: the same result, typed; ``{}`` as no result."""
+    line = next(x for x in (ROOT / "results" / "trials.jsonl").read_text().splitlines()
+                if '"experiment":"grasps"' in x)
+    new = json.loads(line)
+    old = {k: v for k, v in new.items() if k != "robot"} | {"schema": "tooluse.trial/1"}
+    errored = old | {"id": old["id"] + "x", "status": "error", "result": {}}
+    (tmp_path / "trials.jsonl").write_text(json.dumps(old) + "\n" + json.dumps(errored) + "\n")
+    rec, err = Store(tmp_path).records()
     assert rec.schema_ == "tooluse.trial/2" and rec.robot == ""
-    assert rec.result.model_dump() == old["result"]
-    # a /1 record of a trial without a result had {}: it reads as no result
-    errored = {**old, "status": "error", "result": {}}
-    context = {RESULT_MODELS: catalogue.result_models()}
-    assert TrialRecord.model_validate(errored, context=context).result is None
+    assert rec.result.model_dump() == new["result"] and rec.result.C0 is new["result"]["C0"]
+    assert err.result is None
 
 
 def test_a_toy_experiment_runs_through_bench_all_replay_and_report(
