@@ -28,7 +28,7 @@ MARK = re.compile(r"(<!-- generated: (?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)"
                   r"(<!-- end: (?P=name) -->)", re.S)
 TIMED = re.compile(r"\bin \d+(\.\d+)? s\b")
 """How long a command took to print (not a result): masked when blocks are compared."""
-WIDTH = 200
+WIDTH = 320
 
 
 @contextlib.contextmanager
@@ -150,9 +150,11 @@ def binding() -> str:
                          f"beyond {rows[-1].scale:g} ×") for c in ("C0", "C2")}
         out.append(f"| {task} | {first['C0']} | {first['C2']} |")
     ref = agg.binding[0].reference_level if agg.binding else "hard"
-    return ("| task | C0 first fails a grasp at | C2 first fails a grasp at |\n|---|---|---|\n"
-            + "\n".join(out) + f"\n\n(Multiples of the `{ref}` wrench; the binding sweep of "
-            "`results/report/binding.md`.)\n")
+    scales = ", ".join(f"{s:g}" for s in sorted({b.scale for b in agg.binding}))
+    return ("| task | C0 fails a grasp that holds at 0 × by | C2 fails a grasp that holds at 0 × "
+            "by |\n|---|---|---|\n" + "\n".join(out) + f"\n\n(The smallest scale of the "
+            f"sweep's {scales} × the `{ref}` wrench at which fewer grasps pass than at 0 ×: the "
+            "constraint binds at or below it; `results/report/binding.md`.)\n")
 
 
 def layers() -> str:
@@ -180,12 +182,14 @@ def plans() -> str:
     _, transit = _part("transit")
     solved = sum(r.solved.k for r in solve)
     tried = sum(r.solved.n for r in solve)
-    medians = [r.total_seconds.median for r in solve if r.total_seconds.median is not None]
+    medians = [r.total_seconds.median for r in solve
+               if r.solved.k and r.total_seconds.median is not None]
     found = sum(t.success.k for t in transit)
     runs = sum(t.success.n for t in transit)
     return (f"Of {tried} plans (every task, engine and robot of the `solve` trials) "
-            f"{solved} were solved and passed the re-check; the median time to a plan per task "
-            f"and engine is {fmt_num(min(medians))}-{fmt_num(max(medians))} s. Of {runs} "
+            f"{solved} were solved and passed the re-check; the median time of a trial per task, "
+            f"engine and robot that planned is {fmt_num(min(medians))}-{fmt_num(max(medians))} "
+            f"s. Of {runs} "
             f"collision-free path plans (§6.3, the `transit` trials) {found} found a path.\n")
 
 
@@ -260,8 +264,6 @@ def validate_output() -> str:
 
 def quick_output() -> str:
     """``bench all --quick`` as it printed, from the committed quick store and its run."""
-    from tooluse.bench.catalogue import expand
-    from tooluse.bench.experiment import Selection
     from tooluse.bench.store import Store
     from tooluse.cli.results import RunSummary, print_run
 
@@ -269,12 +271,7 @@ def quick_output() -> str:
     runs = st.runs()
     start = next(r for r in runs if r.get("event") == "start")
     end = next(r for r in runs if r.get("event") == "end" and r["run_id"] == start["run_id"])
-    sel = start["selection"]
-    selection = Selection(**{**sel, "tasks": tuple(Path(t) for t in sel["tasks"]),
-                             **{k: tuple(sel[k]) for k in ("engines", "planners", "solvers")
-                                if sel.get(k) is not None}})
-    by_id = st.by_id()
-    records = [by_id[s.id] for s in expand(start["experiments"], selection) if s.id in by_id]
+    records = [r for r in st.records() if r.run_id == start["run_id"]]  # all it ran
     shown = start["argv"][start["argv"].index("--out") + 1]
     summary = RunSummary(Path(shown), start["experiments"], records, end["ran"],
                          start["selected"] - start["to_run"], end["wall_seconds"],

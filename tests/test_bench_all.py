@@ -212,9 +212,20 @@ def test_the_store_drops_a_torn_tail_and_names_the_line_and_field_of_a_bad_recor
     with pytest.raises(ToolUseError, match=r"trials\.jsonl:1: result\.draw: Field required"):
         store.records()
     store.trials_file.write_text(rec.line().replace('"experiment":"toy"', '"experiment":"top"'))
-    with pytest.raises(ToolUseError, match=r"trials\.jsonl:1: result: .*unknown experiment "
+    with pytest.raises(ToolUseError, match=r"trials\.jsonl:1: experiment: unknown experiment "
                        r"'top'; known: grasps"):
         store.records()
+    # strictly read: no "yes" for a bool; every bad line said, each with its line and field
+    good = execute(specs[0], new_run(), Context()).line()
+    store.trials_file.write_text(good.replace('"status":"ok"', '"status":"okay"') + good
+                                 + good[:40] + "\n")
+    with pytest.raises(ToolUseError) as bad:
+        store.records()
+    assert str(bad.value).splitlines() == [
+        f"{store.trials_file}:1: status: Input should be 'ok', 'failed', 'error' or 'timeout' "
+        "(got 'okay')",
+        f"{store.trials_file}:3: (record): not a whole JSON record (a line cut short, or "
+        "corrupt)"]
 
 
 def test_a_store_of_the_first_schema_reads_as_the_second(tmp_path: Path) -> None:

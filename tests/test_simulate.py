@@ -173,7 +173,8 @@ def test_validate_trials_show_the_torque_model_and_the_ablations(tmp_path: Path)
     report = runner.invoke(app, ["report", str(store), "--out", str(tmp_path / "rep")])
     assert report.exit_code == 0, report.output
     text = (tmp_path / "rep" / "validate.md").read_text()
-    assert "| knife_cutting | torque_off | 4 × hard | fixed |" in text and "joint 6: 1" in text
+    assert "| knife_cutting | torque_off | 4 × hard | fixed |" in text
+    assert "joint 6 on xi_a: 1" in text
     assert "| knife_cutting | grasp_on | 1 × hard | friction | 0/1 (0 %) (none: C0 1) |" in text
     assert "| knife_cutting | grasp_off | 1 × hard | friction | 1/1 (100 %) |" in text
     held = on.result.torque_error

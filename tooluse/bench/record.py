@@ -140,20 +140,30 @@ class TrialRecord(BaseModel):
                 data["result"] = None
         return data
 
+    @field_validator("experiment", mode="after")
+    @classmethod
+    def _known(cls, value: str, info: ValidationInfo) -> str:
+        models = (info.context or {}).get(RESULT_MODELS)
+        if models is not None and value not in models:
+            raise ValueError(f"unknown experiment {value!r}; known: {', '.join(models)}")
+        return value
+
     @field_validator("result", mode="after")
     @classmethod
     def _typed(cls, value: Any, info: ValidationInfo) -> Any:
+        """The result as its experiment's model; read strictly (no ``"yes"`` for a bool) when
+        the context says ``strict``, as the store's reader does."""
         if value is None or isinstance(value, Result):
             return value
-        models = (info.context or {}).get(RESULT_MODELS)
+        context = info.context or {}
+        models = context.get(RESULT_MODELS)
         if models is None:
             raise ValueError("a result needs its experiment's model to be read (read records "
                              "through tooluse.bench.store.Store)")
         model = models.get(info.data.get("experiment"))
-        if model is None:
-            raise ValueError(f"unknown experiment {info.data.get('experiment')!r}; known: "
-                             f"{', '.join(models)}")
-        return model.model_validate(value)
+        if model is None:  # the experiment is unknown: said at its field
+            return value
+        return model.model_validate(value, strict=bool(context.get("strict")))
 
     @model_validator(mode="after")
     def _result_when_ok(self) -> TrialRecord:

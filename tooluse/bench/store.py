@@ -71,6 +71,19 @@ def _cut_torn_tail(path: Path) -> None:
         f.truncate(0)
 
 
+def _said(exc: ValidationError) -> str:
+    """The first problem of a record that does not fit: its field, what is wrong, what it
+    was."""
+    first = exc.errors()[0]
+    if first["type"] == "json_invalid":
+        return "(record): not a whole JSON record (a line cut short, or corrupt)"
+    where = ".".join(str(p) for p in first["loc"]) or "(record)"
+    msg = first["msg"].removeprefix("Value error, ")
+    got = first.get("input")
+    shown = "" if isinstance(got, dict | list) else f" (got {str(got)[:60]!r})"
+    return f"{where}: {msg}{shown}"
+
+
 class Store:
     """The results store at ``root`` (a directory; created on the first append)."""
 
@@ -98,26 +111,27 @@ class Store:
                     yield n, line
 
     def records(self) -> list[TrialRecord]:
-        """Every whole record, in the order written, its ``result`` validated against its
-        experiment's model; a later record of an id already seen is dropped (it cannot be
-        written by the runner, which skips done ids). A line that does not fit is a
-        ToolUseError naming the file, the line and the field."""
-        context = {RESULT_MODELS: result_models()}
+        """Every whole record, in the order written, its ``result`` validated (strictly)
+        against its experiment's model; a later record of an id already seen is dropped (it
+        cannot be written by the runner, which skips done ids). Lines that do not fit are a
+        ToolUseError naming the file, the line and the field of each (up to ten)."""
+        context = {RESULT_MODELS: result_models(), "strict": True}
         seen: set[str] = set()
         out: list[TrialRecord] = []
+        bad: list[str] = []
         for n, line in self._lines(self.trials_file):
             try:
                 rec = TrialRecord.model_validate_json(line, context=context)
             except ValidationError as exc:
-                first = exc.errors()[0]
-                where = ".".join(str(p) for p in first["loc"]) or "(record)"
-                got = first.get("input")
-                shown = "" if isinstance(got, dict | list) else f" (got {str(got)[:60]!r})"
-                raise ToolUseError(f"{self.trials_file}:{n}: {where}: {first['msg']}{shown}"
-                                   ) from None
+                bad.append(f"{self.trials_file}:{n}: {_said(exc)}")
+                if len(bad) == 10:
+                    break
+                continue
             if rec.id not in seen:
                 seen.add(rec.id)
                 out.append(rec)
+        if bad:
+            raise ToolUseError("\n".join(bad))
         return out
 
     def by_id(self) -> dict[str, TrialRecord]:

@@ -97,8 +97,9 @@ class ValidateResult(Result):
     max_slip_mm: float = Field(ge=0)
     max_slip_deg: float = Field(ge=0)
     completed: bool
-    fault_path: str | None
-    fault_joint: int | None
+    fault_path: str | None = Field(description="the path the fault happened on")
+    fault_joint: int | None = Field(description="the joint that saturated, 0-based (the "
+                                    "tables show it 1-based)")
     max_torque_ratio: list[float]
     planned_peak_torque_ratio: list[float] | None = Field(description="per joint, as planned")
     max_tracking_error_rad: float = Field(ge=0)

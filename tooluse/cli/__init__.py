@@ -46,8 +46,15 @@ def run() -> None:
     """The ``tooluse`` console script: the typer app, with a usage error (an unknown option,
     a missing argument or command, a value of the wrong type) said on one line of stderr,
     exit code 2, instead of typer's boxed panel, so it reads like every other input error. A
-    group given no command prints its help first."""
+    group given no command prints its help first. Output into a pipe its reader has closed
+    (``tooluse report | head -1``) ends the process as it ends ``cat`` (SIGPIPE), not as a
+    failure of the command: what it wrote to files is written."""
+    import signal
+
     from typer.core import _click  # the click typer vendors (typer >= 0.2x)
+
+    if hasattr(signal, "SIGPIPE"):
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
 
     try:
         code = app(standalone_mode=False)

@@ -189,8 +189,9 @@ def bench_solve(
 @user_errors
 def bench_work(
     task: Annotated[Path, typer.Option(help="task whose world is measured")] = DEFAULT_TASK,
-    configurations: Annotated[int, typer.Option(min=10, help="configurations timed per "
-                                                "operation")] = 2000,
+    configurations: Annotated[int, typer.Option(min=128, help="configurations timed per "
+                                                "operation (batched ones in calls of 64)")]
+    = 2000,
     seed: SeedOption = 0,
     output: BenchOutOption = None,
     as_json: JsonOption = False,
@@ -204,7 +205,7 @@ def bench_work(
     from tooluse.bench.work import run_work_bench
 
     task = task_file(task)
-    report = run_bench("work", "operations", 6, seed, output, lambda advance:
+    report = run_bench("work", "operations", 7, seed, output, lambda advance:
                        run_work_bench(task, configurations, seed, advance), task=str(task))
     table = Table("operation", "median (ms)", "weight (ms)", "weight / median",
                   title=f"Work meter: {configurations} configurations of {report['task']}")

@@ -255,7 +255,8 @@ def show(report: dict[str, Any], as_json: bool, output: Path | None,
 
 BUILTIN_TASKS = builtin_tasks()
 """The built-in task files (absolute: the commands find them from any directory)."""
-DEFAULT_TASK = BUILTIN_TASKS[0]
+DEFAULT_TASK = Path(BUILTIN_TASKS[0].stem)
+"""The first built-in task, by name (resolved by :func:`task_file`; shown so in ``--help``)."""
 
 
 def task_files(given: list[Path] | None) -> list[Path]:

@@ -79,11 +79,13 @@ def plan(
 
 def _print_plan(s: dict[str, Any]) -> None:
     if s["status"] != "solved":
-        err.print(f"[red]✗ no plan[/] ({s['engine']}, {s['wall_seconds']:.2f} s): "
+        err.print(f"[red]✗ no plan[/] ({s['engine']}, wrench level {s['wrench_level']}, "
+                  f"{s['wall_seconds']:.2f} s): "
                   f"{s['reason']}", highlight=False)
         return
     g, t = s["grasp"], s["tool_start"]
-    out.print(f"[green]✓ solved[/] by {s['engine']} in {s['wall_seconds']:.2f} s (re-check "
+    out.print(f"[green]✓ solved[/] by {s['engine']} for wrench level {s['wrench_level']} in "
+              f"{s['wall_seconds']:.2f} s (re-check "
               f"{s['recheck_seconds']:.2f} s: every listed constraint holds); plan in "
               f"{s['plan_file']}", highlight=False)
     if s.get("constraints_removed"):

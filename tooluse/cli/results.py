@@ -94,6 +94,9 @@ class RunSummary:
     wall_seconds: float
     run_id: str
     code: dict[str, Any]
+    others: int = 0
+    """Trials of these experiments the store holds outside the selection (other planners,
+    engines, robots, sizes or seeds), which ``tooluse report`` shows and this summary not."""
 
 
 def selection_meta(names: list[str], sel: Any) -> dict[str, Any]:
@@ -141,8 +144,10 @@ def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
         st.add_run({"run_id": run.run_id, "event": "end", "wall_seconds": wall,
                     "ran": len(new), "counts": counts})
     by_id = st.by_id()
+    mine = {s.id for s in specs}
+    others = sum(1 for r in by_id.values() if r.experiment in names and r.id not in mine)
     return RunSummary(st.root, names, [by_id[s.id] for s in specs if s.id in by_id], len(new),
-                      len(specs) - todo, wall, run.run_id, run.code)
+                      len(specs) - todo, wall, run.run_id, run.code, others)
 
 
 def summary_json(s: RunSummary) -> dict[str, Any]:
@@ -153,7 +158,7 @@ def summary_json(s: RunSummary) -> dict[str, Any]:
     by_status = {k: sum(r.status == k for r in s.records) for k in ("ok", "failed", "error",
                                                                       "timeout")}
     return {"store": str(s.store), "wall_seconds": s.wall_seconds, "trials": len(s.records),
-            "ran_now": s.ran, "skipped_done": s.already,
+            "ran_now": s.ran, "skipped_done": s.already, "other_trials_in_store": s.others,
             "failed_trials": len(s.records) - by_status["ok"], "by_status": by_status,
             "experiments": {v.experiment: v.summary(agg) for v, agg in a.parts},
             "run_id": s.run_id, "code": s.code}
@@ -169,6 +174,12 @@ def print_run(s: RunSummary, title: str, headline_only: bool) -> None:
     a = analyse(s.records)
     out.print(f"{title}: {plural(len(s.records), 'trial')} in {s.store} ({s.ran} run now, "
               f"{s.already} already there) in {s.wall_seconds:.1f} s", highlight=False)
+    if s.others:
+        out.print(f"(the store holds {plural(s.others, 'more trial')} of "
+                  f"{', '.join(s.names) if len(s.names) < 4 else 'these experiments'} outside "
+                  f"this selection, of other planners, engines, robots, sizes or seeds: "
+                  f"`tooluse report {s.store}` shows every trial)", highlight=False,
+                  markup=False)
     rows = [[name, *(str(sum(r.experiment == name and (k == "trials" or r.status == k)
                              for r in s.records))
                      for k in ("trials", "ok", "failed", "error", "timeout"))]
@@ -265,6 +276,8 @@ def bench_replay(
     from tooluse.bench.runner import execute, new_run
     from tooluse.bench.store import Store
 
+    if not (store / "trials.jsonl").is_file():
+        raise ToolUseError(f"--store {store}: no results store here (no trials.jsonl)")
     stored = Store(store).find(trial_id)
     if stored is None:
         raise ToolUseError(f"{trial_id}: no such trial in {store / 'trials.jsonl'}")
@@ -273,18 +286,31 @@ def bench_replay(
         again = execute(stored.spec(), new_run(), ctx)
     finally:
         ctx.close()
-    a, b = stored.comparable(), again.comparable()
-    diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+    diff = differences(stored.comparable(), again.comparable())
     same = not diff
     if as_json:
-        print(json.dumps({"id": trial_id, "same": same, "differs_in": diff,
+        print(json.dumps({"id": trial_id, "same": same,
+                          "differs_in": [{"field": f, "stored": a, "now": b} for f, a, b in diff],
                           "record": json.loads(again.line()),
                           "stored": json.loads(stored.line())}))
+    elif same:
+        out.print(f"✓ {trial_id}: the same record as stored (times aside); status "
+                  f"{again.status}", highlight=False)
     else:
-        out.print_json(again.line())
-        out.print("✓ the same record as stored (times aside)" if same else
-                  f"✗ differs from the stored record in: {', '.join(diff)}")
+        out.print(f"✗ {trial_id} differs from the stored record in: " + "; ".join(
+            f"{path}: stored {a!r}, now {b!r}" for path, a, b in diff[:10]), highlight=False)
     raise typer.Exit(0 if same else 1)
+
+
+def differences(a: Any, b: Any, path: str = "") -> list[tuple[str, Any, Any]]:
+    """(dotted path, a's value, b's value) of every leaf where ``a`` and ``b`` differ."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [d for k in dict.fromkeys([*a, *b])
+                for d in differences(a.get(k), b.get(k), f"{path}.{k}" if path else str(k))]
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        return [d for i, (x, y) in enumerate(zip(a, b, strict=True))
+                for d in differences(x, y, f"{path}[{i}]")]
+    return [] if a == b else [(path, a, b)]
 
 
 @app.command("report")

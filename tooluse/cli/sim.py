@@ -27,7 +27,7 @@ def simulate(
     wrench_scale: Annotated[list[float] | None, typer.Option(
         "--wrench-scale", help="the task wrench of the plan's level times this, applied at the "
         "tool's action frame along the action (repeat to run the plan once per value, e.g. "
-        "1 and 4: thesis Fig. 6.5's reference load and deeper cut)")] = None,
+        "1 and 10: thesis Fig. 6.5's reference load and deeper cut)")] = None,
     speed: Annotated[float, typer.Option(
         help="peak speed of the fastest joint, rad/s")] = 0.5,
     contact: Annotated[str, typer.Option(
@@ -120,9 +120,10 @@ def render(
 ) -> None:
     """Draw a plan with PyBullet's TinyRenderer (headless): keyframes.png (start, at the
     grasp, tool lifted, action start and end, tool placed), plan.gif (the whole execution)
-    and torque.png (the robot at the action's worst waypoint, each link coloured by its
-    joint's torque ratio, green to red, thesis Fig. 4.2); with --gui, first plays the plan
-    in PyBullet's GUI where a display exists.
+    torque.png (the robot at the action's worst waypoint, each link coloured by its joint's
+    torque ratio, green to red, thesis Fig. 4.2), grasp_set.png (the grasp set on the
+    handle, Fig. 3.3) and limit_surface.png (the grasp models with the plan's wrenches,
+    Fig. 4.1); with --gui, first plays the plan in PyBullet's GUI where a display exists.
 
     Example: tooluse render plan.json --out render/
     """

@@ -74,7 +74,7 @@ def schema(
     tooluse schema --trial --markdown --out docs/trial-format.md
     """
     if plan and trial:
-        raise ToolUseError("--plan, --trial: give one of them")
+        raise ToolUseError("--plan, --trial: give only one of them")
     if trial:
         from tooluse.bench.trial_schema import trial_json_schema, trial_markdown
 

@@ -57,6 +57,7 @@ class SolveOutcome:
 def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
     """The figures a person reads first (all JSON-serialisable)."""
     out: dict[str, Any] = {"status": plan.status, "engine": plan.engine,
+                           "wrench_level": compiled.problem.level,
                            "wall_seconds": plan.seconds.get("total", 0.0),
                            "seconds": dict(plan.seconds), "counts": dict(plan.counts)}
     if plan.status != "solved" or plan.assignment is None:

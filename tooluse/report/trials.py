@@ -90,7 +90,7 @@ def summary_lines(rows: Sequence[StatusRow]) -> list[tuple[str, bool]]:
     lines = [(f"{plural(t.n, 'trial')}: {t.ok} ok, {t.failed} failed, {t.errors} error, "
               f"{t.timeouts} timeout", False)]
     if t.failed or t.errors or t.timeouts:
-        lines.append((f"Not ok: {t.failed} failed, {t.errors} raised, {t.timeouts} timed out — "
+        lines.append((f"Not ok: {t.failed} failed, {t.errors} error, {t.timeouts} timeout — "
                       "all counted in the tables (see 'Trials by experiment, task and status')",
                       True))
     if missing:

@@ -75,15 +75,15 @@ class BirrtView(View):
 
 def _ratios(agg: list[BirrtRow]) -> list[str]:
     """The other planners' median time over tooluse's, per problem."""
-    ours = {b.problem: b.seconds.median for b in agg if b.planner == "tooluse"}
+    ours = {b.problem: b.seconds.median for b in agg if b.planner == "tooluse" and b.success.k}
     out = []
     for b in agg:
         mine = ours.get(b.problem)
-        if b.planner != "tooluse" and mine and b.seconds.median is not None:
+        if b.planner != "tooluse" and mine and b.seconds.median is not None and b.success.k:
             out.append(f"{b.problem} {b.seconds.median / mine:.2f}")
     planners = sorted({b.planner for b in agg} - {"tooluse"})
-    return [f"Median time of {', '.join(planners)} over tooluse's: " + ", ".join(out) + "."
-            ] if out else []
+    return [f"Median time of {', '.join(planners)} over tooluse's, where both found paths: "
+            + ", ".join(out) + "."] if out else []
 
 
 VIEW = BirrtView()

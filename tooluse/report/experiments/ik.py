@@ -59,7 +59,8 @@ class IkView(View):
         if len(fast) >= 2:
             best, worst = min(fast, key=_per), max(fast, key=_per)
             notes.append(f"{best.solver} takes {_per(worst) / _per(best):.0f}× less solve time "
-                         f"per solved target than {worst.solver}.")
+                         f"per solved target than {worst.solver} (all time / solved: the "
+                         "time spent on the targets it failed counts too).")
         return [tabulate("ik", "IK bench: targets solved and time per solved target", [
             Col("Task", "task", lambda i: i.task), Col("Solver", "solver", lambda i: i.solver),
             Col("Solved", "solved", lambda i: i.solved),

@@ -126,18 +126,23 @@ def fig_layers(agg: list[LayerStats]) -> Figure:
         xs = list(range(r.waypoints))
         found = [math.nan if m.mean is None else m.mean for m in r.ik_solutions]
         if any(not math.isnan(v) for v in found):
-            ax.plot(xs, found, "--", color="grey", label="found")
+            ax.plot(xs, found, "--", color="grey", lw=2.5, alpha=0.5, zorder=0,
+                    label="found (before the torque check)")
+        cap = r.solutions_per_layer
         for i, lv in enumerate(r.levels):
             ms = r.passing[lv]
-            dx = (i - (len(r.levels) - 1) / 2) * 0.08  # so equal curves stay visible
-            ax.errorbar([x + dx for x in xs], [math.nan if m.mean is None else m.mean for m in ms],
-                        yerr=[0.0 if m.std is None else m.std for m in ms], marker="o", ms=3,
-                        capsize=2, color=_LEVEL_COLOURS.get(lv.lower()), label=lv)
+            dx = (i - (len(r.levels) - 1) / 2) * 0.12  # so equal curves stay visible
+            mean = [math.nan if m.mean is None else m.mean for m in ms]
+            std = [0.0 if m.std is None else m.std for m in ms]
+            low = [min(s, m) for m, s in zip(mean, std, strict=True)]  # within [0, cap]
+            high = [min(s, (cap or math.inf) - m) for m, s in zip(mean, std, strict=True)]
+            ax.errorbar([x + dx for x in xs], mean, yerr=[low, high], marker="o", ms=3,
+                        capsize=2, color=_LEVEL_COLOURS.get(lv.lower()), label=f"{lv} (± std)")
             if r.task == TABLE_6_3.task and lv.lower() in TABLE_6_3.levels:
                 th = TABLE_6_3.levels[lv.lower()]
-                ax.plot(range(len(th)), th, linestyle="none", marker="D", mfc="none", ms=6,
-                        color=_LEVEL_COLOURS.get(lv.lower()), label=f"{lv} (thesis)")
-        cap = r.solutions_per_layer
+                ax.plot([j + dx for j in range(len(th))], th, linestyle="none", marker="D",
+                        mfc="none", ms=6, color=_LEVEL_COLOURS.get(lv.lower()),
+                        label=f"{lv} (thesis)")
         ax.set_ylim(0, (cap or max([m.mean or 0 for m in r.ik_solutions] + [1])) * 1.08)
         ax.set_xlabel("layer (waypoint)")
         ax.set_ylabel("IK solutions")

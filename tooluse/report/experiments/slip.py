@@ -210,7 +210,7 @@ def fig_slip(agg: SlipAggregate) -> Figure:
                title="marker: the task; colour: whether the hold slipped", title_fontsize=8,
                frameon=False)
     fig.suptitle("Grasp models against friction-contact simulation (one point per grasp "
-                 "and wrench level; dashed: the slip threshold)", fontsize=11)
+                 "and wrench level; a slip: > 2 mm or > 2°, dashed: 2°)", fontsize=11)
     return fig
 
 

@@ -114,8 +114,7 @@ def _table(agg: list[SolveRow]) -> Table:
         raw.append(r)
     notes = ["Per category: mean seconds × mean count over the trials that reported them "
              "(the numbers of the bars of Fig. 6.7). " + SUCCESS_NOTE,
-             f"Thesis (after the slash): '{FIG_6_7.quote}' ({FIG_6_7.source}); "
-             f"{FIG_6_7.trials} trials per task."]
+             f"Thesis (after the slash): '{FIG_6_7.quote}'; {FIG_6_7.source}."]
     return Table("fig_6_7_data", "Figure 6.7 data: time to a complete plan by stage",
                  ["Task", "Engine", "Solved", "Total time", "Sampling (G, T)", "Action",
                   "Paths", "Re-check time", "Re-check failures", "Trials"], rows, notes, raw)
@@ -136,8 +135,8 @@ def fig_6_7(rows: list[SolveRow]) -> Figure:
         _panel(ax, mine)
         ax.set_title(f"on {robot}" if robot else "on each task's own robot", fontsize=9)
     axes[0].legend(fontsize=8, loc="upper left", ncols=3)
-    fig.suptitle("Fig. 6.7: time to a complete plan by stage (× mean count; solved/trials "
-                 "above)", fontsize=10)
+    fig.suptitle("Fig. 6.7: time to a complete plan by stage (× mean count where it fits; "
+                 "solved/trials above)", fontsize=10)
     return fig
 
 
@@ -167,7 +166,7 @@ def _panel(ax: Any, rows: list[SolveRow]) -> None:
     for i, task in enumerate(tasks):  # the task under its group of engines
         ax.text(i, -0.2, task.partition("@")[0], transform=ax.get_xaxis_transform(),
                 ha="center", va="top", fontsize=8.5)
-    ax.set_ylabel("mean time per trial (s)")
+    ax.set_ylabel("mean time per trial (s),\nsolved or not")
     ax.set_ylim(0, top * 1.3)  # room for the legend above the bars
     ax.grid(axis="y", alpha=0.3)
 

@@ -36,7 +36,7 @@ class ValidateRow(Counted):
     faults: Rate
     slips: Rate | None
     no_plan: dict[str, int]
-    fault_joints: dict[int, int]
+    fault_joints: dict[tuple[int, str], int]
     torque_error: list[float]
     waypoints_held: int
 
@@ -72,7 +72,7 @@ def _row(task: str, variant: str, recs: list[TrialRecord]) -> ValidateRow:
         slips=Rate(sum(v.slip for v in run), len(run)) if contact == "friction" else None,
         no_plan=dict(sorted(Counter(r.failed_constraint or "unknown" for r in recs
                                     if r.status == "failed").items())),
-        fault_joints=dict(sorted(Counter(v.fault_joint for v in faulted
+        fault_joints=dict(sorted(Counter((v.fault_joint, v.fault_path or "?") for v in faulted
                                          if v.fault_joint is not None).items())),
         torque_error=[max(col) for col in zip(*(e.max_error_over_limit for e in errs),
                                               strict=True)] if errs else [],
@@ -107,7 +107,8 @@ class ValidateView(View):
         rows, raw = [], []
         for v in agg.rows:
             load = f"{v.load_scale:g} × hard" if v.load_scale is not None else DASH
-            joints = ", ".join(f"joint {j + 1}: {k}" for j, k in v.fault_joints.items()) or DASH
+            joints = ", ".join(f"joint {j + 1} on {path}: {k}"
+                               for (j, path), k in v.fault_joints.items()) or DASH
             worst = max(range(len(v.torque_error)), key=v.torque_error.__getitem__, default=0)
             err = (f"{max(v.torque_error) * 100:.4f} % (worst joint {worst + 1}; "
                    f"{v.waypoints_held} waypoints)" if v.torque_error else DASH)
@@ -122,7 +123,8 @@ class ValidateView(View):
                         "contact": v.contact, **rate_raw("planned", v.planned),
                         **rate_raw("faults", v.faults),
                         **(rate_raw("slips", v.slips) if v.slips is not None else {}),
-                        "no_plan": str(v.no_plan), "fault_joints": str(v.fault_joints),
+                        "no_plan": str(v.no_plan), "fault_joints": "; ".join(
+                            f"{j + 1} {path} {k}" for (j, path), k in v.fault_joints.items()),
                         "max_torque_error_over_limit": max(v.torque_error) if v.torque_error
                         else None, **tally_raw(v.tally)})
         notes = ["Each trial: a plan for the load, executed in PyBullet's dynamics with the "
