@@ -3,7 +3,8 @@ stores (``results/``, ``results/quick/``), ``results/bench_work.json`` and the c
 number is typed by hand. A block is the text between ``<!-- generated: NAME -->`` and
 ``<!-- end: NAME -->``; ``python -m tests.doc_blocks`` rewrites every block,
 tests/test_doc_blocks.py fails when one differs from what the store and the code give now
-(the times a command prints of itself, ``in 2.0 s``, aside).
+(the time a live command prints of itself, ``in 2.0 s``, is shown as ``in … s``: it is the
+machine's load, not a result).
 """
 
 from __future__ import annotations
@@ -248,7 +249,7 @@ def report_output() -> str:
         res = CliRunner().invoke(app, ["report", str(RESULTS), "--out", tmp])
         assert res.exit_code == 0, res.output
         text = buf.getvalue().replace(tmp, "results/report").replace(str(RESULTS), "results")
-    return _console("$ tooluse report results", text)
+    return masked(_console("$ tooluse report results", text))  # its own time is not a result
 
 
 def validate_output() -> str:

@@ -20,7 +20,7 @@ def test_a_generated_block_is_what_the_store_and_the_code_give_now(
         file: str, name: str, body: str) -> None:
     assert name in doc_blocks.BLOCKS, f"{file}: no generator for block {name!r}"
     fresh = doc_blocks.BLOCKS[name]()
-    assert doc_blocks.masked(body) == doc_blocks.masked(fresh), (
+    assert body == fresh, (
         f"{file}: block {name!r} is stale; run `python -m tests.doc_blocks`")
 
 

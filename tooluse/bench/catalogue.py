@@ -14,9 +14,11 @@ modules are imported when first asked for (the report layer imports the report m
 from __future__ import annotations
 
 import importlib
+import sys
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
+from typing import Any
 
 from tooluse.bench.experiment import Draft, Experiment, Selection
 from tooluse.bench.record import Result, TrialSpec, task_label, trial_id, trial_seed
@@ -58,7 +60,19 @@ CATALOGUE: list[Entry] = [
 
 def entries() -> list[Entry]:
     """:data:`CATALOGUE` and the experiments of installed plugins (entry points of
-    :data:`ENTRY_POINT_GROUP`, after the built-in ones; a name already taken is refused)."""
+    :data:`ENTRY_POINT_GROUP`, after the built-in ones; a name already taken is refused).
+    Read once per catalogue and ``sys.path`` (every trial and every record read asks)."""
+    key = (tuple(CATALOGUE), tuple(sys.path))
+    if key not in _ENTRIES:
+        _ENTRIES.clear()
+        _ENTRIES[key] = _read_entries()
+    return list(_ENTRIES[key])
+
+
+_ENTRIES: dict[tuple[Any, ...], list[Entry]] = {}
+
+
+def _read_entries() -> list[Entry]:
     out = list(CATALOGUE)
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         entry = ep.load()

@@ -173,10 +173,7 @@ class TrialRecord(BaseModel):
 
     def spec(self) -> TrialSpec:
         """The trial this record is of."""
-        return TrialSpec(id=self.id, experiment=self.experiment, task=self.task,
-                         task_file=self.task_file, robot=self.robot, variant=self.variant,
-                         index=self.index, master_seed=self.master_seed, seed=self.seed,
-                         params=self.params, time_limit_s=self.time_limit_s)
+        return TrialSpec(**{k: getattr(self, k) for k in TrialSpec.model_fields})
 
     def comparable(self) -> dict[str, Any]:
         """The record without what depends on the machine, its load or the invocation (wall

@@ -140,10 +140,7 @@ def execute(spec: TrialSpec, run: RunInfo, ctx: Context | None = None) -> TrialR
     if status == "ok" and result is None:
         status, reason = "error", "the trial returned no result"
     return TrialRecord(
-        id=spec.id, experiment=spec.experiment, task=spec.task, task_file=spec.task_file,
-        robot=spec.robot, variant=spec.variant, index=spec.index,
-        master_seed=spec.master_seed, seed=spec.seed, params=spec.params,
-        time_limit_s=spec.time_limit_s, spec_sha256=_spec_sha256(ctx, spec), code=run.code,
+        **spec.model_dump(), spec_sha256=_spec_sha256(ctx, spec), code=run.code,
         machine=run.machine, run_id=run.run_id, started_utc=started, status=status,
         reason=reason, failed_constraint=constraint, wall_seconds=seconds, result=result)
 
@@ -264,10 +261,7 @@ def unrun(spec: TrialSpec, run: RunInfo, status: str, reason: str) -> TrialRecor
     """The record of a trial that did not run to an outcome (its worker died): ``status``
     with ``reason``, no result."""
     return TrialRecord(
-        id=spec.id, experiment=spec.experiment, task=spec.task, task_file=spec.task_file,
-        robot=spec.robot, variant=spec.variant, index=spec.index,
-        master_seed=spec.master_seed, seed=spec.seed, params=spec.params,
-        time_limit_s=spec.time_limit_s, spec_sha256=None, code=run.code, machine=run.machine,
+        **spec.model_dump(), spec_sha256=None, code=run.code, machine=run.machine,
         run_id=run.run_id, started_utc=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         status=status, reason=reason, wall_seconds=0.0)
 

@@ -143,7 +143,7 @@ def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
     if todo:
         st.add_run({"run_id": run.run_id, "event": "end", "wall_seconds": wall,
                     "ran": len(new), "counts": counts})
-    by_id = st.by_id()
+    by_id = {**done, **{r.id: r for r in new}}  # the store as it is now, without reading it
     mine = {s.id for s in specs}
     others = sum(1 for r in by_id.values() if r.experiment in names and r.id not in mine)
     return RunSummary(st.root, names, [by_id[s.id] for s in specs if s.id in by_id], len(new),

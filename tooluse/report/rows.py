@@ -26,7 +26,7 @@ from tooluse.bench.record import TrialRecord
 from tooluse.report.stats import mean_interval, mean_std, median_iqr, wilson
 from tooluse.report.thesis import TASKS
 
-__all__ = ["Counted", "MeanStd", "Rate", "Spread", "Tally", "finished", "group",
+__all__ = ["Counted", "MeanStd", "Rate", "Spread", "Tally", "finished", "group", "missing",
            "ordered_tasks"]
 
 
@@ -154,6 +154,13 @@ def group(records: Iterable[TrialRecord], *keys: Callable[[TrialRecord], str]
         out[tuple(k(r) for k in keys)].append(r)
     order = {t: i for i, t in enumerate(ordered_tasks(k[0] for k in out))}
     return {k: out[k] for k in sorted(out, key=lambda k: (order[k[0]], *k[1:]))}
+
+
+def missing(records: Sequence[TrialRecord], expected: int | None) -> int:
+    """How many of the trial indices ``0 .. expected - 1`` have no record (0 when the params
+    do not say how many to expect)."""
+    have = {r.index for r in records}
+    return sum(1 for i in range(expected or 0) if i not in have)
 
 
 def finished(records: Sequence[TrialRecord]) -> list[Any]:

@@ -12,7 +12,7 @@ from typing import Any
 
 from tooluse.bench.record import TrialRecord
 from tooluse.report.fmt import DASH, plural, tally_raw
-from tooluse.report.rows import Counted, Tally, group
+from tooluse.report.rows import Counted, Tally, group, missing
 from tooluse.report.table import Table
 from tooluse.report.view import View
 
@@ -46,12 +46,11 @@ def status(by_view: Sequence[tuple[View, Sequence[TrialRecord]]]) -> list[Status
     for v, records in by_view:
         for (task,), recs in group(records, lambda r: r.task).items():
             expected = v.expected(recs)
-            have = {r.index for r in recs}
             out.append(StatusRow(
                 task=task, experiment=v.experiment, tally=Tally.of(recs),
                 reasons=dict(Counter(_reason(r) for r in recs if r.status != "ok")
                              .most_common(3)), expected=expected,
-                missing=sum(1 for i in range(expected or 0) if i not in have)))
+                missing=missing(recs, expected)))
     return out
 
 

@@ -26,7 +26,7 @@ from tooluse.report.fmt import (
     tally_raw,
 )
 from tooluse.report.plot import COLOURS, grid, log_seconds
-from tooluse.report.rows import Counted, Rate, Spread, Tally, group, ordered_tasks
+from tooluse.report.rows import Counted, Rate, Spread, Tally, group, missing, ordered_tasks
 from tooluse.report.table import Table
 from tooluse.report.thesis import TABLE_6_1, TABLE_6_6
 from tooluse.report.view import Chart, Quantity, View
@@ -125,11 +125,9 @@ def _task_rows(task: str, recs: list[TrialRecord]) -> tuple[ConstraintCounts, Co
             for c in ("C0", "C2", "All"):
                 k[scale][c] += getattr(b, c)[j]
     expected = _expected(recs)
-    have = {r.index for r in recs}
-    missing = sum(1 for i in range(expected or 0) if i not in have)
     ref = next((g.binding.reference_level for g in results), "")
     return (ConstraintCounts(task=task, tally=tally, measured=len(results), counts=counts,
-                             expected=expected, missing=missing),
+                             expected=expected, missing=missing(recs, expected)),
             ConstraintTimes(task=task, tally=tally, seconds={
                 c: {o: Spread.of(v) for o, v in d.items()} for c, d in times.items()}),
             [BindingRow(task=task, tally=tally, scale=s, reference_level=ref,
