@@ -64,29 +64,41 @@ tool_path:
   steps: 10
 wrench:
   expressed_in: start
-  # easy: under the soft-finger grasp model the Panda's pads (70 N, mu 0.5) hold no grasp of
-  # the hammer, wrench or knife at hard (confirmed in friction-contact simulation: README,
-  # "Grasp models"); `--level hard` plans for the hard load where a grasp holds it.
+  # easy: the level a plan is made for unless --level says otherwise (the grasps experiment
+  # reports at every level which grasps hold: README, "Loads by statics").
   default: easy
+  reaction:
+    # The claw's curved back rolls on the block: the fulcrum.
+    contacts:
+      - name: fulcrum
+        fixture: nail_block
+        point: rolling
+        normal: [0.0, 0.0, 1.0]
+        friction_coefficient: 0.3
+    source: >
+      The block pushes up on the claw's back where it touches (the point of the rolling
+      profile on the block top at each waypoint) and holds it by friction: PLA on pine, taken
+      as 0.3 (dry polymer-on-wood coefficients are about 0.2-0.5; the low end, assumed, not
+      measured). The nail's pull and this reaction leave the hand a force on the handle of
+      about (pull x its lever about the fulcrum) / (the hand's lever).
   levels:
     none:
       wrench: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
       source: No task load; the planner still accounts for the tool's own weight.
     easy:
-      wrench: [0.0, 0.0, 0.0, 0.0, 0.280, 0.0]
+      wrench: [0.0, 0.0, -17.7, 0.0, 0.0, 0.0]
+      profile: &withdrawal [1.0, 0.993, 0.972, 0.937, 0.889, 0.827, 0.753, 0.666, 0.567, 0.457, 0.336]
       source: &hammer_physics >
         Nail withdrawal (USDA Forest Products Laboratory, Wood Handbook, eq. 8-1, SI form):
         p = 54.12 G^2.5 D L [N; D, L in mm]. Brad D = 1.6 mm, embedded L = 20 mm. easy: balsa,
         G = 0.16: p = 54.12 x 0.01024 x 1.6 x 20 = 17.7 N. hard: ponderosa pine, G = 0.40:
-        p = 54.12 x 0.1012 x 1.6 x 20 = 175 N. The block pushes back on the rolling claw
-        directly below the claw centre, so nail force and reaction form a couple about the
-        rolling axis y with arm r sin(theta), r = 45.33 mm; taking the withdrawal force as
-        falling linearly with the rise r (1 - cos theta) over L, the couple peaks at
-        0.0158 m x p near theta = 30 degrees: 0.28 N·m (easy), 2.77 N·m (hard), held as a
-        constant bound along the path (as thesis §5). The couple resists the rolling (angle
-        -45 degrees about y), hence +m_y.
+        p = 54.12 x 0.1012 x 1.6 x 20 = 175 N. The nail pulls the claw back along the nail
+        (-z of the start frame). It falls with the embedded length: the profile is
+        1 - rise / L at each waypoint, the rise of the claw point along the nail over the
+        path (0 to 13.28 mm, from the roll path: tooluse.spec.task.RollPath.poses).
     hard:
-      wrench: [0.0, 0.0, 0.0, 0.0, 2.77, 0.0]
+      wrench: [0.0, 0.0, -175.0, 0.0, 0.0, 0.0]
+      profile: *withdrawal
       source: *hammer_physics
 # The plan skeleton of thesis Fig. 3.2: G and T are independent choices; xi_a depends on both;
 # the collision-free paths xi_g, xi_m, xi_p connect the stages.

@@ -58,10 +58,17 @@ tool_path:
   steps: 10
 wrench:
   expressed_in: start
-  # easy: under the soft-finger grasp model the Panda's pads (70 N, mu 0.5) hold no grasp of
-  # the hammer, wrench or knife at hard (confirmed in friction-contact simulation: README,
-  # "Grasp models"); `--level hard` plans for the hard load where a grasp holds it.
+  # easy: the level a plan is made for unless --level says otherwise (the grasps experiment
+  # reports at every level which grasps hold: README, "Loads by statics").
   default: easy
+  reaction:
+    # The blade in its kerf.
+    bilateral: {forces: [y]}
+    source: >
+      Once the edge is in the material, the walls of the cut on either side of the blade keep
+      it from sliding across the cut (y of the edge frame). The material's push up and its
+      drag along the stroke are the work: the blade slides, so friction there is not a
+      reaction the hand can lean on.
   levels:
     none:
       wrench: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

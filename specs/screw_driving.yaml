@@ -63,10 +63,16 @@ tool_path:
   steps: 10
 wrench:
   expressed_in: start
-  # easy: under the soft-finger grasp model the Panda's pads (70 N, mu 0.5) hold no grasp of
-  # the hammer, wrench or knife at hard (confirmed in friction-contact simulation: README,
-  # "Grasp models"); `--level hard` plans for the hard load where a grasp holds it.
+  # easy: the level a plan is made for unless --level says otherwise (the grasps experiment
+  # reports at every level which grasps hold: README, "Loads by statics").
   default: easy
+  reaction:
+    # The blade in the slot.
+    bilateral: {forces: [y]}
+    source: >
+      The slot's walls keep the blade from sliding across the slot (y of the tip frame); along
+      the slot (x) the blade can slide out of the slot's open ends, and the torque and the
+      cam-out push are the work.
   levels:
     none:
       wrench: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

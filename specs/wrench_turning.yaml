@@ -61,10 +61,18 @@ tool_path:
   steps: 10
 wrench:
   expressed_in: start
-  # easy: under the soft-finger grasp model the Panda's pads (70 N, mu 0.5) hold no grasp of
-  # the hammer, wrench or knife at hard (confirmed in friction-contact simulation: README,
-  # "Grasp models"); `--level hard` plans for the hard load where a grasp holds it.
+  # easy: the level a plan is made for unless --level says otherwise (the grasps experiment
+  # reports at every level which grasps hold: README, "Loads by statics").
   default: easy
+  reaction:
+    # The nut on its bolt: the thread and the bolt take any force at the nut and any moment
+    # across the bolt; only the turn about the bolt is resisted by the work torque alone.
+    bilateral: {forces: [x, y, z], moments: [x, y]}
+    source: >
+      A nut threaded on a fixed bolt is held in every direction but its turn about (and
+      advance along) the bolt's axis; the advance is the thread's, so the axial force is
+      reacted too. The hand need only turn it: push the handle's end with T / L and let the
+      bolt take the force, as anyone with a wrench does.
   levels:
     none:
       wrench: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -76,9 +84,9 @@ wrench:
         K = 0.2), M8 (d = 8 mm). easy: running the nut down against a light 200 N preload:
         T = 0.2 x 200 x 0.008 = 0.32 N·m. hard: a 1.5 kN clamp load, the most a printed PLA
         part under the nut tolerates (bearing area pi/4 (13^2 - 8.4^2) = 77 mm^2 gives
-        19 MPa, a third of PLA's ~60 MPa compressive yield): T = 2.4 N·m. Modelled as a pure
-        couple about the bolt axis: the bolt takes any side load. The nut resists the
-        clockwise (-z) turn, hence +m_z.
+        19 MPa, a third of PLA's ~60 MPa compressive yield): T = 2.4 N·m. The work is this
+        torque about the bolt axis (the reaction takes every other component at the nut).
+        The nut resists the clockwise (-z) turn, hence +m_z.
     hard:
       wrench: [0.0, 0.0, 0.0, 0.0, 0.0, 2.4]
       source: *nut_physics

@@ -28,13 +28,12 @@ gripper:
   # block on a printed handle until it slides (mu = tan of the angle) and set finger_friction in
   # the tool file.
   friction_coefficient: 0.5
-  # Two patch contacts the handle's width apart, each pressed with N: all six wrench components
-  # are bounded (in-plane moments as couples of the two patches' friction). Chosen by the
-  # confusion tables of `tooluse bench all --experiment slip` (README, "Grasp models"): over
-  # sampled grasps held in friction-contact simulation it called no slipping grasp stable,
-  # where eq. 4.1 with N (one_pad, the thesis) or 2N (two_pads) called stable every grasp
-  # whose load fell on m_x or m_z, and those slipped. Set one_pad to follow the thesis.
-  friction_model: soft_fingers
+  # The two pads as patch contacts, each pressed with N: friction and torsion in the elliptic
+  # soft-finger cone, the centre of pressure inside the 10 mm patch, the split between the pads
+  # free (issue 20: the soft_fingers model, which fixes the torsion split and drops the
+  # patches' pressure moments, was 40-80 % conservative against the friction-contact
+  # simulation for torsion). Set one_pad to follow the thesis.
+  friction_model: patches
   source: Franka Emika, "Panda datasheet" (Franka Hand); pad and friction as stated above.
 # Link pairs in contact in PyBullet's convex collision hulls of the stock Panda. Adjacent links
 # touch in every configuration (found by sampling 300 random configurations: always in

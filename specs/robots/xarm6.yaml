@@ -66,7 +66,7 @@ gripper:
   pad_radius_m: 0.010
   # Assumed, not measured, as for the Panda: rubber-faced pads, the low end of 0.5-1.0.
   friction_coefficient: 0.5
-  friction_model: soft_fingers
+  friction_model: patches
   source: >
     UFACTORY xArm Gripper datasheet (30 N, 86 mm); pad geometry from the URDF meshes; pad
     radius and friction as stated above.

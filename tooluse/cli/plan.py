@@ -46,6 +46,10 @@ def plan(
     robot: Annotated[str | None, typer.Option(
         help="plan the task for this robot instead of its own: a robot name (built-in: panda, "
         "xarm6) or a robot spec file; recorded in the plan")] = None,
+    loads: Annotated[str | None, typer.Option(
+        help="statics (default): the part reacts what the task's wrench.reaction allows and "
+        "the hand holds the rest; thesis: reaction none, the hand holds the whole wrench")
+    ] = None,
     as_json: JsonOption = False,
 ) -> None:
     """Plan a task: every variable of its plan skeleton (the grasp, the tool pose, the action
@@ -63,10 +67,10 @@ def plan(
     from tooluse.spec.findings import option_flags
 
     check_output(output)
-    with option_flags({"robot": "--robot", "without": "--without"}):
+    with option_flags({"robot": "--robot", "without": "--without", "loads": "--loads"}):
         outcome = solve_task(task_file(spec), seed=seed, engine=engine, level=level,
                              time_budget_s=time_budget, max_samples=max_samples,
-                             without=tuple(without or ()), robot=robot)
+                             without=tuple(without or ()), robot=robot, loads=loads)
     write_text(output, json.dumps(outcome.record) + "\n")
     summary = {**outcome.summary, "plan_file": str(output)}
     if as_json:
@@ -91,11 +95,11 @@ def _print_plan(s: dict[str, Any]) -> None:
     if s.get("constraints_removed"):
         out.print("[yellow]without[/] " + ", ".join(s["constraints_removed"])
                   + " (taken out of the skeleton: an ablation)", highlight=False)
-    margin = s["stability_margin"]
+    scale = s.get("critical_scale")
     out.print(f"{g['variable']}: grasp {g['family']} at "
               f"{g['offset_along_handle_m'] * 1000:+.1f} mm along the handle"
-              + (f"; stability margin {margin:.3f} (1 - worst limit-surface value)"
-                 if margin is not None else ""), highlight=False)
+              + (f"; it holds up to {scale:.3g} x the level's work wrench (loads by "
+                 f"{s['load_model']})" if scale is not None else ""), highlight=False)
     out.print(f"{t['variable']}: tool start xyz " + " ".join(f"{x:.3f}" for x in t["xyz"])
               + " m, rpy " + " ".join(f"{x:.2f}" for x in t["rpy"])
               + f" rad (tool pose {t['candidate'] + 1} of the grasp)", highlight=False)

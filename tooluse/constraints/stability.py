@@ -33,6 +33,7 @@ from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 from tooluse.spec.resolve import LoadedTask
 from tooluse.spec.robot import GRASP_MODELS
+from tooluse.statics.socp import TORSION_PER_RADIUS
 from tooluse.world.poses import grip_width
 
 __all__ = ["C0", "GRAVITY", "MODELS", "TORSION_PER_RADIUS", "Stable", "c0_stable", "c0_values",
@@ -41,13 +42,10 @@ __all__ = ["C0", "GRAVITY", "MODELS", "TORSION_PER_RADIUS", "Stable", "c0_stable
 
 Array = NDArray[np.float64]
 GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world frame
-MODELS = GRASP_MODELS
-"""The grasp models a robot spec's ``gripper.friction_model`` may name."""
-TORSION_PER_RADIUS = 0.6
-"""``k / r``: a circular patch of radius ``r`` with a uniform pressure resists a torsion about
-its normal up to ``k mu n`` with ``k = 0.6 r`` (thesis §4.1, after eq. 4.1, citing Xydas and
-Kao 1999 and Shi et al. 2017). The limit surfaces here and the pads' torsional friction in
-simulation (:mod:`tooluse.sim.execute`) use it."""
+MODELS = tuple(m for m in GRASP_MODELS if m != "patches")
+"""The grasp models judged on a limit surface of the hand's wrench (the thesis's and its
+variants); ``patches`` is judged by its critical load scale only
+(:mod:`tooluse.constraints.forces`)."""
 
 
 def normal_force(N: float, model: str) -> float:
@@ -122,13 +120,16 @@ def _cross(a: Array, b: Array) -> Array:
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
-def grasp_wrenches(loaded: LoadedTask, action: ActionReference, T_world_ee: Array) -> Array:
+def grasp_wrenches(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
+                   split: bool = False, waypoints: ArrayLike | None = None) -> Array:
     """The external wrench on the tool in contact axes about the contact origin (k, 6), with
     the hand at each pose of ``T_world_ee`` ((4, 4) or (k, 4, 4)) holding the tool at the
     grasp of ``action``: the tool's weight at its centre of mass plus the task wrench of the
     action's level at the action frame the hand carries (:meth:`ActionReference.task_wrench`,
-    in the axes the task's ``expressed_in`` says). Moments are moved to the contact origin:
-    ``m + r x f``.
+    in the axes the task's ``expressed_in`` says), times the level's profile factor at
+    ``waypoints`` (k,) (default: one pose per waypoint in order, or else the first's). Moments are moved to the
+    contact origin: ``m + r x f``. With ``split``, the weight's and the task's parts apart,
+    (2, k, 6).
 
     C0 evaluates it at the reference poses of the hand, ``stable`` where the action path's
     configurations put the hand."""
@@ -143,10 +144,16 @@ def grasp_wrenches(loaded: LoadedTask, action: ActionReference, T_world_ee: Arra
     else:
         f_task = np.einsum("kij,kj->ki", R_t, w[:, :3])
         m_task = np.einsum("kij,kj->ki", R_t, w[:, 3:])
+    if waypoints is not None:
+        factor = action.profile[np.asarray(waypoints)]
+    else:
+        factor = action.profile if len(T_ee) == len(action.profile) else action.profile[:1]
+    f_task, m_task = f_task * factor[:, None], m_task * factor[:, None]
     weight = R_t @ (mass.mass_kg * GRAVITY)
-    force = f_task + weight
-    moment = m_task + _cross(C[:3, 3], f_task) + _cross(com_ee, weight)
-    return np.concatenate([force, moment], axis=1)
+    task = np.concatenate([np.broadcast_to(f_task, weight.shape),
+                           m_task + _cross(C[:3, 3], f_task)], axis=1)
+    own = np.concatenate([weight, _cross(com_ee, weight)], axis=1)
+    return np.stack([own, task]) if split else own + task
 
 
 def pad_width(loaded: LoadedTask, T_ee_tool: Array) -> float:
@@ -207,10 +214,44 @@ def c0_values(loaded: LoadedTask, action: ActionReference,
 
 
 def c0_stable(loaded: LoadedTask, action: ActionReference) -> Verdict:
-    """C0: at every waypoint of the reference of ``action`` the limit surface holds the tool
-    (value < 1); detail as :func:`limit_surface_verdict`."""
-    return limit_surface_verdict("C0", loaded, grasp_wrenches(loaded, action, action.reference),
-                                 pad_width(loaded, action.T_ee_tool))
+    """C0: at every waypoint of the reference of ``action`` the grasp holds the tool:
+    :func:`grasp_verdict` at the reference poses."""
+    return grasp_verdict("C0", loaded, action, action.reference)
+
+
+def grasp_verdict(name: str, loaded: LoadedTask, action: ActionReference,
+                  T_world_ee: Array, waypoints: ArrayLike | None = None) -> Verdict:
+    """Whether the grasp holds the tool with the hand at each pose of ``T_world_ee`` (k, 4, 4)
+    at ``waypoints`` (k,) of ``action`` (default: one pose per waypoint), under the robot's grasp model and the task's load model.
+
+    The thesis's models with ``reaction: none`` judge the hand's wrench on the limit surface
+    (:func:`limit_surface_verdict`: value < 1); otherwise the force problem's critical load
+    scale ``s* >= 1`` (:func:`tooluse.constraints.forces.grasp_scales`). Detail: besides the
+    limit surface's, ``critical_scale`` (the least ``s*`` over the waypoints) and
+    ``load_model``."""
+    from tooluse.constraints.forces import grasp_scales, load_model
+
+    g = loaded.robot.gripper
+    scales = grasp_scales(loaded, action, T_world_ee, waypoints=waypoints)
+    s_min = float(np.min(scales))
+    loads = load_model(loaded)
+    if loads == "thesis" and g.friction_model in ("one_pad", "two_pads", "soft_fingers"):
+        v = limit_surface_verdict(name, loaded, grasp_wrenches(
+            loaded, action, T_world_ee, waypoints=waypoints), pad_width(loaded, action.T_ee_tool))
+        return Verdict(v.constraint, v.ok, v.reason, {**v.detail, "critical_scale": s_min,
+                                                      "load_model": loads})
+    worst = int(np.argmin(scales))
+    ok = s_min >= 1.0
+    mu = loaded.friction_coefficient()
+    reason = "" if ok else (
+        f"the grasp slips: it holds {s_min:.3f} x the level's work wrench at waypoint {worst} "
+        f"of {len(scales)} (grip {g.grip_force_n:g} N, mu {mu:g}, pad radius "
+        f"{g.pad_radius_m:g} m, {g.friction_model}, loads by {loads})")
+    return Verdict(name, ok, reason, {
+        "critical_scale": s_min, "worst_waypoint": worst, "margin": s_min - 1.0,
+        "grip_force_n": float(g.grip_force_n), "mu": float(mu),
+        "pad_radius_m": float(g.pad_radius_m), "friction_model": g.friction_model,
+        "load_model": loads})
 
 
 class C0(Builtin):
@@ -233,17 +274,16 @@ class Stable(Builtin):
               rng: np.random.Generator) -> Verdict:
         path = assignment[variable]
         action = action_reference(problem, assignment)
-        return limit_surface_verdict(self.name, problem.loaded, grasp_wrenches(
-            problem.loaded, action, problem.world.fk(path.q)),
-            pad_width(problem.loaded, action.T_ee_tool))
+        return grasp_verdict(self.name, problem.loaded, action, problem.world.fk(path.q))
 
     def vertex_filter(self, problem: Problem, assignment: Assignment,
                       variable: str) -> VertexFilter:
         action = action_reference(problem, assignment)
-        width = pad_width(problem.loaded, action.T_ee_tool)
 
         def stable(q: np.ndarray, i: int) -> str:
-            w = grasp_wrenches(problem.loaded, action, problem.world.fk(q))
-            return "" if surface_values(problem.loaded, w, width)[0] < 1.0 else "stable"
+            T = problem.world.fk(q)[None]
+            return "" if grasp_verdict(self.name, problem.loaded, action, T, [i]).ok \
+                else "stable"
 
         return stable
+

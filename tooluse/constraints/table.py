@@ -4,7 +4,8 @@ C1 and C2 (:mod:`tooluse.constraints.feasibility`) need IK at every waypoint of 
 end-effector path, and the path follower of the adaptive engine needs it again for its layers.
 A :class:`WaypointTable` solves each waypoint once, when first asked, keeping up to
 ``max_solutions`` solutions with their torque ratios (worst joint of ``|tau| / tau_lim`` under
-the waypoint's wrench, from :meth:`Problem.torque_ratios`) and, on request, which of them pass
+the waypoint's wrench, the part reacting what it can and the hand rigid:
+:func:`~tooluse.constraints.forces.torque_ratios`) and, on request, which of them pass
 a set of the action's vertex filters. Waypoint ``i`` draws its randomness from its own stream
 ``[seed, i]``, and :func:`ik_table` seeds the table by the grasp and tool pose it is of, so
 its contents depend on nothing but (G, T): not on which check asked first, nor on the engine.
@@ -20,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tooluse.constraints.base import VertexFilter
+from tooluse.constraints.forces import torque_ratios
 from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
@@ -82,8 +84,8 @@ class WaypointTable:
     def _solutions(self, i: int, Q: Array, reason: str) -> WaypointSolutions:
         """The worst-joint torque ratios of configurations ``Q`` (k, n) at waypoint ``i``."""
         if len(Q):
-            ratios = np.atleast_2d(self.problem.torque_ratios(
-                self.grasp, Q, self.action.actions[i][:3, 3], self.action.wrenches[i]))
+            ratios = torque_ratios(self.problem, self.grasp, self.action, Q,
+                                   np.full(len(Q), i), cones=False)
             joint = np.argmax(ratios, axis=1)
             ratio = ratios[np.arange(len(Q)), joint]
         else:
@@ -111,7 +113,9 @@ class WaypointTable:
 
     def passing(self, i: int, filters: dict[str, VertexFilter]) -> Array:
         """The solutions of waypoint ``i`` that every filter accepts (``"torque"`` is read from
-        the table's own ratios, computed by the same function), best ratio first."""
+        the table's own ratios, computed by the same function; a torque filter marked
+        ``joint``, the part's reaction shared with the pads' cones, runs as well), best ratio
+        first."""
         row = self.row(i)
         key = tuple(sorted(filters))
         found = row.passing.get(key)
@@ -122,7 +126,8 @@ class WaypointTable:
                     if "torque" in filters and row.ratio[k] > 1.0:
                         continue
                     q = row.solutions[k]
-                    if all(f(q, i) == "" for name, f in filters.items() if name != "torque"):
+                    if all(f(q, i) == "" for name, f in filters.items()
+                           if name != "torque" or getattr(f, "joint", False)):
                         keep.append(q)
             found = row.passing[key] = np.asarray(keep).reshape(-1, row.solutions.shape[1])
         return found

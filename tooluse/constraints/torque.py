@@ -1,6 +1,9 @@
 """``torque``: at every waypoint configuration of the action path the joint torques are within
 their limits (thesis §4.3-4.4), under the waypoint's task wrench and gravity on the arm (unless
-the task's ``include_arm_gravity`` is false) and on the held tool, from
+the task's ``include_arm_gravity`` is false) and on the held tool. With a reaction (statics),
+one distribution of the load between the part, the pads (inside their cones) and the arm
+(within its limits) must exist: :func:`~tooluse.constraints.forces.torque_ratios` with the
+cones; with ``reaction: none`` the thesis's check,
 :meth:`~tooluse.model.problem.Problem.torque_ratios`."""
 
 from __future__ import annotations
@@ -8,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from tooluse.constraints.base import Builtin, VertexFilter
+from tooluse.constraints.forces import statics, torque_ratios
 from tooluse.constraints.verdict import Verdict
 from tooluse.model.action import action_reference
 from tooluse.model.assignment import Assignment
@@ -28,12 +32,16 @@ class Torque(Builtin):
         if len(path) != len(action):
             return Verdict(self.name, False, f"{variable}: {len(path)} configurations for "
                            f"{len(action)} waypoints", {})
-        ratios = np.atleast_2d(problem.torque_ratios(
-            assignment.grasp, path.q, action.actions[:, :3, 3], action.wrenches))
+        ratios = torque_ratios(problem, assignment.grasp, action, path.q,
+                               np.arange(len(path)), cones=statics(problem))
         peak = ratios.max(axis=0)
         i, j = np.unravel_index(int(np.argmax(ratios)), ratios.shape)
         detail = {"peak_ratio_per_joint": peak.tolist(), "max_ratio": float(ratios[i, j]),
                   "worst_waypoint": int(i), "worst_joint": int(j)}
+        if not np.isfinite(ratios[i, j]):
+            return Verdict(self.name, False, f"{variable}: at waypoint {i} no distribution of "
+                           "the load holds the grasp within the torque limits", detail | {
+                               "max_ratio": None, "peak_ratio_per_joint": None})
         if ratios[i, j] > 1.0:
             name = problem.loaded.robot.arm_joints[j]
             return Verdict(self.name, False, f"{variable}: joint {j + 1} ({name}) at "
@@ -45,9 +53,11 @@ class Torque(Builtin):
         """``"torque"`` when configuration ``q`` at waypoint ``i`` exceeds a limit."""
         action = action_reference(problem, assignment)
         grasp = assignment.grasp
+        joint = statics(problem)
 
         def torque(q: np.ndarray, i: int) -> str:
-            ratio = problem.torque_ratios(grasp, q, action.actions[i][:3, 3], action.wrenches[i])
-            return "torque" if np.any(ratio > 1.0) else ""
+            ratio = torque_ratios(problem, grasp, action, q[None], np.array([i]), cones=joint)
+            return "torque" if not np.all(ratio <= 1.0) else ""
 
+        torque.joint = joint  # type: ignore[attr-defined]
         return torque

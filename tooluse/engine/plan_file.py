@@ -22,10 +22,11 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
+from tooluse.constraints.forces import force_plan, load_model, without_reaction
 from tooluse.engine.compile import Compiled, Plan, as_jsonable
 from tooluse.engine.recheck import Recheck
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw
-from tooluse.model.action import ActionReference
+from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.values import Grasp, JointPath, Segment, ToolPose
 from tooluse.provenance import provenance
 from tooluse.spec.resolve import LoadedTask, load_task
@@ -191,6 +192,52 @@ class Provenance(_Model):
     utc: str
 
 
+Six = Annotated[list[float], Field(min_length=6, max_length=6)]
+
+
+class ForceScales(_Model):
+    """Critical load scales at one waypoint (x the level's work wrench; >= 1 holds)."""
+
+    C0: float = Field(ge=0, description="the grasp alone, the hand at the reference pose")
+    C2: float = Field(ge=0, description="the torques alone, at the planned configuration")
+    joint: float = Field(ge=0, description="one distribution for both")
+
+
+class ForceWaypoint(_Model):
+    """The load at one waypoint of the action, on the tool, in the contact axes (the
+    end-effector frame) about the contact origin, N and N·m; null where no distribution at
+    scale 1 exists."""
+
+    hand_wrench: Six | None = Field(description="what the hand applies (the pads' sum)")
+    pads: list[Six] | None = Field(description="patches: per pad (at +y, then -y) its "
+                                   "normal force n, tangential t_x, t_z, in-plane moments "
+                                   "m_x, m_z and torsion m_y about its centre, as "
+                                   "[n, t_x, t_z, m_x, m_y, m_z]")
+    reactions: list[float] | None = Field(description="the part's reaction variables, in "
+                                          "the order of reaction_columns")
+    joint_torques: list[float] | None = Field(description="the arm's motor torques, N·m")
+    weight: Six = Field(description="the tool's weight")
+    work: Six = Field(description="the level's work wrench (with its profile factor)")
+    critical_scale: ForceScales
+
+
+class ForcePlan(_Model):
+    """How the plan's action holds its load (tooluse.constraints.forces.force_plan): the
+    distribution at scale 1 that keeps the worst joint lowest with the pads in their cones."""
+
+    grasp_model: str
+    load_model: Literal["thesis", "statics"]
+    grip_force_n: float
+    mu: float
+    pad_radius_m: float
+    pad_width_m: float = Field(description="the handle's width between the pads, m")
+    torque_limits: list[float]
+    reaction_columns: list[str] = Field(description="bilateral f_<axis>/m_<axis> (start axes "
+                                        "at the start frame's origin) and, per contact, "
+                                        "<name> normal/t1/t2")
+    waypoints: list[ForceWaypoint]
+
+
 class PlanFile(_Model):
     """plan.json, written by ``tooluse plan``. Every figure that is a time has ``seconds``
     in its key (with ``provenance.utc`` the only fields that differ between two runs of the
@@ -205,6 +252,11 @@ class PlanFile(_Model):
                              "inputs' SHA-256s, in the order listed")
     inputs: list[InputFile] = Field(description="every file the plan depends on")
     wrench_level: str = Field(description="the task wrench level planned for")
+    load_model: Literal["thesis", "statics"] = Field(
+        "thesis", description="statics: the part reacts what its reaction allows; thesis: "
+        "reaction none, the hand holds the whole wrench (tooluse plan --loads)")
+    force_plan: ForcePlan | None = Field(None, description="the action's loads, pad forces, "
+                                         "reactions and critical scales (when solved)")
     constraints_removed: list[str] = Field(default_factory=list, description="constraints "
                                            "taken out of the skeleton for this plan (tooluse "
                                            "plan --without: an ablation)")
@@ -325,6 +377,15 @@ def _execution(compiled: Compiled, plan: Plan) -> list[dict[str, Any]]:
     return steps
 
 
+def _force_plan(compiled: Compiled, plan: Plan) -> dict[str, Any] | None:
+    """:func:`~tooluse.constraints.forces.force_plan` of a solved plan's action."""
+    if plan.assignment is None or plan.status != "solved":
+        return None
+    problem, a = compiled.problem, plan.assignment
+    path = a[problem.graph.the("action").name]
+    return force_plan(problem, a.grasp, action_reference(problem, a), path.q)
+
+
 def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
                 checked: Recheck, seed: int) -> dict[str, Any]:
     """plan.json: every variable's value under its skeleton name, the execution order with
@@ -349,6 +410,8 @@ def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
         "inputs": [{"role": role, "path": spec_path_text(p, base), "sha256": _sha256(p)}
                    for role, p in input_files(loaded)],
         "wrench_level": problem.level,
+        "load_model": load_model(loaded),
+        "force_plan": _force_plan(compiled, plan),
         "constraints_removed": list(loaded.removed_constraints),
         "arm_joints": list(loaded.robot.arm_joints),
         "execution_order": list(graph.execution),
@@ -428,5 +491,6 @@ def planned_action(plan: PlanFile, loaded: LoadedTask) -> PlannedAction:
 
 def plan_task(plan: PlanFile) -> LoadedTask:
     """The task ``plan`` was made for, loaded: its task file, with the robot that replaced the
-    task's own when it was planned with ``--robot``."""
-    return load_task(Path(plan.task_file), robot=plan.robot_file)
+    task's own when it was planned with ``--robot``, and its load model."""
+    loaded = load_task(Path(plan.task_file), robot=plan.robot_file)
+    return without_reaction(loaded) if plan.load_model == "thesis" else loaded

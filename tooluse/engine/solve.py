@@ -23,6 +23,13 @@ from typing import Any
 
 import numpy as np
 
+from tooluse.constraints.forces import (
+    LOAD_MODELS,
+    load_model,
+    statics,
+    torque_ratios,
+    without_reaction,
+)
 from tooluse.engine.compile import Budget, Compiled, Plan, compile_task
 from tooluse.engine.engines import make_engine
 from tooluse.engine.plan_file import plan_record
@@ -31,7 +38,7 @@ from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import matrix_to_rpy
 from tooluse.model.action import action_reference
 from tooluse.model.values import Grasp, JointPath, ToolPose
-from tooluse.spec.findings import SpecError
+from tooluse.spec.findings import OptionError, SpecError
 from tooluse.spec.resolve import load_task, without_constraints
 from tooluse.world.start import start_problems
 from tooluse.world.world import World
@@ -58,6 +65,7 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
     """The figures a person reads first (all JSON-serialisable)."""
     out: dict[str, Any] = {"status": plan.status, "engine": plan.engine,
                            "wrench_level": compiled.problem.level,
+                           "load_model": load_model(compiled.problem.loaded),
                            "wall_seconds": plan.seconds.get("total", 0.0),
                            "seconds": dict(plan.seconds), "counts": dict(plan.counts)}
     if plan.status != "solved" or plan.assignment is None:
@@ -70,7 +78,8 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
     pose: ToolPose = a[T.name]
     path: JointPath = a[act.name]
     action = action_reference(problem, a)
-    ratios = problem.torque_ratios(grasp, path.q, action.actions[:, :3, 3], action.wrenches)
+    ratios = torque_ratios(problem, grasp, action, path.q, np.arange(len(path)),
+                           cones=statics(problem))
     verdicts = {(v, x.constraint): x for v, x in plan.verdicts}
     stability = next((x for (_, c), x in verdicts.items() if c == "C0"), None) or next(
         (x for (_, c), x in verdicts.items() if c == "stable"), None)
@@ -88,6 +97,7 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
         frechet_m_at_action_frame=path.frechet_m,
         peak_torque_ratio=np.atleast_2d(ratios).max(axis=0).tolist(),
         stability_margin=stability.detail.get("margin") if stability else None,
+        critical_scale=stability.detail.get("critical_scale") if stability else None,
     )
     return out
 
@@ -95,23 +105,31 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
 def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
                level: str | None = None, time_budget_s: float | None = None,
                max_samples: int | None = None, world: World | None = None,
-               without: Sequence[str] = (), robot: str | Path | None = None) -> SolveOutcome:
+               without: Sequence[str] = (), robot: str | Path | None = None,
+               loads: str | None = None) -> SolveOutcome:
     """Load, compile, solve and re-check ``task_file``; the same seed gives the same plan. A
     ``world`` of that task (a bench reuses one over many trials) brings the loaded specs with
     it. ``without``: constraints taken out of the skeleton (an ablation; recorded in the
     plan), not with ``world`` (whose loaded task says what it checks). ``robot``: another
     robot for the task (a name or a spec file: :func:`~tooluse.spec.resolve.robot_override`;
-    recorded in the plan), not with ``world`` either."""
+    recorded in the plan), not with ``world`` either. ``loads``: ``thesis`` plans with
+    ``reaction: none`` (:func:`~tooluse.constraints.forces.without_reaction`), ``statics``
+    (or None) with the task's reaction; recorded in the plan."""
+    if loads not in (None, *LOAD_MODELS):
+        raise OptionError("loads", loads, f"expected one of {', '.join(LOAD_MODELS)}")
     if world is not None:
         loaded = world.loaded
         if Path(loaded.task_file).resolve() != Path(task_file).resolve():
             raise ValueError(f"world is of {loaded.task_file}, not of {task_file}")
-        if without or robot is not None:
-            raise ValueError("without, robot: give the world the task as it is to be planned")
+        if without or robot is not None or loads == "thesis":
+            raise ValueError("without, robot, loads: give the world the task as it is to be "
+                             "planned")
     else:
         loaded = load_task(task_file, robot=robot)
         if without:
             loaded = without_constraints(loaded, without)
+        if loads == "thesis":
+            loaded = without_reaction(loaded)
     own = world is None
     world = world or World(loaded)
     try:

@@ -84,3 +84,20 @@ def roll_path(
         R = axis_angle_to_matrix(a, theta)
         out[i] = make_pose(c - R @ c - theta * rho * np.cross(a, n), R)
     return out
+
+
+def roll_contacts(axis: ArrayLike, center: ArrayLike, contact: ArrayLike, angle_rad: float,
+                  steps: int) -> NDArray[np.float64]:
+    """Where the rolling profile of :func:`roll_path` touches the plane at each of its
+    ``steps + 1`` waypoints (start frame, m), (steps + 1, 3): the centre, moved by
+    ``-theta rho (axis x n)``, plus ``rho n``."""
+    a = _unit(axis, "axis")
+    c = np.asarray(center, dtype=float)
+    radial = np.asarray(contact, dtype=float) - c
+    radial -= a * (a @ radial)
+    rho = float(np.linalg.norm(radial))
+    if rho < 1e-12:
+        raise ValueError("contact: expected a point off the rolling axis")
+    n = radial / rho
+    theta = np.linspace(0.0, 1.0, steps + 1)[:, None] * angle_rad
+    return c + rho * n - theta * rho * np.cross(a, n)

@@ -5,7 +5,7 @@ For a grasp G (``T_ee_tool``) and a tool start pose T (``T_world_tool``), the to
 ``actions`` (m, 4, 4), of the hand ``reference = actions @ T_action_ee`` (m, 4, 4) with
 ``T_action_ee = T_action_tool @ T_tool_ee``, and the task wrench at each waypoint ``wrenches``
 (m, 6): what the part exerts on the tool, ``[f, m]`` in world axes about the action frame
-origin (N, N·m). The tool path is a path of the action frame: its deviation is measured
+origin (N, N·m), the level's wrench times its ``profile`` factor there. The tool path is a path of the action frame: its deviation is measured
 there (``fk(q) @ T_ee_action``), IK is solved for the hand pose.
 """
 
@@ -59,7 +59,12 @@ class ActionReference:
         self.T_ee_action = self.T_ee_tool @ T_tool_action  # (4, 4) action frame in the hand
         self.T_action_ee = invert(self.T_ee_action)
         self.reference = self.actions @ self.T_action_ee
-        self.wrenches = np.stack([self.task_wrench(T) for T in self.actions])
+        profile = loaded.task.wrench.levels[self.level].profile
+        self.profile = np.ones(len(self.actions)) if profile is None else np.asarray(
+            profile, dtype=float)
+        """The level's factor at each waypoint (m,) (``profile``; 1 when it has none)."""
+        self.wrenches = np.stack([self.task_wrench(T) for T in self.actions]) \
+            * self.profile[:, None]
 
     def task_wrench(self, T_world_action: Array) -> Array:
         """The task wrench of this level in world axes about the action frame's origin, the

@@ -64,6 +64,9 @@ class LoadedTask:
     removed_constraints: tuple[str, ...] = ()
     """Constraints taken out of the skeleton as written (:func:`without_constraints`: an
     ablation), recorded in every plan made from it."""
+    reaction_removed: bool = False
+    """The task's ``wrench.reaction`` taken out (``reaction: none``, the thesis's model of the
+    load: :func:`tooluse.constraints.forces.without_reaction`)."""
 
     def torque_limits(self) -> np.ndarray:
         """Torque limit of each arm joint (N·m), from the URDF effort unless overridden."""

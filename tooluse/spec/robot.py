@@ -12,11 +12,14 @@ from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, require_d
 __all__ = ["GRASP_MODELS", "GraspModel", "GripperSpec", "OpeningRow", "PrismaticOpening",
            "RobotSpec", "TableOpening"]
 
-GraspModel = Literal["one_pad", "two_pads", "soft_fingers"]
+GraspModel = Literal["one_pad", "two_pads", "soft_fingers", "patches"]
 GRASP_MODELS: tuple[GraspModel, ...] = get_args(GraspModel)
 """The grasp models a gripper's ``friction_model`` names (thesis §4.1): ``one_pad``, eq. 4.1 with
 the grip force N; ``two_pads``, eq. 4.1 with 2N; ``soft_fingers``, two patch contacts bounding
-all six wrench components. Judged by :mod:`tooluse.constraints.stability`."""
+all six wrench components with the torsion split by the normal forces (the limit surfaces of
+:mod:`tooluse.constraints.stability`); ``patches``, two patch contacts as contact wrench cones
+(soft-finger friction and torsion, the centre of pressure inside each patch, the split free:
+:class:`tooluse.statics.socp.Hand`, issue 20)."""
 
 
 class PrismaticOpening(StrictModel):
@@ -108,7 +111,9 @@ class GripperSpec(StrictModel):
     )
     friction_model: GraspModel = Field(
         description="one_pad: N of eq. 4.1 as in the thesis; two_pads: 2N (both pads carry N); "
-        "soft_fingers: two patch contacts the handle's width apart, all six components bounded"
+        "soft_fingers: two patch contacts the handle's width apart, all six components bounded; "
+        "patches: the two patches as contact wrench cones, the split between them free (the "
+        "only model that shares a load with the part's reaction besides one_pad and two_pads)"
     )
     source: str = Field(
         min_length=1, description="where the numbers come from (datasheet, measurement, reasoning)"

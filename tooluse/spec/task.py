@@ -15,8 +15,9 @@ from pydantic import (
     model_validator,
 )
 
-from tooluse.geometry.paths import arc_path, line_path, roll_path, screw_path
+from tooluse.geometry.paths import arc_path, line_path, roll_contacts, roll_path, screw_path
 from tooluse.spec.base import TSR, Identifier, Pose, StrictModel, Vec3, require_distinct
+from tooluse.spec.reaction import ReactionSpec
 from tooluse.spec.skeleton import (
     CONFIGURATIONS,
     CONSTRAINTS_BY_KIND,
@@ -154,6 +155,10 @@ class RollPath(_Steps):
     def poses(self) -> np.ndarray:
         return roll_path(self.axis, self.center, self.contact, self.angle_rad, self.steps)
 
+    def contacts(self) -> np.ndarray:
+        """The point touching the part at each waypoint, start frame (m), (steps + 1, 3)."""
+        return roll_contacts(self.axis, self.center, self.contact, self.angle_rad, self.steps)
+
 
 ToolPath = Annotated[
     WaypointsPath | ArcPath | LinePath | ScrewPath | RollPath, Field(discriminator="type")
@@ -165,8 +170,13 @@ class WrenchLevel(StrictModel):
 
     wrench: tuple[float, float, float, float, float, float] = Field(
         description="[f_x, f_y, f_z, m_x, m_y, m_z] that the part exerts on the tool at the "
-        "action frame origin, N and N·m"
+        "action frame origin, N and N·m: with a reaction, the work (what the part resists "
+        "the motion with); with reaction: none, everything the hand holds besides the tool's "
+        "weight"
     )
+    profile: list[NonNegativeFloat] | None = Field(
+        None, min_length=2, description="a factor per waypoint of the tool path on the wrench "
+        "(a nail's pull falling as it comes out); default: 1 at every waypoint")
     source: str = Field(min_length=1, description="source or calculation of the numbers")
 
 
@@ -180,6 +190,15 @@ class WrenchSpec(StrictModel):
     )
     levels: dict[Identifier, WrenchLevel] = Field(min_length=1, description="named levels")
     default: Identifier = Field(description="the level planned for unless another is chosen")
+    reaction: ReactionSpec | None = Field(
+        None, description="what the part and its fixture can push back with "
+        "(tooluse.spec.reaction): bilateral axes and contacts with friction; none: the hand "
+        "holds the whole wrench (the thesis's model)")
+
+    @field_validator("reaction", mode="before")
+    @classmethod
+    def _none(cls, v: object) -> object:
+        return None if v == "none" else v
 
     @model_validator(mode="after")
     def _default_known(self) -> WrenchSpec:
@@ -260,3 +279,19 @@ class TaskSpec(StrictModel):
     def _unique_grasp_names(cls, grasp_set: list[GraspTSR]) -> list[GraspTSR]:
         require_distinct([g.name for g in grasp_set])
         return grasp_set
+
+    @model_validator(mode="after")
+    def _loads_fit_the_path(self) -> TaskSpec:
+        path = self.tool_path
+        m = len(path.waypoints) if isinstance(path, WaypointsPath) else path.steps + 1
+        for name, level in self.wrench.levels.items():
+            if level.profile is not None and len(level.profile) != m:
+                raise ValueError(f"wrench.levels.{name}.profile: expected {m} factors (one per "
+                                 f"waypoint of the tool path), got {len(level.profile)}")
+        reaction = self.wrench.reaction
+        if reaction is not None and not isinstance(path, RollPath):
+            for c in reaction.contacts:
+                if c.point == "rolling":
+                    raise ValueError(f"wrench.reaction.contacts ({c.name}): point: rolling "
+                                     f"needs a roll tool path, got type {path.type}")
+        return self

@@ -1,0 +1,294 @@
+"""The force problem of a grasp and tool pose: what the hand must hold, and each constraint's
+critical load scale ``s*`` (issue 20).
+
+The tool is in equilibrium under its weight, the work wrench of the level scaled by ``s``
+(what the part resists the motion with, :class:`~tooluse.model.action.ActionReference`), the
+part's reactions (the task's ``wrench.reaction``: a bilateral set, contacts with friction) and
+the hand's wrench, carried by the pads within the grasp model's cones
+(:class:`~tooluse.statics.socp.Hand`) and by the arm within its torque limits. ``s*`` is the
+largest scale for which such a distribution exists (:mod:`tooluse.statics.socp`):
+
+* C0 / ``stable``: the grasp alone (the arm rigid), :func:`grasp_scales`;
+* C2: the torques alone (the hand rigid), :func:`torque_solutions`;
+* jointly: one distribution inside the pads' cones and the torque limits.
+
+``s* >= 1`` holds. With ``reaction: none`` (:func:`without_reaction`: the thesis's model)
+the hand's wrench is determined, ``-(weight + s work)``, and the thesis's grasp models have
+closed forms (:mod:`tooluse.statics.closed`); the patch model is the cone program either way.
+
+Frames: contact axes (the end-effector frame: origin between the pads, y along the pad
+normal) about the contact origin; N, N·m.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from tooluse.constraints.stability import grasp_wrenches, pad_width
+from tooluse.model.action import ActionReference
+from tooluse.model.problem import Problem
+from tooluse.model.values import Grasp
+from tooluse.spec.resolve import LoadedTask
+from tooluse.statics import closed
+from tooluse.statics.socp import Block, Hand, Solution, Torque, solve
+
+__all__ = ["LOAD_MODELS", "Loads", "grasp_scales", "hand_of", "load_model", "loads",
+           "statics", "torque_ratios", "torque_scales", "torque_solutions", "without_reaction"]
+
+Array = NDArray[np.float64]
+
+LOAD_MODELS = ("thesis", "statics")
+"""``thesis``: the whole wrench on the hand (``reaction: none``); ``statics``: the part
+reacts what its ``reaction`` allows, the hand holds the rest."""
+
+
+def load_model(loaded: LoadedTask) -> str:
+    """``statics`` when the task declares a reaction, else ``thesis``."""
+    return "thesis" if loaded.task.wrench.reaction is None else "statics"
+
+
+def without_reaction(loaded: LoadedTask) -> LoadedTask:
+    """A copy of ``loaded`` with ``reaction: none``: the thesis's model, the whole wrench on
+    the hand (recorded in its plans as ``loads: thesis``)."""
+    if loaded.task.wrench.reaction is None:
+        return loaded
+    wrench = loaded.task.wrench.model_copy(update={"reaction": None})
+    task = loaded.task.model_copy(update={"wrench": wrench})
+    return dataclasses.replace(loaded, task=task, reaction_removed=True)
+
+
+@dataclass(frozen=True)
+class Loads:
+    """The force problem's wrenches at K hand poses (contact axes about the contact origin):
+    ``fixed`` (K, 6) the tool's weight, ``work`` (K, 6) the level's work wrench at scale 1,
+    ``reactions`` (K, 6, nr) the reaction columns in ``blocks``."""
+
+    fixed: Array
+    work: Array
+    reactions: Array
+    blocks: tuple[Block, ...]
+
+
+def _to_contact(T_world_ee: Array, point_world: Array, cols_world: Array) -> Array:
+    """Unit wrenches ``cols_world`` (K, 6, c) in world axes about ``point_world`` (K, 3) as
+    wrenches in the contact axes of ``T_world_ee`` (K, 4, 4) about its origin."""
+    f, m = cols_world[:, :3], cols_world[:, 3:]
+    r = (point_world - T_world_ee[:, :3, 3])[:, :, None]  # (K, 3, 1)
+    m = m + np.cross(r, f, axis=1)
+    Rt = np.swapaxes(T_world_ee[:, :3, :3], 1, 2)
+    return np.concatenate([Rt @ f, Rt @ m], axis=1)
+
+
+def loads(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
+          waypoints: NDArray[np.intp] | None = None) -> Loads:
+    """The :class:`Loads` with the hand at ``T_world_ee`` (K, 4, 4) at ``waypoints`` (K,)
+    (default: one pose per waypoint, in order)."""
+    T = np.asarray(T_world_ee, dtype=float).reshape(-1, 4, 4)
+    K = len(T)
+    wp = np.arange(K) if waypoints is None else np.asarray(waypoints)
+    own, task = grasp_wrenches(loaded, action, T, split=True, waypoints=wp)
+    reaction = loaded.task.wrench.reaction
+    cols: list[Array] = []
+    blocks: list[Block] = []
+    if reaction is not None:
+        S = action.T_world_start
+        origin = np.broadcast_to(S[:3, 3], (K, 3))
+        if reaction.bilateral is not None:
+            B = reaction.bilateral.columns()  # start axes about the start origin
+            Bw = np.concatenate([S[:3, :3] @ B[:3], S[:3, :3] @ B[3:]])
+            cols.append(_to_contact(T, origin, np.broadcast_to(Bw, (K, 6, B.shape[1]))))
+            blocks.append(Block("free", B.shape[1]))
+        for c in reaction.contacts:
+            n = np.asarray(c.normal, dtype=float)
+            n /= np.linalg.norm(n)
+            t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+            t1 /= np.linalg.norm(t1)
+            t2 = np.cross(n, t1)
+            dirs = S[:3, :3] @ np.stack([n, t1, t2], axis=1)  # world (3, 3)
+            if c.point == "rolling":
+                pts = loaded.task.tool_path.contacts()[wp]  # type: ignore[union-attr]
+            else:
+                pts = np.broadcast_to(np.asarray(c.point, dtype=float), (K, 3))
+            pw = pts @ S[:3, :3].T + S[:3, 3]
+            cw = np.concatenate([np.broadcast_to(dirs, (K, 3, 3)), np.zeros((K, 3, 3))], axis=1)
+            cols.append(_to_contact(T, pw, cw))
+            blocks.append(Block("friction", 3, float(c.friction_coefficient)))
+    R = np.concatenate(cols, axis=2) if cols else np.zeros((K, 6, 0))
+    return Loads(own, task, R, tuple(blocks))
+
+
+def hand_of(loaded: LoadedTask, action: ActionReference, model: str | None = None) -> Hand:
+    """The :class:`Hand` of the robot's gripper for ``action``'s grasp under ``model``
+    (default: the robot's ``friction_model``); ``soft_fingers`` has no cone form."""
+    g = loaded.robot.gripper
+    kind = model or g.friction_model
+    if kind == "soft_fingers":
+        raise ValueError("soft_fingers fixes the torsion split by the normal forces: it has "
+                         "no cone form (judge it with reaction: none)")
+    return Hand(kind, float(g.grip_force_n), float(loaded.friction_coefficient()),  # type: ignore[arg-type]
+                float(g.pad_radius_m), pad_width(loaded, action.T_ee_tool))
+
+
+def grasp_scales(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
+                 model: str | None = None, waypoints: ArrayLike | None = None) -> Array:
+    """C0's critical load scale ``s*`` (K,) at each hand pose of ``T_world_ee`` (K, 4, 4) at
+    ``waypoints`` (K,) (default: one pose per waypoint), the grasp alone, under ``model`` (default: the robot's): closed forms for
+    the thesis's models with ``reaction: none``, else the cone program."""
+    m = model or loaded.robot.gripper.friction_model
+    ld = loads(loaded, action, T_world_ee, None if waypoints is None else np.asarray(waypoints))
+    if loaded.task.wrench.reaction is None and m in closed.MODELS:
+        g = loaded.robot.gripper
+        return closed.grasp_scale(m, ld.fixed, ld.work, float(g.grip_force_n),
+                                  float(loaded.friction_coefficient()), float(g.pad_radius_m),
+                                  pad_width(loaded, action.T_ee_tool))
+    return solve("scale", hand_of(loaded, action, m), ld.fixed, ld.work, ld.reactions,
+                 ld.blocks).value
+
+
+def torque_solutions(loaded: LoadedTask, action: ActionReference, kinematics: object,
+                     ee_link: str, Q: Array, waypoints: NDArray[np.intp], lim: Array,
+                     arm_gravity: bool, question: str, grasp: bool,
+                     model: str | None = None) -> tuple[Solution, Array]:
+    """The force problem at configurations ``Q`` (K, n) of ``waypoints`` (K,), the hand at
+    the reference poses: ``question`` ``"scale"`` (``s*``) or ``"ratio"`` (the least
+    worst-joint torque ratio at s = 1), with the pads' cones (``grasp``, the joint problem)
+    or the hand rigid (C2). Also the joint torques of each solution's distribution (K, n)
+    (NaN where none exists)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    T = action.reference[waypoints]
+    ld = loads(loaded, action, T, waypoints)
+    J = kinematics.jacobian(Q, ee_link, frame="local")  # type: ignore[attr-defined]
+    A = np.swapaxes(J, 1, 2)  # (K, n, 6): tau = tau0 + J^T w_hand (contact axes)
+    tau0 = kinematics.static_torques(Q, (), arm_gravity=arm_gravity)  # type: ignore[attr-defined]
+    hand = hand_of(loaded, action, model) if grasp else Hand("rigid")
+    sol = solve(question, hand, ld.fixed, ld.work, ld.reactions, ld.blocks,  # type: ignore[arg-type]
+                Torque(A, tau0, lim))
+    w_hand = np.einsum("ij,kj->ki", hand.wrench_map(), sol.hand)
+    tau = tau0 + np.einsum("kij,kj->ki", A, w_hand)
+    return sol, tau
+
+
+def statics(problem: Problem) -> bool:
+    """Whether the problem's loads are by statics (its task declares a reaction)."""
+    return problem.loaded.task.wrench.reaction is not None
+
+
+def _arm(problem: Problem) -> tuple[object, str, Array, bool]:
+    w = problem.world
+    return (w.kinematics, w.ee_link, np.asarray(w.torque_limits, dtype=float),
+            bool(problem.params.include_arm_gravity))
+
+
+def torque_ratios(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array,
+                  waypoints: NDArray[np.intp], cones: bool) -> Array:
+    """``|tau_j| / lim_j`` (K, n) at configurations ``Q`` (K, n) of ``waypoints`` (K,) under
+    the distribution of the load that keeps the worst joint lowest (at scale 1), with the
+    pads' cones (``cones``: the joint problem) or the hand rigid (C2); infinite rows where
+    no distribution exists. With ``reaction: none`` the distribution is the only one:
+    :meth:`Problem.torque_ratios` (and, with ``cones``, infinite where C0's grasp model
+    fails at that waypoint's reference pose)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    wp = np.asarray(waypoints)
+    if not statics(problem):
+        ratios = np.atleast_2d(problem.torque_ratios(grasp, Q, action.actions[wp][:, :3, 3],
+                                                     action.wrenches[wp]))
+        if cones:
+            ok = _grasp_holds(problem, action, wp)
+            ratios = np.where(ok[:, None], ratios, np.inf)
+        return ratios
+    kin, link, lim, gravity = _arm(problem)
+    sol, tau = torque_solutions(problem.loaded, action, kin, link, Q, wp, lim, gravity,
+                                "ratio", cones)
+    return np.where(np.isfinite(sol.value)[:, None], np.abs(tau) / lim, np.inf)
+
+
+def torque_scales(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array,
+                  waypoints: NDArray[np.intp], cones: bool) -> Array:
+    """The critical load scale ``s*`` (K,) at configurations ``Q`` (K, n) of ``waypoints``:
+    the torques alone (C2) or, with ``cones``, jointly with the grasp."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    wp = np.asarray(waypoints)
+    if not statics(problem):
+        w = problem.world
+        lim = np.asarray(w.torque_limits, dtype=float)
+        with w.holding(grasp.T_ee_tool):
+            pts = action.actions[wp][:, :3, 3]
+            gravity = problem.params.include_arm_gravity
+            t0 = np.atleast_2d(w.static_torques(Q, pts, np.zeros((len(wp), 6)), gravity))
+            t1 = np.atleast_2d(w.static_torques(Q, pts, action.wrenches[wp], gravity))
+        s = closed.torque_scale(t0, t1 - t0, lim)
+        if cones:
+            s = np.minimum(s, grasp_scales(problem.loaded, action, action.reference)[wp])
+        return s
+    kin, link, lim, gravity = _arm(problem)
+    sol, _ = torque_solutions(problem.loaded, action, kin, link, Q, wp, lim, gravity, "scale",
+                              cones)
+    return sol.value
+
+
+def _grasp_holds(problem: Problem, action: ActionReference, wp: NDArray[np.intp]) -> Array:
+    return grasp_scales(problem.loaded, action, action.reference)[wp] >= 1.0
+
+
+def force_plan(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array
+               ) -> dict[str, object]:
+    """What a plan's action relies on at each of its configurations ``Q`` (m, n), one per
+    waypoint: the distribution of the load at scale 1 that loads the pads least in their
+    cones' units with the joints within their limits (``"least"`` of
+    :func:`~tooluse.statics.socp.solve`: the controller's feed-forward), and each
+    constraint's critical load scale there. A dict as plan.json's ``force_plan``
+    (:class:`~tooluse.engine.plan_file.ForcePlan`); wrenches on the tool in the contact axes
+    about the contact origin (N, N·m), torques N·m."""
+    loaded = problem.loaded
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    m = len(Q)
+    wp = np.arange(m)
+    g = loaded.robot.gripper
+    model = g.friction_model
+    kin, link, lim, gravity = _arm(problem)
+    scales = {"C0": grasp_scales(loaded, action, action.reference),
+              "C2": torque_scales(problem, grasp, action, Q, wp, cones=False),
+              "joint": torque_scales(problem, grasp, action, Q, wp, cones=True)}
+    ld = loads(loaded, action, action.reference)
+    pads: Array | None = None
+    if model in ("patches", "one_pad", "two_pads"):
+        sol, tau = torque_solutions(loaded, action, kin, link, Q, wp, lim, gravity, "least",
+                                    True)
+        hand = hand_of(loaded, action)
+        w_hand = np.einsum("ij,kj->ki", hand.wrench_map(), sol.hand)
+        react = sol.reactions
+        if model == "patches":
+            pads = sol.hand.reshape(m, 2, 6)
+    else:  # soft_fingers, reaction none: the hand's wrench is the load's
+        w_hand = -(ld.fixed + ld.work)
+        react = np.zeros((m, 0))
+        J = kin.jacobian(Q, link, frame="local")  # type: ignore[attr-defined]
+        tau = kin.static_torques(Q, (), arm_gravity=gravity) \
+            + np.einsum("kji,kj->ki", J, w_hand)  # type: ignore[attr-defined]
+    reaction = loaded.task.wrench.reaction
+    names: list[str] = []
+    if reaction is not None:
+        if reaction.bilateral is not None:
+            names += [f"bilateral f_{a}" for a in reaction.bilateral.forces]
+            names += [f"bilateral m_{a}" for a in reaction.bilateral.moments]
+        for c in reaction.contacts:
+            names += [f"{c.name} normal", f"{c.name} t1", f"{c.name} t2"]
+    rows = []
+    for i in range(m):
+        ok = bool(np.all(np.isfinite(w_hand[i])))
+        rows.append({
+            "hand_wrench": w_hand[i].tolist() if ok else None,
+            "pads": pads[i].tolist() if pads is not None and ok else None,
+            "reactions": react[i].tolist() if ok else None,
+            "joint_torques": tau[i].tolist() if ok else None,
+            "weight": ld.fixed[i].tolist(), "work": ld.work[i].tolist(),
+            "critical_scale": {k: float(v[i]) for k, v in scales.items()}})
+    return {"grasp_model": model, "load_model": load_model(loaded),
+            "grip_force_n": float(g.grip_force_n), "mu": float(loaded.friction_coefficient()),
+            "pad_radius_m": float(g.pad_radius_m),
+            "pad_width_m": pad_width(loaded, action.T_ee_tool),
+            "torque_limits": lim.tolist(), "reaction_columns": names, "waypoints": rows}
