@@ -223,7 +223,8 @@ class ForceWaypoint(_Model):
 
 class ForcePlan(_Model):
     """How the plan's action holds its load (tooluse.constraints.forces.force_plan): the
-    distribution at scale 1 that keeps the worst joint lowest with the pads in their cones."""
+    distribution at scale 1 that loads the pads least, in their cones and with the joints
+    within their limits."""
 
     grasp_model: str
     load_model: Literal["thesis", "statics"]
