@@ -859,8 +859,12 @@ def _replay(plan: dict[str, Any], specs: Specs, world: RefereeWorld, problems: l
     handle = specs.tool["handle"]
     y_handle = inv(yaml_pose(handle.get("pose")))[:3, :3] @ T_tool_ee[:3, 1]
     width = float(np.abs(y_handle) @ np.asarray(handle["size_m"], float))  # along the closing y
-    wrench = np.asarray(specs.task["wrench"]["levels"][plan["wrench_level"]]["wrench"], float)
+    level = specs.task["wrench"]["levels"][plan["wrench_level"]]
+    wrench = np.asarray(level["wrench"], float)
+    profile = level.get("profile") or [1.0] * len(waypoints)
     in_start = specs.task["wrench"].get("expressed_in", "start") == "start"
+    thesis = specs.task["wrench"].get("reaction") in (None, "none") or \
+        plan.get("load_model") == "thesis"
     mass, com = specs.tool["mass"]["mass_kg"], np.asarray(specs.tool["mass"]["com_m"], float)
     arm_gravity = planner.get("include_arm_gravity", True)
     roles, actual, reference, taus, paths = expected_roles(specs), [], [], [], {}
@@ -918,8 +922,9 @@ def _replay(plan: dict[str, Any], specs: Specs, world: RefereeWorld, problems: l
                     R_w = waypoints[0][:3, :3] if in_start else A[:3, :3]  # the wrench's axes
                     weight = (T_tool[:3, :3] @ com + T_tool[:3, 3],
                               np.array([0.0, 0.0, -mass * GRAVITY]), np.zeros(3))
-                    task = (A[:3, 3], R_w @ wrench[:3], R_w @ wrench[3:])
-                    taus.append(world.static_torques([weight, task], arm_gravity))
+                    task = (A[:3, 3], profile[e] * R_w @ wrench[:3], profile[e] * R_w @ wrench[3:])
+                    if thesis:  # the hand holds the whole load: dense samples
+                        taus.append(world.static_torques([weight, task], arm_gravity))
             problems += [f"{where} sample {k}: {a} and {b} penetrate by {-d * 1e3:.3f} mm "
                          "(not allowed here)" for (a, b), (k, d) in sorted(violations.items())]
             dev = _line_deviation(frames, *lines[says]) if says in lines else None
@@ -946,9 +951,14 @@ def _replay(plan: dict[str, Any], specs: Specs, world: RefereeWorld, problems: l
     if fr > tol:
         problems.append(f"the action frame's Fréchet distance from the tool path, "
                         f"{fr * 1e3:.2f} mm, exceeds frechet_tolerance_m ({tol * 1e3:g} mm)")
-    peak = (np.abs(np.array(taus)) / world.torque_limits()).max(axis=0)
-    if peak.max() > 1:
-        problems.append(f"a torque limit is exceeded on the action: |tau|/limit {peak.max():.3f}")
+    forces = _check_forces(plan, specs, world, T_tool_ee, waypoints, width, problems)
+    if taus:
+        peak = (np.abs(np.array(taus)) / world.torque_limits()).max(axis=0)
+        if peak.max() > 1:
+            problems.append(f"a torque limit is exceeded on the action: |tau|/limit "
+                            f"{peak.max():.3f}")
+    else:  # statics: the distribution is the plan's, at its configurations
+        peak = np.full(1, forces.get("force_peak_torque_ratio", 0.0))
     return {
         "task": plan.get("task"), "samples": sum(x["samples"] for x in paths.values()),
         "deepest_penetration_m": deepest, "deepest_pair": deepest_pair,
@@ -959,13 +969,153 @@ def _replay(plan: dict[str, Any], specs: Specs, world: RefereeWorld, problems: l
             x for x in values.values() if x["kind"] == "action").get("frechet_m_at_action_frame"),
         "peak_torque_ratio": float(peak.max()), "peak_torque_ratio_per_joint": peak.tolist(),
         "plan_peak_torque_ratio": max(plan.get("summary", {}).get("peak_torque_ratio") or [0.0]),
-        "arm_gravity": arm_gravity, "tool_surface": world.tool_fidelity,
+        "arm_gravity": arm_gravity, "tool_surface": world.tool_fidelity, **forces,
         "margins_m": world.margins,
         "robot_margin_spread_m": world.margins["robot"] - min(world.link_margins.values()),
         "detail": {"paths": paths, "deepest_allowed_m": allowed_depth,
                    "closest_disallowed_m": clearance,
                    "link_margins_m": world.link_margins},
     }
+
+
+FORCE_TOL = 1e-5  # N, N·m: equilibrium residual, cone membership, torques against the plan's
+
+
+def _roll_contact(tp: dict[str, Any], pose: np.ndarray) -> np.ndarray:
+    """Where a roll path's circular profile touches the part with the action frame at
+    ``pose`` (start frame): the image of the profile's centre plus its radius along the
+    start's radial direction (the part's surface does not move)."""
+    a = np.asarray(tp["axis"], float) / np.linalg.norm(tp["axis"])
+    c = np.asarray(tp["center"], float)
+    radial = np.asarray(tp["contact"], float) - c
+    radial -= a * (a @ radial)
+    return (pose @ np.r_[c, 1.0])[:3] + radial
+
+
+def _check_forces(plan: dict[str, Any], specs: Specs, world: RefereeWorld,
+                  T_tool_ee: np.ndarray, waypoints: np.ndarray, opening: float,
+                  problems: list[str]) -> dict[str, Any]:
+    """The plan's force plan at each configuration of its action, in the referee's own
+    terms: the tool in equilibrium under its weight, the level's work (with its profile),
+    the part's reactions (of the kinds the task allows, each in its set or cone) and the
+    hand's wrench; the pads' forces in their cones, summing to the hand's wrench; the joint
+    torques of the referee's dynamics for that hand wrench equal to the plan's and within
+    the limits. Returns the worst residuals and the peak torque ratio at the waypoints."""
+    fp = plan.get("force_plan")
+    if fp is None:
+        problems.append("the solved plan has no force plan")
+        return {}
+    task, gripper = specs.task, specs.robot["gripper"]
+    level = task["wrench"]["levels"][plan["wrench_level"]]
+    wrench = np.asarray(level["wrench"], float)
+    in_start = task["wrench"].get("expressed_in", "start") == "start"
+    reaction = task["wrench"].get("reaction")
+    if reaction in (None, "none") or plan.get("load_model") == "thesis":
+        reaction = None
+    mass, com = specs.tool["mass"]["mass_kg"], np.asarray(specs.tool["mass"]["com_m"], float)
+    mu_pad = specs.tool.get("finger_friction") or gripper["friction_coefficient"]
+    N, r = gripper["grip_force_n"], gripper["pad_radius_m"]
+    k = 0.6 * r  # docs/architecture.md: torsion per radius of a circular patch
+    act = next(v for v in plan["values"].values() if v["kind"] == "action")
+    Q = np.asarray(act["joint_path"], float)
+    rows = fp["waypoints"]
+    if len(rows) != len(Q):
+        problems.append(f"the force plan has {len(rows)} waypoints for {len(Q)} configurations")
+        return {}
+    profile = level.get("profile") or [1.0] * len(Q)
+    S = waypoints[0]
+    rel = [inv(S) @ w for w in waypoints]
+    limits = world.torque_limits()
+    worst = {"equilibrium": 0.0, "cone": 0.0, "torque": 0.0}
+    peak = np.zeros(len(limits))
+    for i, (q, row) in enumerate(zip(Q, rows, strict=True)):
+        where = f"force plan waypoint {i}"
+        if row["hand_wrench"] is None:
+            problems.append(f"{where}: no distribution of the load (the plan relies on none)")
+            continue
+        T_ee = world.set_state(q, opening, T_tool_ee)
+        o, R_ee = T_ee[:3, 3], T_ee[:3, :3]
+        A = world.T_world_tool @ specs.action_frame()
+        R_w = S[:3, :3] if in_start else A[:3, :3]
+        loads = [(world.T_world_tool[:3, :3] @ com + world.T_world_tool[:3, 3],
+                  np.array([0.0, 0.0, -mass * GRAVITY]), np.zeros(3)),
+                 (A[:3, 3], profile[i] * R_w @ wrench[:3], profile[i] * R_w @ wrench[3:])]
+        hw = np.asarray(row["hand_wrench"], float)
+        loads.append((o, R_ee @ hw[:3], R_ee @ hw[3:]))
+        got = row["reactions"] or {"bilateral": [], "contacts": {}}
+        if reaction is None:
+            if got["bilateral"] or got["contacts"]:
+                problems.append(f"{where}: reactions where the task has none")
+        else:
+            bil = reaction.get("bilateral") or {}
+            axes = [f"f_{a}" for a in bil.get("forces", [])] + \
+                [f"m_{a}" for a in bil.get("moments", [])]
+            if fp["bilateral_axes"] != axes or len(got["bilateral"]) != len(axes):
+                problems.append(f"{where}: bilateral components {fp['bilateral_axes']}, the "
+                                f"task allows {axes}")
+            else:
+                for ax, val in zip(axes, got["bilateral"], strict=True):
+                    e = S[:3, :3][:, "xyz".index(ax[2])] * val
+                    loads.append((S[:3, 3], e, np.zeros(3)) if ax[0] == "f" else
+                                 (S[:3, 3], np.zeros(3), e))
+            contacts = {c["name"]: c for c in reaction.get("contacts", [])}
+            if set(got["contacts"]) != set(contacts):
+                problems.append(f"{where}: contacts {sorted(got['contacts'])}, the task has "
+                                f"{sorted(contacts)}")
+            for name, f in got["contacts"].items():
+                c = contacts.get(name)
+                if c is None:
+                    continue
+                f = np.asarray(f, float)
+                n = np.asarray(c["normal"], float) / np.linalg.norm(c["normal"])
+                fn = float(f @ n)
+                excess = max(-fn, float(np.linalg.norm(f - fn * n)) - c[
+                    "friction_coefficient"] * fn)
+                worst["cone"] = max(worst["cone"], excess)
+                if excess > FORCE_TOL:
+                    problems.append(f"{where}: contact {name}'s force {f.round(3).tolist()} N "
+                                    f"is outside its friction cone by {excess:.3g} N")
+                pt = _roll_contact(task["tool_path"], rel[i]) if c["point"] == "rolling" \
+                    else np.asarray(c["point"], float)
+                loads.append(((S @ np.r_[pt, 1.0])[:3], S[:3, :3] @ f, np.zeros(3)))
+        F = sum(f for _, f, _ in loads)
+        M = sum(m + np.cross(x - o, f) for x, f, m in loads)
+        res = float(max(np.abs(F).max(), np.abs(M).max()))
+        worst["equilibrium"] = max(worst["equilibrium"], res)
+        if res > FORCE_TOL * max(1.0, float(np.abs(wrench).max())):
+            problems.append(f"{where}: the tool is not in equilibrium: residual {res:.3g} "
+                            "(N or N·m)")
+        if row["pads"] is not None:
+            h = 0.5 * opening
+            total = np.zeros(6)
+            for side, (nf, tx, tz, mx, my, mz) in zip((1.0, -1.0), row["pads"], strict=True):
+                total += [tx, -side * nf, tz, mx + side * h * tz, my, mz - side * h * tx]
+                excess = max(-nf, math.hypot(tx, tz, my / k) - mu_pad * nf,
+                             math.hypot(mx, mz) - r * nf)
+                worst["cone"] = max(worst["cone"], excess)
+                if excess > FORCE_TOL:
+                    problems.append(f"{where}: a pad is outside its cone by {excess:.3g}")
+            squeeze = row["pads"][0][0] + row["pads"][1][0] - 2.0 * N
+            if abs(squeeze) > FORCE_TOL or np.abs(total - hw).max() > FORCE_TOL:
+                problems.append(f"{where}: the pads do not give the hand's wrench (squeeze "
+                                f"off by {squeeze:.3g} N)")
+        tau = world.static_torques([(o, -R_ee @ hw[:3], -R_ee @ hw[3:])],
+                                   planner_arm_gravity(specs))
+        err = float(np.abs(tau - np.asarray(row["joint_torques"], float)).max())
+        worst["torque"] = max(worst["torque"], err)
+        if err > 1e-4:
+            problems.append(f"{where}: joint torques differ from the referee's by {err:.3g} N·m")
+        peak = np.maximum(peak, np.abs(tau) / limits)
+    if peak.max() > 1.0 + 1e-9:
+        problems.append(f"the force plan exceeds a torque limit: |tau|/limit {peak.max():.3f}")
+    return {"force_residuals": worst, "force_peak_torque_ratio": float(peak.max()),
+            "least_critical_scale": {key: min(w["critical_scale"][key] for w in rows)
+                                     for key in ("C0", "C2", "joint")}}
+
+
+def planner_arm_gravity(specs: Specs) -> bool:
+    """Whether the torques hold the arm's own weight too (the task's include_arm_gravity)."""
+    return bool(specs.planner.get("include_arm_gravity", True))
 
 
 def _machine() -> dict[str, Any]:

@@ -15,6 +15,7 @@ import pytest
 from tooluse.constraints.feasibility import c1_from_table, c2_from_table
 from tooluse.constraints.motion import grasp_configuration
 from tooluse.constraints.registry import constraint_registry
+from tooluse.constraints.forces import without_reaction
 from tooluse.constraints.stability import c0_stable, grasp_wrenches, limit_surface_value
 from tooluse.constraints.table import WaypointTable, ik_table
 from tooluse.constraints.verdict import Verdict
@@ -35,9 +36,13 @@ from .conftest import SPECS
 MU, N, R = 0.5, 70.0, 0.01
 
 
-def _loaded(task: str, model: str | None = None) -> LoadedTask:
-    """A built-in task; with ``model``, its robot's gripper judged by that grasp model."""
+def _loaded(task: str, model: str | None = None, thesis: bool = True) -> LoadedTask:
+    """A built-in task, with ``reaction: none`` (the thesis's loads, the whole wrench on the
+    hand) unless not ``thesis``; with ``model``, its robot's gripper judged by that grasp
+    model."""
     loaded = load_task(SPECS / f"{task}.yaml")
+    if thesis:
+        loaded = without_reaction(loaded)
     if model is None:
         return loaded
     gripper = loaded.robot.gripper.model_copy(update={"friction_model": model})
@@ -205,8 +210,7 @@ def test_c0_knife_hard_depends_on_the_grasp_face() -> None:
     (the Panda's) bounds by the couple of the pads' friction: 70 N, mu 0.5 and a 20 mm handle
     cannot hold the hard cut (friction-contact simulation agrees: the slip experiment)."""
     loaded = _loaded("knife_cutting", "two_pads")
-    soft = _loaded("knife_cutting")
-    assert soft.robot.gripper.friction_model == "soft_fingers"
+    soft = _loaded("knife_cutting", "soft_fingers")
     rng = np.random.default_rng(3)
     for family in grasp_set(loaded).names:
         grasp = _grasp(loaded, family, rng)

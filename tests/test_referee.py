@@ -278,3 +278,67 @@ def test_the_command_line_reports_every_plan_and_the_worst(plans: dict[str, Path
     assert summary["ok"] and report["ok"] and "detail" not in report
     assert summary["worst_frechet_plan"] == str(plans["knife_cutting"])
     assert summary["deepest_penetration_m"] == report["deepest_penetration_m"]
+
+
+# -- the force plan ---------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def force_plans(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Seed-0 plans at the hard level: the hammer (its fulcrum a contact with friction), the
+    wrench (its nut a bilateral set) and the wrench with the thesis's loads."""
+    out = {}
+    for key, task, loads in (("hammer", "hammer_pulling", None), ("wrench", "wrench_turning", None),
+                             ("wrench_thesis", "wrench_turning", "thesis")):
+        outcome = solve_task(SPECS / f"{task}.yaml", seed=0, level="hard", loads=loads)
+        assert outcome.plan.status == "solved", outcome.problems
+        out[key] = tmp_path_factory.mktemp(key) / "plan.json"
+        out[key].write_text(json.dumps(outcome.record))
+    return out
+
+
+@pytest.mark.parametrize("key", ["hammer", "wrench", "wrench_thesis"])
+def test_the_referee_checks_the_force_plan_in_its_own_terms(
+        key: str, force_plans: dict[str, Path]) -> None:
+    """Equilibrium with the referee's own weight, work and reaction points, the pads in their
+    cones, the torques from its own dynamics: all agree with the plan to 1e-5."""
+    record = json.loads(force_plans[key].read_text())
+    report = referee(force_plans[key])
+    assert report["ok"], report["problems"]
+    res = report["force_residuals"]
+    assert res["equilibrium"] < 1e-5 and res["torque"] < 1e-5 and res["cone"] < 1e-6, res
+    assert report["force_peak_torque_ratio"] == pytest.approx(
+        max(record["summary"]["peak_torque_ratio"]), rel=1e-6)
+    assert record["load_model"] == ("thesis" if key == "wrench_thesis" else "statics")
+    assert report["least_critical_scale"]["joint"] >= 1.0
+
+
+def _pad_push(record: dict[str, Any]) -> None:
+    record["force_plan"]["waypoints"][3]["pads"][0][0] += 5.0  # 5 N more squeeze
+
+
+def _slide(record: dict[str, Any]) -> None:
+    f = record["force_plan"]["waypoints"][6]["reactions"]["contacts"]["fulcrum"]
+    f[0] *= 4.0  # the claw's back slides on the block
+
+
+def _torque(record: dict[str, Any]) -> None:
+    record["force_plan"]["waypoints"][2]["joint_torques"][3] += 0.5
+
+
+def _hand(record: dict[str, Any]) -> None:
+    record["force_plan"]["waypoints"][8]["hand_wrench"][1] += 2.0
+
+
+def _drop(record: dict[str, Any]) -> None:
+    record["force_plan"] = None
+
+
+@pytest.mark.parametrize(("edit", "says"), [
+    (_pad_push, "pads do not give"), (_slide, "friction cone"), (_torque, "joint torques"),
+    (_hand, "not in equilibrium"), (_drop, "no force plan")])
+def test_the_referee_rejects_a_tampered_force_plan(edit: Callable[[dict[str, Any]], None],
+                                                   says: str, force_plans: dict[str, Path],
+                                                   tmp_path: Path) -> None:
+    report = tampered(force_plans["hammer"], tmp_path, edit)
+    assert not report["ok"]
+    assert any(says in x for x in report["problems"]), report["problems"]

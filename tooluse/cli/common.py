@@ -39,8 +39,9 @@ bench_app = typer.Typer(
 )
 app.add_typer(bench_app, name="bench")
 
-out = Console(width=None if sys.stdout.isatty() or "COLUMNS" in os.environ else 100_000)
-err = Console(stderr=True, soft_wrap=True)  # an error is one line, piped or not
+out = Console(width=None if sys.stdout.isatty() or "COLUMNS" in os.environ else 100_000,
+              emoji=False)  # a ":100:" in "file:100:7" is a line number, not an emoji
+err = Console(stderr=True, soft_wrap=True, emoji=False)  # an error is one line, piped or not
 DEBUG = {"on": bool(os.environ.get("TOOLUSE_DEBUG"))}
 """``tooluse --debug`` (or ``TOOLUSE_DEBUG=1``): an internal error shows its traceback."""
 INTERNAL_EXIT = 3

@@ -83,6 +83,16 @@ def _to_contact(T_world_ee: Array, point_world: Array, cols_world: Array) -> Arr
     return np.concatenate([Rt @ f, Rt @ m], axis=1)
 
 
+def contact_basis(normal: ArrayLike) -> Array:
+    """The columns ``(n, t1, t2)`` (3, 3) of a contact's variables: its unit normal and two
+    tangents (right-handed), in the axes ``normal`` is given in."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    return np.stack([n, t1, np.cross(n, t1)], axis=1)
+
+
 def loads(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
           waypoints: NDArray[np.intp] | None = None) -> Loads:
     """The :class:`Loads` with the hand at ``T_world_ee`` (K, 4, 4) at ``waypoints`` (K,)
@@ -103,12 +113,7 @@ def loads(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
             cols.append(_to_contact(T, origin, np.broadcast_to(Bw, (K, 6, B.shape[1]))))
             blocks.append(Block("free", B.shape[1]))
         for c in reaction.contacts:
-            n = np.asarray(c.normal, dtype=float)
-            n /= np.linalg.norm(n)
-            t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
-            t1 /= np.linalg.norm(t1)
-            t2 = np.cross(n, t1)
-            dirs = S[:3, :3] @ np.stack([n, t1, t2], axis=1)  # world (3, 3)
+            dirs = S[:3, :3] @ contact_basis(c.normal)  # world (3, 3)
             if c.point == "rolling":
                 pts = loaded.task.tool_path.contacts()[wp]  # type: ignore[union-attr]
             else:
@@ -153,13 +158,13 @@ def torque_solutions(loaded: LoadedTask, action: ActionReference, kinematics: ob
                      ee_link: str, Q: Array, waypoints: NDArray[np.intp], lim: Array,
                      arm_gravity: bool, question: str, grasp: bool,
                      model: str | None = None) -> tuple[Solution, Array]:
-    """The force problem at configurations ``Q`` (K, n) of ``waypoints`` (K,), the hand at
-    the reference poses: ``question`` ``"scale"`` (``s*``) or ``"ratio"`` (the least
+    """The force problem at configurations ``Q`` (K, n) of ``waypoints`` (K,), the hand
+    where ``Q`` puts it: ``question`` ``"scale"`` (``s*``) or ``"ratio"`` (the least
     worst-joint torque ratio at s = 1), with the pads' cones (``grasp``, the joint problem)
     or the hand rigid (C2). Also the joint torques of each solution's distribution (K, n)
     (NaN where none exists)."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    T = action.reference[waypoints]
+    T = kinematics.fk(Q, ee_link)  # type: ignore[attr-defined]
     ld = loads(loaded, action, T, waypoints)
     J = kinematics.jacobian(Q, ee_link, frame="local")  # type: ignore[attr-defined]
     A = np.swapaxes(J, 1, 2)  # (K, n, 6): tau = tau0 + J^T w_hand (contact axes)
@@ -253,7 +258,7 @@ def force_plan(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array
     scales = {"C0": grasp_scales(loaded, action, action.reference),
               "C2": torque_scales(problem, grasp, action, Q, wp, cones=False),
               "joint": torque_scales(problem, grasp, action, Q, wp, cones=True)}
-    ld = loads(loaded, action, action.reference)
+    ld = loads(loaded, action, kin.fk(Q, link), wp)  # type: ignore[attr-defined]
     pads: Array | None = None
     if model in ("patches", "one_pad", "two_pads"):
         sol, tau = torque_solutions(loaded, action, kin, link, Q, wp, lim, gravity, "least",
@@ -270,20 +275,28 @@ def force_plan(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array
         tau = kin.static_torques(Q, (), arm_gravity=gravity) \
             + np.einsum("kji,kj->ki", J, w_hand)  # type: ignore[attr-defined]
     reaction = loaded.task.wrench.reaction
-    names: list[str] = []
-    if reaction is not None:
-        if reaction.bilateral is not None:
-            names += [f"bilateral f_{a}" for a in reaction.bilateral.forces]
-            names += [f"bilateral m_{a}" for a in reaction.bilateral.moments]
-        for c in reaction.contacts:
-            names += [f"{c.name} normal", f"{c.name} t1", f"{c.name} t2"]
+    axes: list[str] = []
+    if reaction is not None and reaction.bilateral is not None:
+        axes = [f"f_{a}" for a in reaction.bilateral.forces] + \
+            [f"m_{a}" for a in reaction.bilateral.moments]
+
+    def reactions(r: Array) -> dict[str, object]:
+        """The reaction variables as the part's wrenches: the bilateral set's components and
+        each contact's force (start axes)."""
+        out: dict[str, object] = {"bilateral": r[:len(axes)].tolist(), "contacts": {}}
+        col = len(axes)
+        for c in reaction.contacts if reaction is not None else ():
+            out["contacts"][c.name] = (contact_basis(c.normal) @ r[col:col + 3]).tolist()  # type: ignore[index]
+            col += 3
+        return out
+
     rows = []
     for i in range(m):
         ok = bool(np.all(np.isfinite(w_hand[i])))
         rows.append({
             "hand_wrench": w_hand[i].tolist() if ok else None,
             "pads": pads[i].tolist() if pads is not None and ok else None,
-            "reactions": react[i].tolist() if ok else None,
+            "reactions": reactions(react[i]) if ok else None,
             "joint_torques": tau[i].tolist() if ok else None,
             "weight": ld.fixed[i].tolist(), "work": ld.work[i].tolist(),
             "critical_scale": {k: float(v[i]) for k, v in scales.items()}})
@@ -291,4 +304,4 @@ def force_plan(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array
             "grip_force_n": float(g.grip_force_n), "mu": float(loaded.friction_coefficient()),
             "pad_radius_m": float(g.pad_radius_m),
             "pad_width_m": pad_width(loaded, action.T_ee_tool),
-            "torque_limits": lim.tolist(), "reaction_columns": names, "waypoints": rows}
+            "torque_limits": lim.tolist(), "bilateral_axes": axes, "waypoints": rows}

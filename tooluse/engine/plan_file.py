@@ -22,11 +22,11 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
-from tooluse.constraints.forces import force_plan, load_model, without_reaction
+from tooluse.constraints.forces import load_model, without_reaction
 from tooluse.engine.compile import Compiled, Plan, as_jsonable
 from tooluse.engine.recheck import Recheck
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw
-from tooluse.model.action import ActionReference, action_reference
+from tooluse.model.action import ActionReference
 from tooluse.model.values import Grasp, JointPath, Segment, ToolPose
 from tooluse.provenance import provenance
 from tooluse.spec.resolve import LoadedTask, load_task
@@ -203,6 +203,16 @@ class ForceScales(_Model):
     joint: float = Field(ge=0, description="one distribution for both")
 
 
+class ForceReactions(_Model):
+    """The part's reactions on the tool at one waypoint."""
+
+    bilateral: list[float] = Field(description="the bilateral set's components, in the order "
+                                   "of bilateral_axes (start axes at the start frame's "
+                                   "origin, N or N·m)")
+    contacts: dict[str, Annotated[list[float], Field(min_length=3, max_length=3)]] = Field(
+        description="each contact's force on the tool, start axes, N")
+
+
 class ForceWaypoint(_Model):
     """The load at one waypoint of the action, on the tool, in the contact axes (the
     end-effector frame) about the contact origin, N and N·m; null where no distribution at
@@ -213,8 +223,7 @@ class ForceWaypoint(_Model):
                                    "normal force n, tangential t_x, t_z, in-plane moments "
                                    "m_x, m_z and torsion m_y about its centre, as "
                                    "[n, t_x, t_z, m_x, m_y, m_z]")
-    reactions: list[float] | None = Field(description="the part's reaction variables, in "
-                                          "the order of reaction_columns")
+    reactions: ForceReactions | None = Field(description="what the part supplies")
     joint_torques: list[float] | None = Field(description="the arm's motor torques, N·m")
     weight: Six = Field(description="the tool's weight")
     work: Six = Field(description="the level's work wrench (with its profile factor)")
@@ -233,9 +242,8 @@ class ForcePlan(_Model):
     pad_radius_m: float
     pad_width_m: float = Field(description="the handle's width between the pads, m")
     torque_limits: list[float]
-    reaction_columns: list[str] = Field(description="bilateral f_<axis>/m_<axis> (start axes "
-                                        "at the start frame's origin) and, per contact, "
-                                        "<name> normal/t1/t2")
+    bilateral_axes: list[str] = Field(description="the bilateral set's components: "
+                                      "f_<axis>, m_<axis> of the start frame")
     waypoints: list[ForceWaypoint]
 
 
@@ -378,17 +386,9 @@ def _execution(compiled: Compiled, plan: Plan) -> list[dict[str, Any]]:
     return steps
 
 
-def _force_plan(compiled: Compiled, plan: Plan) -> dict[str, Any] | None:
-    """:func:`~tooluse.constraints.forces.force_plan` of a solved plan's action."""
-    if plan.assignment is None or plan.status != "solved":
-        return None
-    problem, a = compiled.problem, plan.assignment
-    path = a[problem.graph.the("action").name]
-    return force_plan(problem, a.grasp, action_reference(problem, a), path.q)
-
-
 def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
-                checked: Recheck, seed: int) -> dict[str, Any]:
+                checked: Recheck, seed: int, forces: dict[str, Any] | None = None
+                ) -> dict[str, Any]:
     """plan.json: every variable's value under its skeleton name, the execution order with
     the gripper, every verdict, the re-check, the inputs and their hash, the provenance;
     validated against :class:`PlanFile`."""
@@ -412,7 +412,7 @@ def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
                    for role, p in input_files(loaded)],
         "wrench_level": problem.level,
         "load_model": load_model(loaded),
-        "force_plan": _force_plan(compiled, plan),
+        "force_plan": forces,
         "constraints_removed": list(loaded.removed_constraints),
         "arm_joints": list(loaded.robot.arm_joints),
         "execution_order": list(graph.execution),

@@ -23,13 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from tooluse.constraints.forces import (
-    LOAD_MODELS,
-    load_model,
-    statics,
-    torque_ratios,
-    without_reaction,
-)
+from tooluse.constraints.forces import LOAD_MODELS, force_plan, load_model, without_reaction
 from tooluse.engine.compile import Budget, Compiled, Plan, compile_task
 from tooluse.engine.engines import make_engine
 from tooluse.engine.plan_file import plan_record
@@ -61,8 +55,11 @@ class SolveOutcome:
         return self.recheck.problems
 
 
-def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
-    """The figures a person reads first (all JSON-serialisable)."""
+def summarise(compiled: Compiled, plan: Plan, forces: dict[str, Any] | None = None
+              ) -> dict[str, Any]:
+    """The figures a person reads first (all JSON-serialisable); ``forces``: the plan's force
+    plan (:func:`~tooluse.constraints.forces.force_plan`), whose joint torques give the peak
+    torque ratios."""
     out: dict[str, Any] = {"status": plan.status, "engine": plan.engine,
                            "wrench_level": compiled.problem.level,
                            "load_model": load_model(compiled.problem.loaded),
@@ -77,9 +74,11 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
     grasp: Grasp = a[G.name]
     pose: ToolPose = a[T.name]
     path: JointPath = a[act.name]
-    action = action_reference(problem, a)
-    ratios = torque_ratios(problem, grasp, action, path.q, np.arange(len(path)),
-                           cones=statics(problem))
+    if forces is None:
+        forces = force_plan(problem, grasp, action_reference(problem, a), path.q)
+    lim = np.asarray(forces["torque_limits"])
+    ratios = np.array([np.abs(w["joint_torques"]) / lim if w["joint_torques"] is not None
+                       else np.full(len(lim), np.inf) for w in forces["waypoints"]])
     verdicts = {(v, x.constraint): x for v, x in plan.verdicts}
     stability = next((x for (_, c), x in verdicts.items() if c == "C0"), None) or next(
         (x for (_, c), x in verdicts.items() if c == "stable"), None)
@@ -100,6 +99,15 @@ def summarise(compiled: Compiled, plan: Plan) -> dict[str, Any]:
         critical_scale=stability.detail.get("critical_scale") if stability else None,
     )
     return out
+
+
+def _force_plan(compiled: Compiled, plan: Plan) -> dict[str, Any] | None:
+    """:func:`~tooluse.constraints.forces.force_plan` of a solved plan's action."""
+    if plan.assignment is None or plan.status != "solved":
+        return None
+    problem, a = compiled.problem, plan.assignment
+    path = a[problem.graph.the("action").name]
+    return force_plan(problem, a.grasp, action_reference(problem, a), path.q)
 
 
 def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
@@ -156,12 +164,13 @@ def solve_task(task_file: Path, *, seed: int = 0, engine: str = "adaptive",
             plan.status = "failed"
             plan.failed_constraint = checked.failed_constraint or "recheck"
             plan.reason = "the re-check found: " + "; ".join(checked.problems)
-        summary = summarise(compiled, plan)
+        forces = _force_plan(compiled, plan)
+        summary = summarise(compiled, plan, forces)
         summary["constraints_removed"] = list(loaded.removed_constraints)
         summary["recheck_problems"] = checked.problems
         summary["recheck_seconds"] = recheck_seconds
-        return SolveOutcome(plan, summary, plan_record(compiled, plan, summary, checked, seed),
-                            checked)
+        return SolveOutcome(plan, summary, plan_record(compiled, plan, summary, checked, seed,
+                                                       forces), checked)
     finally:
         if own:
             world.close()
