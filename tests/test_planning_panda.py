@@ -9,6 +9,7 @@ import pytest
 
 from tooluse.bench.birrt import build_problems
 from tooluse.bench.follow import feasible_pair
+from tooluse.constraints.forces import without_reaction
 from tooluse.engine.action import follow_action
 from tooluse.engine.compile import Compiled, compile_task
 from tooluse.model.action import ActionReference, action_reference
@@ -24,7 +25,9 @@ from .conftest import SPECS
 
 @pytest.fixture(scope="module")
 def knife() -> Iterator[tuple[LoadedTask, World, Compiled]]:
-    loaded = load_task(SPECS / "knife_cutting.yaml")
+    """The knife with the thesis's loads (reaction: none), so that a test can set the task
+    wrench of a waypoint by hand (ActionReference.wrenches)."""
+    loaded = without_reaction(load_task(SPECS / "knife_cutting.yaml"))
     with World(loaded) as world:
         yield loaded, world, compile_task(loaded, world)
 

@@ -152,8 +152,10 @@ def test_validate_trials_show_the_torque_model_and_the_ablations(tmp_path: Path)
     """The `validate` experiment on knife_cutting. At 4 x hard: the plan made with the torque
     checks executes without a fault and its predicted torques match the held ones within
     0.1 % of the limits; the plan made without them faults during the cut (Fig. 4.2). At hard
-    with the pads holding the knife by friction: with the grasp checks no grasp holds (C0
-    fails, no plan); the plan made without them slips in the hand."""
+    with the pads holding the knife by friction: the patch model finds a grasp that holds
+    the cut (a plan), PyBullet's friction contact lets it creep past 2 mm (the patch model's
+    false stable at this boundary, which the slip experiment counts); the plan made without
+    the grasp checks slips far more."""
     store = tmp_path / "store"
     res = runner.invoke(app, ["bench", "all", "--experiment", "validate", "--quick", "--task",
                               str(KNIFE), "--out", str(store), "--json"])
@@ -167,15 +169,15 @@ def test_validate_trials_show_the_torque_model_and_the_ablations(tmp_path: Path)
     assert max(on.result.torque_error.max_error_over_limit) < 0.001
     assert off.result.torque_fault is True and off.result.fault_path == "xi_a"
     g_on, g_off = recs["grasp_on"], recs["grasp_off"]
-    assert g_on.status == "failed" and g_on.failed_constraint == "C0"
-    assert g_off.status == "ok" and g_off.result.contact == "friction"
-    assert g_off.result.slip is True and g_off.result.max_slip_deg > 2.0
+    assert g_on.status == g_off.status == "ok"
+    assert g_on.result.contact == g_off.result.contact == "friction"
+    assert g_off.result.slip is True and g_off.result.max_slip_deg > 10 * g_on.result.max_slip_deg
     report = runner.invoke(app, ["report", str(store), "--out", str(tmp_path / "rep")])
     assert report.exit_code == 0, report.output
     text = (tmp_path / "rep" / "validate.md").read_text()
     assert "| knife_cutting | torque_off | 4 × hard | fixed |" in text
     assert "joint 6 on xi_a: 1" in text
-    assert "| knife_cutting | grasp_on | 1 × hard | friction | 0/1 (0 %) (none: C0 1) |" in text
+    assert "| knife_cutting | grasp_on | 1 × hard | friction | 1/1 (100 %) |" in text
     assert "| knife_cutting | grasp_off | 1 × hard | friction | 1/1 (100 %) |" in text
     held = on.result.torque_error
     assert len(held.predicted_over_limit) == len(held.held_over_limit) == held.waypoints > 5

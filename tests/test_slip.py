@@ -71,8 +71,10 @@ def test_a_slip_trial_holds_a_grasp_under_every_level_and_each_model_judges_it(
     levels = rec.result.levels
     assert set(levels) == {"none", "easy", "hard"}
     for h in levels.values():
-        assert set(h.values) == {"one_pad", "two_pads", "soft_fingers"}
+        assert set(h.values) == {"one_pad", "two_pads", "soft_fingers", "patches"}
         assert all(h.predicted_stable[m] == (v < 1.0) for m, v in h.values.items())
+        # the patches hold every wrench the soft fingers hold (any split, moments besides)
+        assert h.predicted_stable["patches"] or not h.predicted_stable["soft_fingers"]
         assert h.slipped == (h.slip_mm > 2.0 or h.slip_deg > 2.0)
     assert not levels["none"].slipped and levels["none"].slip_deg < 0.5
     # one_pad carries N, two_pads 2N: on f_x, f_z, m_y alone the values are 4:1
@@ -85,14 +87,18 @@ def test_a_slip_trial_holds_a_grasp_under_every_level_and_each_model_judges_it(
     assert (tmp_path / "rep" / "fig_slip.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_the_pandas_grasp_model_is_the_one_the_stored_confusion_tables_make_best() -> None:
-    """specs/robots/panda.yaml says its friction_model was chosen by the slip experiment:
-    the committed results must agree (and have the experiment for every built-in task)."""
+def test_the_pandas_grasp_model_is_the_best_one_that_can_share_a_load_with_the_part() -> None:
+    """specs/robots/panda.yaml says its friction_model is the best by the slip experiment of
+    the models with a cone form (one_pad, two_pads, patches: the only ones the statics can
+    share with the part's reaction); the committed results must agree (and have the
+    experiment for every built-in task). soft_fingers, which has no cone form, may do better
+    in PyBullet: the README says by how much."""
     records = [r for r in Store(ROOT / "results").records() if r.experiment == "slip"]
     rows = VIEW.aggregate(records).rows
     assert {r.task for r in rows} >= {"hammer_pulling", "screw_driving", "wrench_turning",
                                       "knife_cutting", "all"}
     chosen = yaml.safe_load((ROOT / "specs" / "robots" / "panda.yaml").read_text())
-    assert best_grasp_model(rows) == chosen["gripper"]["friction_model"]
-    best = next(r for r in rows if r.task == "all" and r.model == "soft_fingers")
-    assert best.stable_slipped == 0 and best.holds >= 300
+    cones = [r for r in rows if r.model in ("one_pad", "two_pads", "patches")]
+    assert best_grasp_model(cones) == chosen["gripper"]["friction_model"] == "patches"
+    best = next(r for r in rows if r.task == "all" and r.model == "patches")
+    assert best.holds >= 300

@@ -8,7 +8,8 @@ an IK solution (the one with the lowest torque ratio at the reference level is h
 with none for any T is redrawn, up to ``MAX_DRAWS`` times. At that configuration q, for each
 wrench level of the task, the external wrench on the tool (its weight and the level's task
 wrench, :func:`~tooluse.constraints.stability.grasp_wrenches` with the hand at FK(q)) is given
-to every grasp model (:data:`~tooluse.constraints.stability.MODELS`), and the same load is put
+to every grasp model (:data:`~tooluse.constraints.stability.MODELS` and ``patches``, the
+whole wrench on the hand: the part is not there), and the same load is put
 on the tool held by the pads in friction contact
 (:func:`~tooluse.sim.execute.friction_hold_slip`: the task wrench ramped on at the action
 frame, gravity on the tool, the pads squeezing with the grip force). The grasp
@@ -32,6 +33,7 @@ from tooluse.bench.experiment import (
     TrialFailed,
 )
 from tooluse.bench.record import Result, TrialSpec
+from tooluse.constraints.forces import grasp_scales, without_reaction
 from tooluse.constraints.stability import MODELS, model_values, pad_width
 from tooluse.constraints.table import WaypointTable
 from tooluse.model.action import ActionReference
@@ -45,9 +47,14 @@ MAX_DRAWS = 20
 _GRASP_STREAM, _TOOL_POSE_STREAM, _IK_STREAM = 0, 1, 2
 
 
+VALUE_CAP = 1e6
+"""A model's value is stored up to this (a pad lifting off is an infinite value)."""
+
+
 class Hold(Result):
-    """One grasp held under one wrench level: every model's limit-surface value (< 1: stable)
-    and verdict, how far the tool moved in the hand in friction contact (mm, degrees) and
+    """One grasp held under one wrench level: every model's limit-surface value (< 1: stable;
+    for ``patches``, which has none, ``1 / s*``, the reciprocal of its critical load scale for
+    this hold's wrench; every value at most ``VALUE_CAP``) and verdict, how far the tool moved in the hand in friction contact (mm, degrees) and
     whether that is a slip (past ``slip_mm`` or ``slip_deg`` of the trial's params)."""
 
     values: dict[str, float]
@@ -81,7 +88,7 @@ class SlipExperiment(Experiment):
 
     def drafts(self, sel: Selection) -> list[Draft]:
         n = self.size.count(sel)
-        return [Draft(str(t), "", i, {"models": list(MODELS), "slip_mm": SLIP_MM,
+        return [Draft(str(t), "", i, {"models": [*MODELS, "patches"], "slip_mm": SLIP_MM,
                                       "slip_deg": SLIP_DEG})
                 for t in sel.tasks for i in range(n)]
 
@@ -115,11 +122,16 @@ class SlipExperiment(Experiment):
         T_tool_action = loaded.tool.action_frames[
             loaded.task.tool_start.action_frame].pose.matrix()
         holds: dict[str, Hold] = {}
+        whole = without_reaction(loaded)  # the hold puts the whole wrench on the hand
         for level in levels:
             action = ActionReference(loaded, grasp.T_ee_tool, T, level)
             values = model_values(loaded, action, T_world_ee, MODELS)
+            s = float(grasp_scales(whole, ActionReference(whole, grasp.T_ee_tool, T, level),
+                                   T_world_ee[None], "patches", waypoints=[0])[0])
+            values["patches"] = 1.0 / max(s, 1.0 / VALUE_CAP)
             mm, deg = friction_hold_slip(loaded, q, grasp.T_ee_tool, T_tool_action[:3, 3],
                                          action.wrenches[0])
+            values = {m: min(v, VALUE_CAP) for m, v in values.items()}  # inf: a pad lifts off
             holds[level] = Hold(values={m: round(v, 6) for m, v in values.items()},
                                 predicted_stable={m: bool(v < 1.0) for m, v in values.items()},
                                 slip_mm=round(mm, 4), slip_deg=round(deg, 4),

@@ -18,7 +18,9 @@ Two ablations, each a pair of variants of plans by the adaptive engine from the 
   friction (``contact="friction"``): does the tool slip in the hand, or a joint saturate?
 
 Every plan is executed at the load it was planned for
-(:func:`tooluse.sim.execute.simulate_plan`).
+(:func:`tooluse.sim.execute.simulate_plan`). The simulation puts the whole task wrench on the
+tool (the part is not a mechanism there), so the plans are made with the thesis's loads
+(``reaction: none``: :func:`~tooluse.constraints.forces.without_reaction`).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from tooluse.bench.experiment import (
 )
 from tooluse.bench.grasps import scaled_levels
 from tooluse.bench.record import Result, TrialSpec
+from tooluse.constraints.forces import without_reaction
 from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.engine.solve import solve_task
 from tooluse.geometry.se3 import invert
@@ -133,7 +136,8 @@ class ValidateExperiment(Experiment):
         checks removed) and the level's name."""
         scale = float(spec.params["load_scale"])
         removed = tuple(str(c) for c in spec.params.get("removed", ()))
-        base, names = scaled_levels(ctx.loaded(spec.task_file, spec.robot), "hard", (scale,))
+        base, names = scaled_levels(without_reaction(ctx.loaded(spec.task_file, spec.robot)),
+                                    "hard", (scale,))
         listed = {c for v in base.task.skeleton.variables for c in v.constraints}
         base = without_constraints(base, [c for c in removed if c in listed])
         world = ctx.memo(("validate_world", spec.task_file, spec.robot, removed, scale),

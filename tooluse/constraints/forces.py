@@ -258,22 +258,38 @@ def force_plan(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array
     scales = {"C0": grasp_scales(loaded, action, action.reference),
               "C2": torque_scales(problem, grasp, action, Q, wp, cones=False),
               "joint": torque_scales(problem, grasp, action, Q, wp, cones=True)}
-    ld = loads(loaded, action, kin.fk(Q, link), wp)  # type: ignore[attr-defined]
-    pads: Array | None = None
-    if model in ("patches", "one_pad", "two_pads"):
-        sol, tau = torque_solutions(loaded, action, kin, link, Q, wp, lim, gravity, "least",
-                                    True)
-        hand = hand_of(loaded, action)
-        w_hand = np.einsum("ij,kj->ki", hand.wrench_map(), sol.hand)
-        react = sol.reactions
-        if model == "patches":
-            pads = sol.hand.reshape(m, 2, 6)
-    else:  # soft_fingers, reaction none: the hand's wrench is the load's
-        w_hand = -(ld.fixed + ld.work)
-        react = np.zeros((m, 0))
-        J = kin.jacobian(Q, link, frame="local")  # type: ignore[attr-defined]
-        tau = kin.static_torques(Q, (), arm_gravity=gravity) \
-            + np.einsum("kji,kj->ki", J, w_hand)  # type: ignore[attr-defined]
+    T = kin.fk(Q, link)  # type: ignore[attr-defined]
+    ld = loads(loaded, action, T, wp)
+    J = kin.jacobian(Q, link, frame="local")  # type: ignore[attr-defined]
+    A = np.swapaxes(J, 1, 2)
+    tau0 = kin.static_torques(Q, (), arm_gravity=gravity)  # type: ignore[attr-defined]
+    cone = model in ("patches", "one_pad", "two_pads")
+    hand = hand_of(loaded, action) if cone else Hand("rigid")
+    # the pads in their cones and the joints within their limits; where no such distribution
+    # exists (a plan made without the checks), the least hand wrench within the limits, and
+    # else the least at all: what the plan's configurations would have to hold
+    tries = [(hand, Torque(A, tau0, lim)), (Hand("rigid"), Torque(A, tau0, lim)),
+             (Hand("rigid"), None)]
+    if not statics(problem):  # the hand's wrench is the load's: only its split is sought
+        tries = [(hand, None), (Hand("rigid"), None)] if cone else [(Hand("rigid"), None)]
+    w_hand = np.full((m, 6), np.nan)
+    pad_vars = np.full((m, 12), np.nan)
+    react = np.zeros((m, ld.reactions.shape[2]))
+    todo = np.ones(m, dtype=bool)
+    for h, torque in tries:
+        if not todo.any():
+            break
+        k = np.flatnonzero(todo)
+        sol = solve("least", h, ld.fixed[k], ld.work[k], ld.reactions[k], ld.blocks,
+                    None if torque is None else Torque(A[k], tau0[k], lim))
+        ok = np.isfinite(sol.value)
+        w_hand[k[ok]] = sol.hand[ok] @ h.wrench_map().T
+        react[k[ok]] = sol.reactions[ok]
+        if h.kind == "patches":
+            pad_vars[k[ok]] = sol.hand[ok]
+        todo[k[ok]] = False
+    tau = tau0 + np.einsum("kij,kj->ki", A, w_hand)
+    pads = pad_vars.reshape(m, 2, 6) if model == "patches" else None
     reaction = loaded.task.wrench.reaction
     axes: list[str] = []
     if reaction is not None and reaction.bilateral is not None:
@@ -293,9 +309,10 @@ def force_plan(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array
     rows = []
     for i in range(m):
         ok = bool(np.all(np.isfinite(w_hand[i])))
+        held = pads is not None and bool(np.all(np.isfinite(pads[i])))
         rows.append({
             "hand_wrench": w_hand[i].tolist() if ok else None,
-            "pads": pads[i].tolist() if pads is not None and ok else None,
+            "pads": pads[i].tolist() if held else None,
             "reactions": reactions(react[i]) if ok else None,
             "joint_torques": tau[i].tolist() if ok else None,
             "weight": ld.fixed[i].tolist(), "work": ld.work[i].tolist(),

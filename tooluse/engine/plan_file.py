@@ -222,7 +222,9 @@ class ForceWaypoint(_Model):
     pads: list[Six] | None = Field(description="patches: per pad (at +y, then -y) its "
                                    "normal force n, tangential t_x, t_z, in-plane moments "
                                    "m_x, m_z and torsion m_y about its centre, as "
-                                   "[n, t_x, t_z, m_x, m_y, m_z]")
+                                   "[n, t_x, t_z, m_x, m_y, m_z]; null for another model "
+                                   "or where the pads cannot hold the load (a plan made "
+                                   "without the grasp checks)")
     reactions: ForceReactions | None = Field(description="what the part supplies")
     joint_torques: list[float] | None = Field(description="the arm's motor torques, N·m")
     weight: Six = Field(description="the tool's weight")

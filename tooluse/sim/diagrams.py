@@ -38,8 +38,8 @@ from tooluse.model.action import ActionReference
 from tooluse.model.samplers import sample_grasp
 from tooluse.spec.resolve import LoadedTask
 
-__all__ = ["grasp_model_values", "grasp_set_figure", "limit_surface_figure",
-           "surface_diagram_points"]
+__all__ = ["force_plan_figure", "grasp_model_values", "grasp_set_figure",
+           "limit_surface_figure", "surface_diagram_points"]
 
 
 def grasp_set_figure(loaded: LoadedTask, path: Path, n: int = 60, seed: int = 0) -> Path:
@@ -97,6 +97,66 @@ def grasp_model_values(loaded: LoadedTask, plan: PlanFile) -> dict[str, float]:
     return c0_values(loaded, planned_action(plan, loaded).action)
 
 
+def force_plan_figure(plan: PlanFile, path: Path) -> Path:
+    """Draw the plan's force plan along its action into ``path`` (PNG): each pad's normal
+    force and friction (``|(t_x, t_z)|``), the part's reactions (the magnitude of each
+    contact's force, of the bilateral forces and moments) and the hand's force, and the
+    critical load scale of C0, C2 and both per waypoint (log scale; >= 1 holds)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fp = plan.force_plan
+    assert fp is not None
+    rows = fp.waypoints
+    i = np.arange(len(rows))
+    fig = Figure(figsize=(11.0, 3.8), dpi=110)
+    FigureCanvasAgg(fig)
+    a, b, c = fig.subplots(1, 3)
+
+    def col(get: object) -> np.ndarray:
+        return np.array([get(r) if r.hand_wrench is not None else np.nan  # type: ignore[operator]
+                         for r in rows], dtype=float)
+
+    if all(r.pads is not None for r in rows):
+        for j, (side, colour) in enumerate((("+y", "#1f77b4"), ("-y", "#ff7f0e"))):
+            a.plot(i, col(lambda r, j=j: r.pads[j][0]), "-o", ms=3, color=colour,
+                   label=f"pad {side}: normal n")
+            a.plot(i, col(lambda r, j=j: np.hypot(r.pads[j][1], r.pads[j][2])), "--s", ms=3,
+                   color=colour, label=f"pad {side}: friction |t|")
+        a.set_title(f"pads ({fp.grasp_model}, grip {fp.grip_force_n:g} N each)", fontsize=8)
+    else:
+        a.text(0.5, 0.5, f"{fp.grasp_model}: no pad split", ha="center", transform=a.transAxes)
+    a.set_xlabel("waypoint")
+    a.set_ylabel("N")
+    a.legend(fontsize=6)
+    b.plot(i, col(lambda r: np.linalg.norm(r.hand_wrench[:3])), "-o", ms=3, color="black",
+           label="hand |f|")
+    if fp.bilateral_axes:
+        forces = [k for k, ax in enumerate(fp.bilateral_axes) if ax.startswith("f")]
+        b.plot(i, col(lambda r: np.linalg.norm([r.reactions.bilateral[k] for k in forces])),
+               "-^", ms=3, label="part: bilateral |f|")
+    names = sorted({n for r in rows if r.reactions for n in r.reactions.contacts})
+    for n in names:
+        b.plot(i, col(lambda r, n=n: np.linalg.norm(r.reactions.contacts[n])), "-v", ms=3,
+               label=f"part: {n} |f|")
+    b.plot(i, [np.linalg.norm(r.work[:3]) for r in rows], ":", color="grey",
+           label="work |f|")
+    b.set_title(f"loads by {fp.load_model}", fontsize=8)
+    b.set_xlabel("waypoint")
+    b.set_ylabel("N")
+    b.legend(fontsize=6)
+    for key, style in (("C0", "-o"), ("C2", "-s"), ("joint", "-^")):
+        c.plot(i, [getattr(r.critical_scale, key) for r in rows], style, ms=3, label=key)
+    c.axhline(1.0, color="black", lw=0.8)
+    c.set_yscale("log")
+    c.set_title("critical load scale s* (>= 1 holds)", fontsize=8)
+    c.set_xlabel("waypoint")
+    c.legend(fontsize=6)
+    fig.suptitle(f"{plan.task}: force plan at level {plan.wrench_level}", fontsize=9)
+    fig.tight_layout()
+    return save_figure(fig, Path(path))
+
+
 def surface_diagram_points(loaded: LoadedTask, action: ActionReference) -> np.ndarray:
     """The points the limit-surface diagram draws for ``action``: the external wrench at each
     waypoint of its reference as each patch of the robot's grasp model carries it, in that
@@ -104,9 +164,20 @@ def surface_diagram_points(loaded: LoadedTask, action: ActionReference) -> np.nd
     grip = loaded.robot.gripper
     w = grasp_wrenches(loaded, action, action.reference)  # (m, 6) contact axes
     width = pad_width(loaded, action.T_ee_tool)
+    model = "soft_fingers" if grip.friction_model == "patches" else grip.friction_model
     return np.concatenate([surface_points(x, grip.grip_force_n, loaded.friction_coefficient(),
-                                          grip.pad_radius_m, grip.friction_model, width)
+                                          grip.pad_radius_m, model, width)
                            for x in w])
+
+
+def _pad_points(plan: PlanFile) -> np.ndarray:
+    """The force plan's pads in their cones' units ``(t_x, t_z, m_y / k) / (mu n)`` (2m, 3)."""
+    fp = plan.force_plan
+    assert fp is not None
+    k = TORSION_PER_RADIUS * fp.pad_radius_m
+    out = [(tx / (fp.mu * n), tz / (fp.mu * n), my / (k * fp.mu * n))
+           for r in fp.waypoints if r.pads for n, tx, tz, _, my, _ in r.pads]
+    return np.array(out).reshape(-1, 3)
 
 
 def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path:
@@ -119,10 +190,11 @@ def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path
     w = grasp_wrenches(loaded, action, action.reference)  # (m, 6) contact axes
     grip = loaded.robot.gripper
     model, mu = grip.friction_model, loaded.friction_coefficient()
-    pts = surface_diagram_points(loaded, action)
+    cones = model == "patches" and plan.force_plan is not None
+    pts = _pad_points(plan) if cones else surface_diagram_points(loaded, action)
     lifted = ~np.all(np.isfinite(pts), axis=1)
     pts = pts[~lifted]
-    unit = "patches" if model == "soft_fingers" else "waypoints"
+    unit = "patches" if model in ("soft_fingers", "patches") else "waypoints"
     fig = Figure(figsize=(7.5, 5.5), dpi=110)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d")
@@ -144,7 +216,14 @@ def limit_surface_figure(loaded: LoadedTask, plan: PlanFile, path: Path) -> Path
     ax.legend(fontsize=7, loc="upper left")
     head = (f"{plan.task}: limit surface of {model}, grip {grip.grip_force_n:g} N, μ {mu:g}; "
             f"{len(w)} waypoints at level {plan.wrench_level}")
-    if model == "soft_fingers":
+    if cones:
+        fp = plan.force_plan
+        assert fp is not None
+        cop = max((np.hypot(mx, mz) / (fp.pad_radius_m * n) for r in fp.waypoints if r.pads
+                   for n, _, _, mx, _, mz in r.pads), default=0.0)
+        note = (f"the force plan's pads (patch contacts, the split free, loads by "
+                f"{fp.load_model}); the centres of pressure reach {cop:.2f} of the pad radius")
+    elif model == "soft_fingers":
         width = pad_width(loaded, action.T_ee_tool)
         note = (f"two patches {width * 1e3:.0f} mm apart, n = N ± f_y/2 each"
                 + (f"; {int(lifted.sum())} lifted off (n ≤ 0: slips)" if lifted.any() else ""))

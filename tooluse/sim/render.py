@@ -22,7 +22,12 @@ from numpy.typing import NDArray
 
 from tooluse.atomic import save_figure, write_atomic
 from tooluse.engine.plan_file import PathValue, PlanFile, plan_task, planned_action
-from tooluse.sim.diagrams import grasp_model_values, grasp_set_figure, limit_surface_figure
+from tooluse.sim.diagrams import (
+    force_plan_figure,
+    grasp_model_values,
+    grasp_set_figure,
+    limit_surface_figure,
+)
 from tooluse.spec.findings import OptionError
 from tooluse.spec.scene import MeshShape
 from tooluse.world.world import World
@@ -147,10 +152,15 @@ def _torque_ratios(scene: _Scene) -> tuple[int, Array, Array]:
     plan, w, loaded = scene.plan, scene.world, scene.loaded
     pa = planned_action(plan, loaded)
     action, Q = pa.action, pa.joint_path
-    with w.holding(pa.T_ee_tool):
-        tau = w.static_torques(Q, action.actions[:, :3, 3], action.wrenches,
-                               arm_gravity=loaded.task.planner.include_arm_gravity)
-    ratio = np.abs(tau) / np.asarray(w.torque_limits, dtype=float)
+    limits = np.asarray(w.torque_limits, dtype=float)
+    fp = plan.force_plan
+    if fp is not None and all(x.joint_torques is not None for x in fp.waypoints):
+        ratio = np.abs([x.joint_torques for x in fp.waypoints]) / limits  # the plan's loads
+    else:
+        with w.holding(pa.T_ee_tool):
+            tau = w.static_torques(Q, action.actions[:, :3, 3], action.wrenches,
+                                   arm_gravity=loaded.task.planner.include_arm_gravity)
+        ratio = np.abs(tau) / limits
     k = int(np.argmax(ratio.max(axis=1)))
     return k, Q[k], ratio[k]
 
@@ -215,8 +225,9 @@ def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
     """Write ``keyframes.png`` (six key frames of the execution), ``plan.gif`` (``frames``
     configurations evenly spread over the execution), ``torque.png`` (the robot at the
     action's worst waypoint, each link coloured by its joint's torque ratio, green 0 to red
-    1), ``grasp_set.png`` (Fig. 3.3) and ``limit_surface.png`` (Fig. 4.1, the plan's action
-    wrenches) into ``out_dir``."""
+    1), ``grasp_set.png`` (Fig. 3.3), ``limit_surface.png`` (Fig. 4.1, the plan's action
+    wrenches) and ``force_plan.png`` (the pads' forces, the part's reactions and the critical
+    load scales along the action) into ``out_dir``."""
     from PIL import Image
 
     out_dir = Path(out_dir)
@@ -257,9 +268,11 @@ def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
         _torque_figure(scene.image(), ratio, k, torque, plan)
         grasps = grasp_set_figure(scene.loaded, out_dir / "grasp_set.png")
         surface = limit_surface_figure(scene.loaded, plan, out_dir / "limit_surface.png")
-        return RenderResult({"keyframes": str(keyframes), "gif": str(gif),
-                             "torque": str(torque), "grasp_set": str(grasps),
-                             "limit_surface": str(surface)}, len(pick), k,
+        files = {"keyframes": str(keyframes), "gif": str(gif), "torque": str(torque),
+                 "grasp_set": str(grasps), "limit_surface": str(surface)}
+        if plan.force_plan is not None:
+            files["force_plan"] = str(force_plan_figure(plan, out_dir / "force_plan.png"))
+        return RenderResult(files, len(pick), k,
                             ratio.round(4).tolist(), grasp_model_values(scene.loaded, plan))
     finally:
         scene.close()
