@@ -140,22 +140,22 @@ def _markdown(t: Any, rows: list[list[str]] | None = None) -> str:
     return body.split("\n", 2)[2]
 
 
-def binding() -> str:
-    """Where each force constraint starts to bind: the smallest wrench scale at which C0 and
-    C2 fail some grasp that holds at 0 ×."""
+def scales() -> str:
+    """The critical load scales per task and load model: the median [quartiles] of s* of C0,
+    C2 and all four, and the fraction of grasps holding the reference level."""
+    from tooluse.report.fmt import fmt_rate, fmt_spread
+
     _, agg = _part("grasps")
     out = []
-    for task in dict.fromkeys(b.task for b in agg.binding):
-        rows = sorted((b for b in agg.binding if b.task == task), key=lambda b: b.scale)
-        first = {c: next((f"{b.scale:g} ×" for b in rows if b.rates[c].k < rows[0].rates[c].k),
-                         f"beyond {rows[-1].scale:g} ×") for c in ("C0", "C2")}
-        out.append(f"| {task} | {first['C0']} | {first['C2']} |")
-    ref = agg.binding[0].reference_level if agg.binding else "hard"
-    scales = ", ".join(f"{s:g}" for s in sorted({b.scale for b in agg.binding}))
-    return ("| task | C0 fails a grasp that holds at 0 × by | C2 fails a grasp that holds at 0 × "
-            "by |\n|---|---|---|\n" + "\n".join(out) + f"\n\n(The smallest scale of the "
-            f"sweep's {scales} × the `{ref}` wrench at which fewer grasps pass than at 0 ×: the "
-            "constraint binds at or below it; `results/report/binding.md`.)\n")
+    for s in agg.scales:
+        cells = [fmt_spread(s.spread(c), unit="×") for c in ("C0", "C2", "All")]
+        held = " / ".join(fmt_rate(s.holding(c, 1.0), ci=False) for c in ("C0", "C2", "All"))
+        out.append(f"| {s.task} | {s.loads} | " + " | ".join(cells) + f" | {held} |")
+    ref = agg.scales[0].reference_level if agg.scales else "hard"
+    return ("| task | loads | s* of C0 | s* of C2 | s* of all four | holding 1 × (C0 / C2 / "
+            "all four) |\n|---|---|---|---|---|---|\n" + "\n".join(out) + "\n\n(s*: the "
+            f"largest multiple of the `{ref}` work wrench a grasp holds, median [quartiles] "
+            "over the grasps; `results/report/scales.md`.)\n")
 
 
 def layers() -> str:
@@ -287,7 +287,7 @@ def quick_output() -> str:
 
 
 BLOCKS: dict[str, Callable[[], str]] = {
-    "store": store, "table_6_1": table_6_1, "binding": binding, "layers": layers,
+    "store": store, "table_6_1": table_6_1, "scales": scales, "layers": layers,
     "plans": plans, "slip_table": slip_table, "validate_table": validate_table,
     "solve_tables": solve_tables, "birrt_tables": birrt_tables, "ik_tables": ik_tables,
     "follow_tables": follow_tables, "work_table": work_table, "report_output": report_output,

@@ -21,12 +21,15 @@
   [1, 2, 3, 4, 5, 6, 8] ms: median 4 ms, quartiles 2.5 and 5.5 ms; C1C2 success (r0, r1, r2,
   r5, r6) [1, 2, 3, 6, 7] s: median 3 [2, 6]; failure [4, 5, 8]: 5 [4.5, 6.5]; C3 success
   [0.5, 1, 2, 2.5, 3, 3.5]: 2.25 [1.25, 2.875]; failure [10, 10].
-  Binding, scales [0, 0.5, 1, 2] × hard: passing C0 8, 8, 7, 4; C2 8, 7, 6, 2; All 8, 6, 3, 1
-  of 8 (record i passes at scale j when i < the count).
+  Critical load scales by statics (x hard; levels none 0, easy 0.5, hard 1): C0 4, 3, 2, 1.5,
+  1.2, 1.0, 0.6, 1.1 and C2 5, 2, 1.5, 0.4, 3, 1.0, 8, 0.9 (so the flags C0 and C2 above are
+  s* >= 1); jointly the lesser; All jointly where C1 and C3 hold, else 0. With the thesis's
+  loads every scale halved. At easy by statics: C0 8, C2 7; at hard with the thesis's loads:
+  C0 3 (r0-r2), C2 4 (r0, r1, r4, r6).
 
 - ``grasps``, hammer_pulling: 3 trials of ``n_grasps`` 3: 2 ok (C0..C3 all true; one with C2
-  false), 1 failed with its result (all false); no binding sweep (no scales). Counts of 3:
-  C0 2, C1 2, C2 1, C3 2, Kin 2, Force 1, All 1.
+  false), 1 failed with its result (all false); scales 2 where the flag holds, else 0.5.
+  Counts of 3: C0 2, C1 2, C2 1, C3 2, Kin 2, Force 1, All 1.
 - ``layers``, knife_cutting: 3 trials measured + 1 error; 3 waypoints, levels none/easy/hard;
   passing none [10, 10, 10], [9, 10, 8], [8, 10, 9] (means 9, 10, 9; std 1, 0, 1); easy the
   same; hard [4, 2, 0], [6, 2, 1], [5, 2, 2] (means 5, 2, 1; std 1, 0, 1); ik_solutions 10 each.
@@ -85,23 +88,30 @@ GRASP_FLAGS = [  # C0, C1, C2, C3 of screw_driving r0..r7
     (True, True, False, True), (True, False, True, True), (True, True, True, True),
     (False, True, True, True), (True, False, False, False)]
 C3_SECONDS = [0.5, 1.0, 10.0, 2.0, 2.5, 3.0, 3.5, 10.0]
-SCALES = [0.0, 0.5, 1.0, 2.0]
-BINDING = {"C0": [8, 8, 7, 4], "C2": [8, 7, 6, 2], "All": [8, 6, 3, 1]}
+S_C0 = [4.0, 3.0, 2.0, 1.5, 1.2, 1.0, 0.6, 1.1]
+S_C2 = [5.0, 2.0, 1.5, 0.4, 3.0, 1.0, 8.0, 0.9]
+LEVELS = {"none": 0.0, "easy": 0.5, "hard": 1.0}
 
 
 def _grasp(task: str, i: int, flags: tuple[bool, bool, bool, bool], secs: dict[str, float],
-           binding: dict[str, list[bool]] | None, n_grasps: int, status: str = "ok"
+           scales: tuple[float, float] | None, n_grasps: int, status: str = "ok"
            ) -> TrialRecord:
     c0, c1, c2, c3 = flags
+    s0, s2 = scales or (2.0 if c0 else 0.5, 2.0 if c2 else 0.5)
+
+    def by(f: float) -> dict[str, float]:
+        joint = min(s0, s2) * f
+        return {"C0": s0 * f, "C2": s2 * f, "joint": joint, "All": joint if c1 and c3 else 0.0}
+
     result: dict[str, Any] = {
         "grasp": f"face{i % 4}", "tool_poses_tried": 3, "C0": c0, "C1": c1, "C2": c2, "C3": c3,
-        "C0_by_model": {"one_pad": True}, "seconds": secs,
+        "seconds": secs,
         "reasons": {c: "" if v else "fails" for c, v in zip(("C0", "C1", "C2", "C3"), flags,
                                                             strict=True)},
-        "binding": {"reference_level": "hard", "scales": SCALES if binding else [],
-                    **(binding or {"C0": [], "C2": [], "All": []})}}
-    params = {"n_grasps": n_grasps, "n_tool_poses": 10, "scales": SCALES,
-              "reference_level": "hard"}
+        "reference_level": "hard", "level_scales": LEVELS,
+        "scales": {"statics": by(1.0), "thesis": by(0.5)},
+        "C0_scale_by_model": {"one_pad": s0 * 0.5}}
+    params = {"n_grasps": n_grasps, "n_tool_poses": 10, "reference_level": "hard"}
     return make_record("grasps", task, i, status=status, result=result, params=params,
                        failed_constraint=None if status == "ok" else "C0",
                        reason="" if status == "ok" else "no feasible (G, T)")
@@ -110,11 +120,10 @@ def _grasp(task: str, i: int, flags: tuple[bool, bool, bool, bool], secs: dict[s
 def fixture_records() -> list[TrialRecord]:
     """The records of the hand-made store (the module docstring gives their numbers)."""
     recs: list[TrialRecord] = []
-    gparams = {"n_grasps": 11, "n_tool_poses": 10, "scales": SCALES, "reference_level": "hard"}
+    gparams = {"n_grasps": 11, "n_tool_poses": 10, "reference_level": "hard"}
     for i, flags in enumerate(GRASP_FLAGS):
         secs = {"C0": 0.001 * (i + 1), "C1C2": float(i + 1), "C3": C3_SECONDS[i]}
-        b = {c: [i < counts[j] for j in range(len(SCALES))] for c, counts in BINDING.items()}
-        recs.append(_grasp("screw_driving", i, flags, secs, b, 11))
+        recs.append(_grasp("screw_driving", i, flags, secs, (S_C0[i], S_C2[i]), 11))
     recs.append(make_record("grasps", "screw_driving", 8, status="error", params=gparams,
                             reason="RuntimeError: IK blew up"))
     recs.append(make_record("grasps", "screw_driving", 9, status="timeout", params=gparams,

@@ -83,10 +83,11 @@ def test_quick_run_writes_full_records_for_every_experiment(tmp_path: Path) -> N
     assert t61["Table 6.1 All"]["k"] == sum(r.result.C0 and r.result.C1 and r.result.C2
                                             and r.result.C3 for r in grasps)
     for r in grasps:
-        b = r.result.binding
-        # at the reference scale the sweep agrees with Table 6.1's own verdicts
-        k = b.scales.index(1.0)
-        assert b.C0[k] == r.result.C0 and b.C2[k] == r.result.C2
+        # the critical load scales agree with the constraints' own verdicts at the reference
+        s = r.result.scales["statics"]
+        assert (s.C0 >= 1.0) == r.result.C0 and (s.C2 >= 1.0) == r.result.C2
+        assert s.joint <= min(s.C0, s.C2) + 1e-6  # one distribution for both: no more
+        assert r.result.level_scales["hard"] == 1.0 and r.result.level_scales["none"] == 0.0
     for r in (r for r in records if r.experiment == "layers" and r.status == "ok"):
         # a heavier wrench never lets more IK solutions through (same solutions at each level)
         for i in range(r.result.waypoints):

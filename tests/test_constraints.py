@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from tooluse.constraints.feasibility import c1_from_table, c2_from_table
+from tooluse.constraints.forces import without_reaction
 from tooluse.constraints.motion import grasp_configuration
 from tooluse.constraints.registry import constraint_registry
-from tooluse.constraints.forces import without_reaction
 from tooluse.constraints.stability import c0_stable, grasp_wrenches, limit_surface_value
 from tooluse.constraints.table import WaypointTable, ik_table
 from tooluse.constraints.verdict import Verdict
@@ -483,7 +483,7 @@ def _grasp_wrenches_before(loaded: LoadedTask, action: ActionReference,
                            T_world_ee: np.ndarray) -> np.ndarray:
     """grasp_wrenches as it was before ActionReference.task_wrench (issue 19), with the
     ``expressed_in`` rule written out again: the reference the one rule is held to."""
-    from tooluse.constraints.stability import GRAVITY, _cross
+    from tooluse.constraints.wrenches import GRAVITY, _cross
 
     T_ee = np.asarray(T_world_ee, dtype=float).reshape(-1, 4, 4)
     R_t = np.swapaxes(T_ee[:, :3, :3], 1, 2)

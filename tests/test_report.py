@@ -124,14 +124,14 @@ def test_the_thesis_numbers_are_copied_exactly() -> None:
 
 
 def test_table_6_1_counts_by_hand(agg: Analysis) -> None:
-    rows = {r.task: r for r in _part(agg, "grasps").table_6_1}
+    rows = {r.task: r for r in _part(agg, "grasps").at("statics")}
     sd = rows["screw_driving"]
-    assert sd.counts == dict(C0=7, C1=6, C2=6, C3=6, Kin=5, Force=5, All=3, **{"C0:one_pad": 8})
+    assert sd.counts == dict(C0=7, C1=6, C2=6, C3=6, Kin=5, Force=5, All=3, **{"C0:one_pad": 3})
     t = sd.tally
     assert (sd.n, sd.measured, t.ok, t.failed, t.errors, t.timeouts) == (10, 8, 8, 0, 1, 1)
     assert (sd.expected, sd.missing) == (11, 1)
     hp = rows["hammer_pulling"]
-    assert hp.counts == dict(C0=2, C1=2, C2=1, C3=2, Kin=2, Force=1, All=1, **{"C0:one_pad": 3})
+    assert hp.counts == dict(C0=2, C1=2, C2=1, C3=2, Kin=2, Force=1, All=1, **{"C0:one_pad": 2})
     assert (hp.measured, hp.tally.failed) == (3, 1)  # the failed trial has its result: measured
 
 
@@ -151,9 +151,13 @@ def test_the_other_aggregates_by_hand(agg: Analysis) -> None:
     xi_g = next(t for t in _part(agg, "transit") if t.variable == "xi_g")
     assert (xi_g.success.k, xi_g.success.n, xi_g.seconds.median, xi_g.length_rad.median) == (
         3, 4, 0.25, 3.0)
-    b1 = next(b for b in grasps.binding if b.scale == 1.0)
-    assert {c: (r.k, r.n) for c, r in b1.rates.items()} == {"C0": (7, 8), "C2": (6, 8),
-                                                            "All": (3, 8)}
+    easy = next(r for r in grasps.at("statics", "easy") if r.task == "screw_driving")
+    assert (easy.counts["C0"], easy.counts["C2"]) == (8, 7)
+    thesis = next(r for r in grasps.at("thesis") if r.task == "screw_driving")
+    assert (thesis.counts["C0"], thesis.counts["C2"]) == (3, 4)
+    statics = next(s for s in grasps.scales if s.task == "screw_driving" and s.loads == "statics")
+    assert statics.spread("C0").median == pytest.approx(1.35)  # of 0.6, 1.0, ..., 4.0
+    assert statics.holding("C0", 1.0).k == 7 and statics.holding("All", 1.0).k == 3
     solve = _part(agg, "solve")
     rej = next(s for s in solve if s.engine == "rejection")
     assert (rej.solved.k, rej.solved.n, rej.tally.failed, rej.total_seconds.median) == (
@@ -186,9 +190,11 @@ def test_table_6_1_beside_the_thesis(tables: dict[str, Table]) -> None:
         "7/8 (88 %, 95 % CI 53-98 %) / 500 (100 %)")
     assert _cell(t, "All (ours / thesis)", "screw_driving").startswith("3/8 (38 %")
     assert _cell(t, "Not measured", "screw_driving") == "1 error, 1 timeout, 1 missing"
-    assert _cell(t, "C0 eq. 4.1 (ours / thesis)", "screw_driving").startswith("8/8 (100 %")
-    # only the tasks with records, in the thesis's order
-    assert [r[0] for r in t.rows] == ["screw_driving", "hammer_pulling"]
+    assert _cell(t, "C0 eq. 4.1 (ours / thesis)", "screw_driving").startswith("3/8 (38 %")
+    # only the tasks with records, in the thesis's order, by statics then the thesis's loads
+    assert [(r[0], r[1].split()[0]) for r in t.rows] == [
+        ("screw_driving", "statics"), ("screw_driving", "thesis"),
+        ("hammer_pulling", "statics"), ("hammer_pulling", "thesis")]
 
 
 def test_the_other_tables(tables: dict[str, Table]) -> None:
@@ -238,7 +244,7 @@ def test_markdown_csv_latex_files_hold_the_numbers(built: dict[str, Any], store:
     assert r"7/8 (88 \%, 95 \% CI 53-98 \%) / 500 (100 \%)" in tex
     assert r"\caption{Table 6.1" in tex and r"screw\_driving" in tex
     assert r"5.00 $\pm$ 1.00 / 6.23" in (out / "table_6_3_knife_cutting.tex").read_text()
-    for key in ("trials", "table_6_6", "transit_6_3", "binding", "fig_6_7_data", "ik", "birrt",
+    for key in ("trials", "table_6_6", "transit_6_3", "scales", "fig_6_7_data", "ik", "birrt",
                 "follow", "provenance"):
         for ext in ("md", "csv", "tex"):
             assert f"{key}.{ext}" in built["files"] and (out / f"{key}.{ext}").stat().st_size
@@ -339,7 +345,11 @@ def test_compare_flags_changes_whose_intervals_do_not_overlap() -> None:
     assert all(r[-1] == "" for t in same[1:] for r in t.rows)
     assert all(r[2] == "0" for r in same[0].rows)  # no flags in the summary
     # B: every screw_driving grasp unstable (C0 0/8 vs 7/8: Wilson [0, 32 %] vs [53, 98 %])
-    b = [r.model_copy(update={"result": r.result.model_copy(update={"C0": False})})
+    def unstable(res: Any) -> Any:
+        scales = {k: v.model_copy(update={"C0": 0.5}) for k, v in res.scales.items()}
+        return res.model_copy(update={"C0": False, "scales": scales})
+
+    b = [r.model_copy(update={"result": unstable(r.result)})
          if r.experiment == "grasps" and r.task == "screw_driving" and r.result else r
          for r in a]
     tabs = {t.key: t for t in compare(a, b)}

@@ -53,9 +53,10 @@ VALUE_CAP = 1e6
 
 class Hold(Result):
     """One grasp held under one wrench level: every model's limit-surface value (< 1: stable;
-    for ``patches``, which has none, ``1 / s*``, the reciprocal of its critical load scale for
-    this hold's wrench; every value at most ``VALUE_CAP``) and verdict, how far the tool moved in the hand in friction contact (mm, degrees) and
-    whether that is a slip (past ``slip_mm`` or ``slip_deg`` of the trial's params)."""
+    for ``patches``, which has none, ``1 / s*``, the reciprocal of its critical load scale for this
+    hold's wrench; every value at most ``VALUE_CAP``) and verdict, how far the tool moved in the
+    hand in friction contact (mm, degrees) and whether that is a slip (past ``slip_mm`` or
+    ``slip_deg`` of the trial's params)."""
 
     values: dict[str, float]
     predicted_stable: dict[str, bool]

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tooluse.constraints.stability import grasp_wrenches, pad_width
+from tooluse.constraints.wrenches import grasp_wrenches, pad_width
 from tooluse.model.action import ActionReference
 from tooluse.model.problem import Problem
 from tooluse.model.values import Grasp
@@ -141,8 +141,9 @@ def hand_of(loaded: LoadedTask, action: ActionReference, model: str | None = Non
 def grasp_scales(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
                  model: str | None = None, waypoints: ArrayLike | None = None) -> Array:
     """C0's critical load scale ``s*`` (K,) at each hand pose of ``T_world_ee`` (K, 4, 4) at
-    ``waypoints`` (K,) (default: one pose per waypoint), the grasp alone, under ``model`` (default: the robot's): closed forms for
-    the thesis's models with ``reaction: none``, else the cone program."""
+    ``waypoints`` (K,) (default: one pose per waypoint), the grasp alone, under ``model`` (default:
+    the robot's): closed forms for the thesis's models with ``reaction: none``, else the cone
+    program."""
     m = model or loaded.robot.gripper.friction_model
     ld = loads(loaded, action, T_world_ee, None if waypoints is None else np.asarray(waypoints))
     if loaded.task.wrench.reaction is None and m in closed.MODELS:

@@ -27,21 +27,21 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tooluse.constraints.base import Builtin, VertexFilter
+from tooluse.constraints.forces import grasp_scales, load_model
 from tooluse.constraints.verdict import Verdict
+from tooluse.constraints.wrenches import GRAVITY, grasp_wrenches, pad_width
 from tooluse.model.action import ActionReference, action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
 from tooluse.spec.resolve import LoadedTask
 from tooluse.spec.robot import GRASP_MODELS
 from tooluse.statics.socp import TORSION_PER_RADIUS
-from tooluse.world.poses import grip_width
 
 __all__ = ["C0", "GRAVITY", "MODELS", "TORSION_PER_RADIUS", "Stable", "c0_stable", "c0_values",
            "grasp_wrenches", "limit_surface_value", "limit_surface_verdict", "model_values",
            "normal_force", "patch_loads", "surface_points", "surface_values"]
 
 Array = NDArray[np.float64]
-GRAVITY = np.array([0.0, 0.0, -9.81])  # m/s^2, world frame
 MODELS = tuple(m for m in GRASP_MODELS if m != "patches")
 """The grasp models judged on a limit surface of the hand's wrench (the thesis's and its
 variants); ``patches`` is judged by its critical load scale only
@@ -113,55 +113,6 @@ def surface_points(w_contact: ArrayLike, N: float, mu: float, r: float, model: s
                                                                      width_m)])
 
 
-def _cross(a: Array, b: Array) -> Array:
-    """Row-wise cross products of (k, 3) arrays (``np.cross`` costs more for small ones)."""
-    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
-
-
-def grasp_wrenches(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
-                   split: bool = False, waypoints: ArrayLike | None = None) -> Array:
-    """The external wrench on the tool in contact axes about the contact origin (k, 6), with
-    the hand at each pose of ``T_world_ee`` ((4, 4) or (k, 4, 4)) holding the tool at the
-    grasp of ``action``: the tool's weight at its centre of mass plus the task wrench of the
-    action's level at the action frame the hand carries (:meth:`ActionReference.task_wrench`,
-    in the axes the task's ``expressed_in`` says), times the level's profile factor at
-    ``waypoints`` (k,) (default: one pose per waypoint in order, or else the first's). Moments are moved to the
-    contact origin: ``m + r x f``. With ``split``, the weight's and the task's parts apart,
-    (2, k, 6).
-
-    C0 evaluates it at the reference poses of the hand, ``stable`` where the action path's
-    configurations put the hand."""
-    T_ee = np.asarray(T_world_ee, dtype=float).reshape(-1, 4, 4)
-    R_t = np.swapaxes(T_ee[:, :3, :3], 1, 2)  # world -> contact axes
-    mass = loaded.tool.mass
-    C = action.T_ee_action
-    com_ee = (action.T_ee_tool @ np.array([*mass.com_m, 1.0]))[:3]
-    w = action.task_wrench(T_ee @ C)  # world axes: (6,) fixed in the world, else (k, 6)
-    if w.ndim == 1:
-        f_task, m_task = R_t @ w[:3], R_t @ w[3:]
-    else:
-        f_task = np.einsum("kij,kj->ki", R_t, w[:, :3])
-        m_task = np.einsum("kij,kj->ki", R_t, w[:, 3:])
-    if waypoints is not None:
-        factor = action.profile[np.asarray(waypoints)]
-    else:
-        factor = action.profile if len(T_ee) == len(action.profile) else action.profile[:1]
-    f_task, m_task = f_task * factor[:, None], m_task * factor[:, None]
-    weight = R_t @ (mass.mass_kg * GRAVITY)
-    task = np.concatenate([np.broadcast_to(f_task, weight.shape),
-                           m_task + _cross(C[:3, 3], f_task)], axis=1)
-    own = np.concatenate([weight, _cross(com_ee, weight)], axis=1)
-    return np.stack([own, task]) if split else own + task
-
-
-def pad_width(loaded: LoadedTask, T_ee_tool: Array) -> float:
-    """The handle's width between the pads for grasp ``T_ee_tool`` (m)."""
-    handle = loaded.tool.handle
-    return grip_width(handle.pose.matrix(), handle.size_m, T_ee_tool)
-
-
 def surface_values(loaded: LoadedTask, w_contact: Array, width_m: float | None,
                    model: str | None = None) -> list[float]:
     """The limit-surface value of each contact wrench of ``w_contact`` (m, 6) under the
@@ -222,15 +173,14 @@ def c0_stable(loaded: LoadedTask, action: ActionReference) -> Verdict:
 def grasp_verdict(name: str, loaded: LoadedTask, action: ActionReference,
                   T_world_ee: Array, waypoints: ArrayLike | None = None) -> Verdict:
     """Whether the grasp holds the tool with the hand at each pose of ``T_world_ee`` (k, 4, 4)
-    at ``waypoints`` (k,) of ``action`` (default: one pose per waypoint), under the robot's grasp model and the task's load model.
+    at ``waypoints`` (k,) of ``action`` (default: one pose per waypoint), under the robot's
+    grasp model and the task's load model.
 
     The thesis's models with ``reaction: none`` judge the hand's wrench on the limit surface
     (:func:`limit_surface_verdict`: value < 1); otherwise the force problem's critical load
     scale ``s* >= 1`` (:func:`tooluse.constraints.forces.grasp_scales`). Detail: besides the
     limit surface's, ``critical_scale`` (the least ``s*`` over the waypoints) and
     ``load_model``."""
-    from tooluse.constraints.forces import grasp_scales, load_model
-
     g = loaded.robot.gripper
     scales = grasp_scales(loaded, action, T_world_ee, waypoints=waypoints)
     s_min = float(np.min(scales))

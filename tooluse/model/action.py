@@ -1,12 +1,12 @@
 """The action of a (G, T) pair: the end-effector reference of xi_a and its wrenches.
 
-For a grasp G (``T_ee_tool``) and a tool start pose T (``T_world_tool``), the tool path xi_T
-(poses of the action frame relative to its start) becomes the world poses of the action frame
-``actions`` (m, 4, 4), of the hand ``reference = actions @ T_action_ee`` (m, 4, 4) with
-``T_action_ee = T_action_tool @ T_tool_ee``, and the task wrench at each waypoint ``wrenches``
-(m, 6): what the part exerts on the tool, ``[f, m]`` in world axes about the action frame
-origin (N, N·m), the level's wrench times its ``profile`` factor there. The tool path is a path of the action frame: its deviation is measured
-there (``fk(q) @ T_ee_action``), IK is solved for the hand pose.
+For a grasp G (``T_ee_tool``) and a tool start pose T (``T_world_tool``), the tool path xi_T (poses
+of the action frame relative to its start) becomes the world poses of the action frame ``actions``
+(m, 4, 4), of the hand ``reference = actions @ T_action_ee`` (m, 4, 4) with ``T_action_ee =
+T_action_tool @ T_tool_ee``, and the task wrench at each waypoint ``wrenches`` (m, 6): what the part
+exerts on the tool, ``[f, m]`` in world axes about the action frame origin (N, N·m), the level's
+wrench times its ``profile`` factor there. The tool path is a path of the action frame: its
+deviation is measured there (``fk(q) @ T_ee_action``), IK is solved for the hand pose.
 """
 
 from __future__ import annotations

@@ -39,7 +39,6 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-
 __all__ = ["S_MAX", "TORSION_PER_RADIUS", "Block", "Hand", "Solution", "Torque", "solve"]
 
 Array = NDArray[np.float64]
@@ -164,7 +163,7 @@ def solve(question: Literal["scale", "ratio", "least"], hand: Hand, fixed: Array
         raise ValueError(f"question: expected scale, ratio or least, got {question!r}")
     built = _build(question, hand, fixed, work, R, blocks, torque)
     x, ok = _run(*built, K)
-    
+
     if not ok.all():  # solve the cases that failed one by one
         for k in np.flatnonzero(~ok):
             sub = _build(question, hand, fixed[k:k + 1], work[k:k + 1], R[k:k + 1], blocks,

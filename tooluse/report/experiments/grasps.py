@@ -1,16 +1,16 @@
-"""The ``grasps`` records as Table 6.1 (grasps satisfying each constraint), Table 6.6 (the time
-to evaluate each) and the binding sweep (C0, C2 and All as the wrench is scaled), beside the
-thesis's numbers; figures: Table 6.6 as boxes, the binding curves."""
+"""The ``grasps`` records as Table 6.1 (grasps satisfying each constraint) at every level and
+under both load models, Table 6.6 (the time to evaluate each) and the critical load scales
+(how far each grasp's C0, C2 and all four hold), beside the thesis's numbers; figures: Table
+6.6 as boxes, the binding curves (the fraction of grasps holding at every load scale)."""
 
 from __future__ import annotations
 
-from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import NullLocator
 
 from tooluse.bench.grasps import GraspsResult
 from tooluse.bench.record import TrialRecord
@@ -33,26 +33,36 @@ from tooluse.report.view import Chart, Quantity, View
 
 __all__ = [
     "CONSTRAINTS",
+    "LOADS",
+    "SCALED",
     "TIMED",
     "VIEW",
-    "BindingRow",
     "ConstraintCounts",
     "ConstraintTimes",
     "GraspsAggregate",
+    "ScaleRow",
 ]
 
 CONSTRAINTS = ("C0", "C1", "C2", "C3", "Kin", "Force", "All")
 TIMED = ("C0", "C1C2", "C3")
+SCALED = ("C0", "C2", "joint", "All")
+LOADS = ("statics", "thesis")
 _NAMES = {"C0": "C0", "C1": "C1", "C2": "C2", "C3": "C3", "Kin": "Kin.", "Force": "Force",
-          "All": "All", "C1C2": "C1 and C2"}
+          "All": "All", "C1C2": "C1 and C2", "joint": "C0 and C2 jointly"}
+_LOAD_NAMES = {"statics": "statics (the part reacts)", "thesis": "thesis (all on the hand)"}
 
 
 @dataclass(frozen=True, kw_only=True)
 class ConstraintCounts(Counted):
-    """Table 6.1 for one task: of ``measured`` grasps, how many satisfy each of C0..C3,
-    Kin = C1 ∩ C3, Force = C0 ∩ C2 and All, and ``C0:<model>`` C0 under each grasp model;
-    ``expected`` grasps (params ``n_grasps``), ``missing`` expected indices without a record."""
+    """Table 6.1 for one task, load model and level: of ``measured`` grasps, how many satisfy
+    each of C0..C3, Kin = C1 ∩ C3, Force = C0 ∩ C2 and All, and ``C0:one_pad`` C0 by the
+    thesis's eq. 4.1; C0 and C2 read off the critical load scales (``s* >= scale``), C1 and C3
+    the verdicts. ``expected`` grasps (params ``n_grasps``), ``missing`` expected indices
+    without a record."""
 
+    loads: str
+    level: str
+    scale: float
     measured: int
     counts: dict[str, int]
     expected: int | None = None
@@ -71,20 +81,35 @@ class ConstraintTimes(Counted):
 
 
 @dataclass(frozen=True, kw_only=True)
-class BindingRow(Counted):
-    """The binding sweep for one task and wrench ``scale`` (times the reference level's
-    wrench): the grasps measured passing C0, C2 and all four constraints."""
+class ScaleRow(Counted):
+    """The critical load scales of one task's grasps under one load model: per constraint
+    (:data:`SCALED`) the values ``s*`` (x the reference level's work, one per grasp), their
+    spread, and the levels' scales (``level_scales``)."""
 
-    scale: float
+    loads: str
     reference_level: str
-    rates: dict[str, Rate]
+    values: dict[str, list[float]]
+    level_scales: dict[str, float]
+
+    def spread(self, c: str) -> Spread:
+        return Spread.of(self.values[c])
+
+    def holding(self, c: str, s: float) -> Rate:
+        """The grasps whose ``c`` holds ``s`` x the reference work."""
+        v = self.values[c]
+        return Rate(sum(x >= s for x in v), len(v))
 
 
 @dataclass(frozen=True)
 class GraspsAggregate:
     table_6_1: list[ConstraintCounts]
     table_6_6: list[ConstraintTimes]
-    binding: list[BindingRow]
+    scales: list[ScaleRow]
+
+    def at(self, loads: str, level: str | None = None) -> list[ConstraintCounts]:
+        """Table 6.1's rows under ``loads`` at ``level`` (default: each task's reference)."""
+        return [r for r in self.table_6_1 if r.loads == loads and (
+            r.level == level if level else r.scale == 1.0)]
 
 
 def _expected(records: Sequence[TrialRecord]) -> int | None:
@@ -93,89 +118,94 @@ def _expected(records: Sequence[TrialRecord]) -> int | None:
     return max(ints) if ints else None
 
 
-def _flags(g: GraspsResult) -> dict[str, bool]:
-    c = {"C0": g.C0, "C1": g.C1, "C2": g.C2, "C3": g.C3}
+def _flags(g: GraspsResult, loads: str, scale: float) -> dict[str, bool]:
+    s = g.scales[loads]  # type: ignore[index]
+    c = {"C0": scale <= s.C0, "C1": g.C1, "C2": scale <= s.C2, "C3": g.C3}
     c["Kin"] = c["C1"] and c["C3"]
     c["Force"] = c["C0"] and c["C2"]
     c["All"] = c["Kin"] and c["Force"]
+    c["C0:one_pad"] = g.C0_scale_by_model.get("one_pad", 0.0) >= scale
     return c
 
 
-def _task_rows(task: str, recs: list[TrialRecord]) -> tuple[ConstraintCounts, ConstraintTimes,
-                                                            list[BindingRow]]:
+def _task_rows(task: str, recs: list[TrialRecord]
+               ) -> tuple[list[ConstraintCounts], ConstraintTimes, list[ScaleRow]]:
     tally = Tally.of(recs)
     results: list[GraspsResult] = [r.result for r in recs if r.result is not None]
-    counts = dict.fromkeys(CONSTRAINTS, 0)
     times: dict[str, dict[str, list[float | None]]] = {c: {"success": [], "failure": []}
                                                        for c in TIMED}
-    k: dict[float, dict[str, int]] = defaultdict(lambda: dict.fromkeys(("C0", "C2", "All"), 0))
-    n: dict[float, int] = defaultdict(int)
     for g in results:
-        f = _flags(g)
-        for c, v in f.items():
-            counts[c] += v
-        for m, v in g.C0_by_model.items():
-            counts[f"C0:{m}"] = counts.get(f"C0:{m}", 0) + v
         held = {"C0": g.C0, "C1C2": g.C1 and g.C2, "C3": g.C3}
         for c in TIMED:
             times[c]["success" if held[c] else "failure"].append(getattr(g.seconds, c))
-        b = g.binding
-        for j, scale in enumerate(b.scales):
-            n[scale] += 1
-            for c in ("C0", "C2", "All"):
-                k[scale][c] += getattr(b, c)[j]
     expected = _expected(recs)
-    ref = next((g.binding.reference_level for g in results), "")
-    return (ConstraintCounts(task=task, tally=tally, measured=len(results), counts=counts,
-                             expected=expected, missing=missing(recs, expected)),
-            ConstraintTimes(task=task, tally=tally, seconds={
-                c: {o: Spread.of(v) for o, v in d.items()} for c, d in times.items()}),
-            [BindingRow(task=task, tally=tally, scale=s, reference_level=ref,
-                        rates={c: Rate(k[s][c], n[s]) for c in ("C0", "C2", "All")})
-             for s in sorted(n)])
+    ref = next((g.reference_level for g in results), "")
+    levels = next((g.level_scales for g in results), {})
+    counts = []
+    for loads in LOADS:
+        for level, scale in levels.items():
+            k: dict[str, int] = {}
+            for g in results:
+                for c, v in _flags(g, loads, scale).items():
+                    k[c] = k.get(c, 0) + v
+            counts.append(ConstraintCounts(task=task, tally=tally, loads=loads, level=level,
+                                           scale=scale, measured=len(results), counts=k,
+                                           expected=expected,
+                                           missing=missing(recs, expected)))
+    rows = [ScaleRow(task=task, tally=tally, loads=loads, reference_level=ref,
+                     values={c: [getattr(g.scales[loads], c) for g in results]  # type: ignore[index]
+                             for c in SCALED}, level_scales=levels) for loads in LOADS]
+    return (counts, ConstraintTimes(task=task, tally=tally, seconds={
+        c: {o: Spread.of(v) for o, v in d.items()} for c, d in times.items()}), rows)
 
 
 class GraspsView(View):
     experiment = "grasps"
-    title = "Table 6.1, Table 6.6 and the binding sweep"
+    title = "Table 6.1, Table 6.6 and the critical load scales"
     headline = True
 
     def aggregate(self, records: Sequence[TrialRecord]) -> GraspsAggregate:
         rows = [_task_rows(task, recs) for (task,), recs in
                 group(records, lambda r: r.task).items()]
-        return GraspsAggregate([r[0] for r in rows], [r[1] for r in rows],
-                               [b for r in rows for b in r[2]])
+        return GraspsAggregate([c for r in rows for c in r[0]], [r[1] for r in rows],
+                               [s for r in rows for s in r[2]])
 
     def expected(self, records: Sequence[TrialRecord]) -> int | None:
         return _expected(records)
 
     def tables(self, agg: GraspsAggregate) -> list[Table]:
-        return [table_6_1(agg), table_6_6(agg), binding_table(agg)]
+        return [table_6_1(agg), table_6_1_levels(agg), table_6_6(agg), scales_table(agg)]
 
     def console(self, agg: GraspsAggregate) -> list[Table]:
-        """Table 6.1 as counts, ours / the thesis's, and C0 by the thesis's eq. 4.1."""
+        """Table 6.1 as counts at the reference level, ours (statics / thesis's loads) / the
+        thesis's, and C0 by the thesis's eq. 4.1."""
         rows = []
-        for r in agg.table_6_1:
+        thesis = {r.task: r for r in agg.at("thesis")}
+        for r in agg.at("statics"):
             th = TABLE_6_1.counts.get(r.task.partition("@")[0], {})
+            t = thesis.get(r.task)
             rows.append([r.task, str(r.measured),
-                         *(f"{r.counts[c]} / {th.get(c, DASH)}" for c in CONSTRAINTS),
-                         f"{r.counts.get('C0:one_pad', DASH)} / {th.get('C0', DASH)}"])
+                         *(f"{r.counts[c]} / {t.counts[c] if t else DASH} / "
+                           f"{th.get(c, DASH)}" for c in CONSTRAINTS),
+                         f"{t.counts.get('C0:one_pad', DASH) if t else DASH} / "
+                         f"{th.get('C0', DASH)}"])
         return [Table("table_6_1_counts", "Table 6.1: grasps satisfying each constraint, ours "
-                      f"(of the grasps measured) / thesis (of {TABLE_6_1.n})",
-                      ["task", "grasps", *CONSTRAINTS, "C0 eq. 4.1"], rows)]
+                      "by statics / ours with the thesis's loads / thesis (of "
+                      f"{TABLE_6_1.n})", ["task", "grasps", *CONSTRAINTS, "C0 eq. 4.1"], rows)]
 
     def quantities(self, agg: GraspsAggregate) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}
         for r in agg.table_6_1:
+            at = "" if r.loads == "statics" and r.scale == 1.0 else f" ({r.loads}, {r.level})"
             for c in CONSTRAINTS:
-                q[(r.task, f"Table 6.1 {c}")] = Quantity(r.rate(c))
+                q[(r.task, f"Table 6.1 {c}{at}")] = Quantity(r.rate(c))
         for t in agg.table_6_6:
             for c in TIMED:
                 for o in ("success", "failure"):
                     q[(t.task, f"Table 6.6 {c} {o} time")] = Quantity(t.seconds[c][o], "s")
-        for b in agg.binding:
-            for c, rate in b.rates.items():
-                q[(f"{b.task} × {b.scale:g}", f"binding {c}")] = Quantity(rate)
+        for s in agg.scales:
+            for c in SCALED:
+                q[(s.task, f"s* {c} ({s.loads})")] = Quantity(s.spread(c), "×")
         return q
 
     def figures(self, agg: GraspsAggregate) -> list[Chart]:
@@ -184,28 +214,28 @@ class GraspsView(View):
                for o in ("success", "failure")):
             out.append(Chart("fig_timing", "Table 6.6 as boxes: time to evaluate each grasp "
                              "constraint", fig_timing, agg))
-        if agg.binding:
-            out.append(Chart("fig_binding", "Binding sweep: grasps passing vs wrench scale",
-                             fig_binding, agg))
+        if any(s.values["C0"] for s in agg.scales):
+            out.append(Chart("fig_binding", "Binding curves: the fraction of grasps holding "
+                             "at every load scale", fig_binding, agg))
         return out
 
 
 def table_6_1(agg: GraspsAggregate) -> Table:
-    """Table 6.1: grasps satisfying each constraint, ours (of the grasps measured, with the
-    95 % Wilson interval) / the thesis's (of 500)."""
+    """Table 6.1 at the reference level (``hard``), by statics and with the thesis's loads:
+    grasps satisfying each constraint, ours (of the grasps measured, with the 95 % Wilson
+    interval) / the thesis's (of 500)."""
     rows, raw = [], []
-    for o in agg.table_6_1:
+    for o in sorted(agg.at("statics") + agg.at("thesis"), key=lambda r: (
+            ordered_tasks(x.task for x in agg.table_6_1).index(r.task), LOADS.index(r.loads))):
         th = TABLE_6_1.counts.get(o.task.partition("@")[0])
-        cells = [o.task, f"{o.measured} of {plural(o.n, 'trial')} / "
+        cells = [o.task, _LOAD_NAMES[o.loads], f"{o.measured} of {plural(o.n, 'trial')} / "
                  + (str(TABLE_6_1.n) if th else DASH)]
-        r: dict[str, Any] = {"task": o.task}
+        r: dict[str, Any] = {"task": o.task, "loads": o.loads, "level": o.level}
         for c in [*CONSTRAINTS, "C0:one_pad"]:
             th_c = th["C0" if c == "C0:one_pad" else c] if th else None
             theirs = f"{th_c} ({pct(th_c / TABLE_6_1.n)} %)" if th_c is not None else DASH
-            mine = fmt_rate(o.rate(c)) if c in o.counts else DASH
-            cells.append(f"{mine} / {theirs}")
-            if c in o.counts:
-                r.update(rate_raw("C0_eq_4_1" if c == "C0:one_pad" else c, o.rate(c)))
+            cells.append(f"{fmt_rate(o.rate(c))} / {theirs}")
+            r.update(rate_raw("C0_eq_4_1" if c == "C0:one_pad" else c, o.rate(c)))
             if c != "C0:one_pad":
                 r[f"thesis_{c}"] = th_c
         bad = [f"{v} {name}" for v, name in ((o.tally.errors, "error"),
@@ -218,14 +248,56 @@ def table_6_1(agg: GraspsAggregate) -> Table:
                                        "thesis_n": TABLE_6_1.n if th else None})
         rows.append(cells)
         raw.append(r)
-    notes = [MEASURED_NOTE, "Kin. = C1 ∩ C3, Force = C0 ∩ C2, All = all four. C0 is judged "
-             "by the grasp model of the robot spec (gripper.friction_model); "
-             "'C0 eq. 4.1' is C0 on the same grasps by the thesis's eq. 4.1 (N, one pad).",
+    notes = [MEASURED_NOTE, "Kin. = C1 ∩ C3, Force = C0 ∩ C2, All = all four. C0 and C2 hold "
+             "when the grasp's critical load scale s* (the force problem, for any of its tool "
+             "poses) is at least 1 x the level's work wrench, under the robot's grasp model "
+             "(gripper.friction_model); 'C0 eq. 4.1' is C0 on the same grasps by the "
+             "thesis's eq. 4.1 (N, one pad) with the thesis's loads. Statics: the part "
+             "supplies what the task's wrench.reaction allows and the hand the rest; thesis: "
+             "the hand holds the whole wrench.",
              f"Thesis: {TABLE_6_1.source}."]
-    return Table("table_6_1", "Table 6.1: grasps satisfying each constraint (ours / thesis)",
-                 ["Task", "Grasps (ours / thesis)",
+    return Table("table_6_1", "Table 6.1: grasps satisfying each constraint at the reference "
+                 "level (ours / thesis)",
+                 ["Task", "Loads", "Grasps (ours / thesis)",
                   *[f"{_NAMES[c]} (ours / thesis)" for c in CONSTRAINTS],
                   "C0 eq. 4.1 (ours / thesis)", "Not measured"], rows, notes, raw)
+
+
+def table_6_1_levels(agg: GraspsAggregate) -> Table:
+    """Table 6.1 at every level of each task whose work is a multiple of the reference's,
+    read off the critical load scales: C0, C2, Force and All."""
+    rows, raw = [], []
+    cols = ("C0", "C2", "Force", "All", "C0:one_pad")
+    for o in agg.table_6_1:
+        rows.append([o.task, _LOAD_NAMES[o.loads], f"{o.level} ({o.scale:g} ×)",
+                     *[fmt_rate(o.rate(c), ci=False) for c in cols]])
+        raw.append({"task": o.task, "loads": o.loads, "level": o.level, "scale": o.scale,
+                    **{k: v for c in cols for k, v in rate_raw(
+                        "C0_eq_4_1" if c == "C0:one_pad" else c, o.rate(c)).items()}})
+    notes = ["A level whose work wrench is c x the reference level's holds where s* >= c. "
+             + MEASURED_NOTE]
+    return Table("table_6_1_levels", "Table 6.1 at every level: grasps holding C0, C2, both "
+                 "and all four", ["Task", "Loads", "Level", "C0", "C2", "Force", "All",
+                                  "C0 eq. 4.1"], rows, notes, raw)
+
+
+def scales_table(agg: GraspsAggregate) -> Table:
+    """The critical load scales: per task and load model, the median [quartiles] of s* for
+    C0, C2, jointly and all four."""
+    rows, raw = [], []
+    for s in agg.scales:
+        rows.append([s.task, _LOAD_NAMES[s.loads], str(len(s.values["C0"])),
+                     *[fmt_spread(s.spread(c), unit="×") for c in SCALED]])
+        raw.append({"task": s.task, "loads": s.loads, "reference_level": s.reference_level,
+                    **{k: v for c in SCALED for k, v in spread_raw(c, s.spread(c)).items()},
+                    **tally_raw(s.tally)})
+    notes = ["s*: the largest multiple of the reference level's work wrench the grasp holds "
+             "(the best of its tool poses, the least over the waypoints; at most 100). "
+             "Jointly: one distribution of the load between the part, the pads and the arm "
+             "inside the pads' cones and the torque limits. All: jointly, where C1 and C3 "
+             "hold (else 0). " + MEASURED_NOTE]
+    return Table("scales", "Critical load scales s*: median [quartiles] over the grasps",
+                 ["Task", "Loads", "Grasps", *[_NAMES[c] for c in SCALED]], rows, notes, raw)
 
 
 def table_6_6(agg: GraspsAggregate) -> Table:
@@ -255,21 +327,6 @@ def table_6_6(agg: GraspsAggregate) -> Table:
     cols = ["Task"] + [f"{_NAMES[c]} {o}" for c in TIMED for o in ("success", "failure")]
     return Table("table_6_6", "Table 6.6: time to evaluate each grasp constraint (ours / thesis)",
                  cols, rows, notes, raw)
-
-
-def binding_table(agg: GraspsAggregate) -> Table:
-    """The binding sweep: grasps passing C0, C2 and all four constraints as the task wrench
-    is scaled."""
-    rows, raw = [], []
-    for b in agg.binding:
-        rows.append([b.task, f"{b.scale:g} × {b.reference_level or '?'}",
-                     *[fmt_rate(b.rates[c]) for c in ("C0", "C2", "All")]])
-        raw.append({"task": b.task, "scale": b.scale, "reference_level": b.reference_level,
-                    **{k: v for c in ("C0", "C2", "All") for k, v in
-                       rate_raw(c, b.rates[c]).items()}, **tally_raw(b.tally)})
-    notes = ["Scale: the task wrench is the reference level's times the scale. " + MEASURED_NOTE]
-    return Table("binding", "Binding sweep: grasps passing C0, C2 and All vs wrench scale",
-                 ["Task", "Wrench", "C0", "C2", "All"], rows, notes, raw)
 
 
 _OUTCOME_COLOURS = {"success": COLOURS[2], "failure": COLOURS[3]}
@@ -315,37 +372,42 @@ def fig_timing(agg: GraspsAggregate) -> Figure:
 
 
 def fig_binding(agg: GraspsAggregate) -> Figure:
-    """The binding sweep: per task, the fraction of grasps passing C0, C2 and All against the
-    wrench scale, with 95 % Wilson bands; a log axis that is linear below the smallest
-    positive scale, so a scale of 0 has its place."""
-    tasks = ordered_tasks(r.task for r in agg.binding)
+    """The binding curves: per task, the fraction of grasps whose C0, C2 and All hold at load
+    scale s (x the reference level's work), for every s: solid by statics, dashed with the
+    thesis's loads; the levels' scales as dotted lines."""
+    tasks = ordered_tasks(r.task for r in agg.scales)
     fig, axes = grid(len(tasks))
+    s = np.geomspace(0.01, 100.0, 400)
     for ax, task in zip(axes, tasks, strict=True):
-        rs = sorted((r for r in agg.binding if r.task == task), key=lambda r: r.scale)
-        xs = [r.scale for r in rs]
-        for c in ("C0", "C2", "All"):
-            ps = [float("nan") if r.rates[c].p is None else r.rates[c].p for r in rs]
-            colour = _RATE_COLOURS[c]
-            ax.fill_between(xs, [r.rates[c].interval[0] for r in rs],
-                            [r.rates[c].interval[1] for r in rs], color=colour, alpha=0.15,
-                            linewidth=0)
-            ax.plot(xs, ps, marker="o", ms=3, color=colour, label=c)
-        positive = [x for x in xs if x > 0]
-        if positive and min(xs) <= 0:
-            ax.set_xscale("symlog", linthresh=min(positive), linscale=0.5)
-        elif positive:
-            ax.set_xscale("log")
-        ax.set_xticks(xs, [f"{x:g}" for x in xs])
-        ax.xaxis.set_minor_locator(NullLocator())
-        ax.set_ylim(-0.02, 1.02)
-        ref = rs[0].reference_level or "reference"
-        ax.set_xlabel(f"wrench scale (× {ref}; linear below {min(positive):g})"
-                      if positive and min(xs) <= 0 else f"wrench scale (× {ref})")
-        ax.set_ylabel("fraction of grasps passing")
-        ax.set_title(f"{task} ({plural(rs[0].rates['All'].n, 'grasp')})", fontsize=10)
-        ax.legend(fontsize=7)
+        rows = {r.loads: r for r in agg.scales if r.task == task}
+        n = 0
+        for loads, style in (("statics", "-"), ("thesis", "--")):
+            r = rows.get(loads)
+            if r is None:
+                continue
+            for c in ("C0", "C2", "All"):
+                v = np.sort(np.asarray(r.values[c], dtype=float))
+                n = len(v)
+                if not n:
+                    continue
+                frac = 1.0 - np.searchsorted(v, s, side="left") / n
+                ax.plot(s, frac, style, color=_RATE_COLOURS[c], lw=1.3,
+                        label=f"{c}, {loads}")
+        ref = next(iter(rows.values()))
+        for level, x in ref.level_scales.items():
+            if x > 0:
+                ax.axvline(x, color="grey", lw=0.7, ls=":")
+                ax.text(x, 1.03, level, fontsize=7, ha="center", color="grey")
+        ax.set_xscale("log")
+        ax.set_xlim(s[0], s[-1])
+        ax.set_ylim(-0.02, 1.08)
+        ax.set_xlabel(f"load scale s (× {ref.reference_level or 'reference'} work wrench)")
+        ax.set_ylabel("fraction of grasps holding")
+        ax.set_title(f"{task} ({plural(n, 'grasp')})", fontsize=10)
+        ax.legend(fontsize=6, ncol=2, loc="lower left")
         ax.grid(alpha=0.3, which="both")
-    fig.suptitle("Binding sweep (95 % Wilson bands)", fontsize=11)
+    fig.suptitle("Binding curves: grasps whose constraints hold at load scale s "
+                 "(solid: statics; dashed: the thesis's loads)", fontsize=11)
     return fig
 
 
