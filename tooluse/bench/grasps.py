@@ -208,7 +208,7 @@ def _scales(problem: Problem, grasp: Grasp, poses: list[ToolPose],
     by_model = dict.fromkeys((*MODELS, "patches"), 0.0)
     for T, table in zip(poses, tables, strict=True):
         with problem.world.holding(grasp.T_ee_tool):
-            rows = [table.row(i) for i in range(len(table))]
+            rows = table.fill()
         Q = np.concatenate([r.solutions for r in rows])
         wp = np.concatenate([np.full(len(r.solutions), i) for i, r in enumerate(rows)])
         for model, p in (("statics", problem), ("thesis", thesis)):

@@ -34,7 +34,7 @@ from tooluse.model.problem import Problem
 from tooluse.model.values import Grasp
 from tooluse.spec.resolve import LoadedTask
 from tooluse.statics import closed
-from tooluse.statics.socp import Block, Hand, Solution, Torque, solve
+from tooluse.statics.socp import Block, Hand, Solution, Torque, contact_basis, solve
 
 __all__ = ["LOAD_MODELS", "Loads", "grasp_scales", "hand_of", "load_model", "loads",
            "statics", "torque_ratios", "torque_scales", "torque_solutions", "without_reaction"]
@@ -81,16 +81,6 @@ def _to_contact(T_world_ee: Array, point_world: Array, cols_world: Array) -> Arr
     m = m + np.cross(r, f, axis=1)
     Rt = np.swapaxes(T_world_ee[:, :3, :3], 1, 2)
     return np.concatenate([Rt @ f, Rt @ m], axis=1)
-
-
-def contact_basis(normal: ArrayLike) -> Array:
-    """The columns ``(n, t1, t2)`` (3, 3) of a contact's variables: its unit normal and two
-    tangents (right-handed), in the axes ``normal`` is given in."""
-    n = np.asarray(normal, dtype=float)
-    n = n / np.linalg.norm(n)
-    t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
-    t1 /= np.linalg.norm(t1)
-    return np.stack([n, t1, np.cross(n, t1)], axis=1)
 
 
 def loads(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,

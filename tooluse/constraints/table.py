@@ -81,11 +81,38 @@ class WaypointTable:
         found = self.rows[i] = self._solutions(i, Q, reason)
         return found
 
-    def _solutions(self, i: int, Q: Array, reason: str) -> WaypointSolutions:
+    def fill(self) -> list[WaypointSolutions]:
+        """Every waypoint's row: the IK of those not yet solved, then their torque ratios in
+        one batch of the force problem (the same numbers as :meth:`row`, one call)."""
+        todo = [i for i in range(len(self)) if i not in self.rows]
+        if todo:
+            solved = []
+            for i in todo:
+                if self._source is not None:
+                    src = self._source.row(i)
+                    solved.append((i, src.solutions, src.reason))
+                    continue
+                p = self.problem
+                result = p.ik.solve(self.action.reference[i],
+                                    np.random.default_rng([self.seed, i]),
+                                    max_solutions=self.max_solutions)
+                solved.append((i, np.asarray(result.solutions, dtype=float).reshape(
+                    -1, p.world.lower.size), result.reason))
+            Q = np.concatenate([q for _, q, _ in solved])
+            wp = np.concatenate([np.full(len(q), i) for i, q, _ in solved])
+            ratios = torque_ratios(self.problem, self.grasp, self.action, Q, wp, cones=False) \
+                if len(Q) else np.zeros((0, self.problem.world.lower.size))
+            for i, q, reason in solved:
+                self.rows[i] = self._solutions(i, q, reason, ratios[wp == i])
+        return [self.rows[i] for i in range(len(self))]
+
+    def _solutions(self, i: int, Q: Array, reason: str,
+                   ratios: Array | None = None) -> WaypointSolutions:
         """The worst-joint torque ratios of configurations ``Q`` (k, n) at waypoint ``i``."""
         if len(Q):
-            ratios = torque_ratios(self.problem, self.grasp, self.action, Q,
-                                   np.full(len(Q), i), cones=False)
+            if ratios is None:
+                ratios = torque_ratios(self.problem, self.grasp, self.action, Q,
+                                       np.full(len(Q), i), cones=False)
             joint = np.argmax(ratios, axis=1)
             ratio = ratios[np.arange(len(Q)), joint]
         else:

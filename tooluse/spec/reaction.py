@@ -24,7 +24,8 @@ from pydantic import Field, NonNegativeFloat, field_validator, model_validator
 
 from tooluse.spec.base import Identifier, StrictModel, Vec3, require_distinct
 
-__all__ = ["AXES", "Axis", "Bilateral", "ContactSpec", "ReactionSpec", "contact_on_surface"]
+__all__ = ["AXES", "Axis", "Bilateral", "ContactSpec", "ReactionSpec", "contact_on_surface",
+           "holds_alone"]
 
 Axis = Literal["x", "y", "z"]
 AXES: tuple[Axis, ...] = ("x", "y", "z")
@@ -110,11 +111,51 @@ class ReactionSpec(StrictModel):
         return self
 
 
-def contact_on_surface(point_world: np.ndarray, mesh: object) -> float:
-    """The distance (m) of ``point_world`` (3,) from the surface of ``mesh`` (a trimesh in
-    world coordinates)."""
-    import trimesh
+def contact_on_surface(point: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> float:
+    """The distance (m) of ``point`` (3,) from the surface of the triangle mesh ``vertices``
+    (v, 3), ``faces`` (f, 3): the least over its triangles of the distance to the closest
+    point of each (Ericson, Real-Time Collision Detection, 5.1.5, vectorised)."""
+    p = np.asarray(point, dtype=float)
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    ab, ac, ap = b - a, c - a, p - a
+    d1, d2 = (ab * ap).sum(1), (ac * ap).sum(1)
+    bp, cp = p - b, p - c
+    d3, d4 = (ab * bp).sum(1), (ac * bp).sum(1)
+    d5, d6 = (ab * cp).sum(1), (ac * cp).sum(1)
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = 1.0 / (va + vb + vc)
+        v, w = vb * denom, vc * denom
+        q = a + ab * v[:, None] + ac * w[:, None]  # inside the face
+        t_ab = np.clip(d1 / (d1 - d3), 0, 1)
+        t_ac = np.clip(d2 / (d2 - d6), 0, 1)
+        t_bc = np.clip((d4 - d3) / ((d4 - d3) + (d5 - d6)), 0, 1)
+    edges = np.stack([a + ab * t_ab[:, None], a + ac * t_ac[:, None],
+                      b + (c - b) * t_bc[:, None], a, b, c])  # (6, f, 3)
+    inside = (va >= 0) & (vb >= 0) & (vc >= 0)
+    cand = np.where(inside[None, :, None], q[None], edges)
+    d = np.linalg.norm(np.nan_to_num(cand, nan=np.inf) - p, axis=2)
+    return float(np.min(d))
 
-    assert isinstance(mesh, trimesh.Trimesh)
-    _, dist, _ = trimesh.proximity.closest_point(mesh, np.asarray(point_world)[None, :])
-    return float(dist[0])
+
+def holds_alone(reaction: ReactionSpec, work: np.ndarray, points: list[np.ndarray]) -> bool:
+    """Whether ``reaction`` balances the work wrench ``work`` (6,) (start axes about the start
+    frame's origin) with no hand, at every set of contact points in ``points`` (one (c, 3)
+    array per waypoint, start frame): then it leaves nothing for the hand."""
+    from tooluse.statics.socp import Block, Hand, contact_basis, solve
+
+    for pts in points:
+        cols, blocks = [], []
+        if reaction.bilateral is not None:
+            cols.append(reaction.bilateral.columns())
+            blocks.append(Block("free", cols[-1].shape[1]))
+        for c, p in zip(reaction.contacts, pts, strict=True):
+            d = contact_basis(c.normal)
+            cols.append(np.concatenate([d, np.cross(p, d.T).T]))
+            blocks.append(Block("friction", 3, float(c.friction_coefficient)))
+        R = np.concatenate(cols, axis=1)[None]
+        sol = solve("scale", Hand("none"), np.zeros(6), work, R, tuple(blocks))
+        if sol.value[0] < 1.0:
+            return False
+    return True
+

@@ -34,6 +34,7 @@ from tooluse.spec.task import TaskSpec
 from tooluse.spec.tool import ToolSpec
 from tooluse.spec.urdf import TCP_LINK, UrdfInfo, read_urdf, resolve_urdf_path, with_tcp
 from tooluse.spec.vocabulary import constraint_vocabulary
+from tooluse.spec.wrench_check import wrench_problems
 
 __all__ = ["BUILTIN_MESH_PREFIX", "LoadedTask", "check_file", "load_task", "mesh_file",
            "resolve_ref", "robot_override", "without_constraints"]
@@ -371,6 +372,8 @@ def _load_task(parsed: Parsed, robot_file: Path | None = None
     assert isinstance(tool, ToolSpec)
     assert isinstance(scene, SceneSpec)
     problems += _task_references(parsed, robot, tool, scene, urdf)
+    scene_file = refs["scene"].source.file
+    problems += wrench_problems(parsed, refs["scene"], lambda ref: mesh_file(scene_file, ref))
     if urdf is None or problems:
         return None, problems
     return LoadedTask(

@@ -280,18 +280,7 @@ class TaskSpec(StrictModel):
         require_distinct([g.name for g in grasp_set])
         return grasp_set
 
-    @model_validator(mode="after")
-    def _loads_fit_the_path(self) -> TaskSpec:
+    def waypoint_count(self) -> int:
+        """The number of waypoints of the tool path."""
         path = self.tool_path
-        m = len(path.waypoints) if isinstance(path, WaypointsPath) else path.steps + 1
-        for name, level in self.wrench.levels.items():
-            if level.profile is not None and len(level.profile) != m:
-                raise ValueError(f"wrench.levels.{name}.profile: expected {m} factors (one per "
-                                 f"waypoint of the tool path), got {len(level.profile)}")
-        reaction = self.wrench.reaction
-        if reaction is not None and not isinstance(path, RollPath):
-            for c in reaction.contacts:
-                if c.point == "rolling":
-                    raise ValueError(f"wrench.reaction.contacts ({c.name}): point: rolling "
-                                     f"needs a roll tool path, got type {path.type}")
-        return self
+        return len(path.waypoints) if isinstance(path, WaypointsPath) else path.steps + 1

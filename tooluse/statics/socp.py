@@ -39,7 +39,8 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-__all__ = ["S_MAX", "TORSION_PER_RADIUS", "Block", "Hand", "Solution", "Torque", "solve"]
+__all__ = ["S_MAX", "TORSION_PER_RADIUS", "Block", "Hand", "Solution", "Torque", "contact_basis",
+           "solve"]
 
 Array = NDArray[np.float64]
 
@@ -53,7 +54,7 @@ S_MAX = 100.0
 """The largest load scale searched (x the work wrench): a case that holds at ``S_MAX`` has
 ``s* = S_MAX``, read as "at least"."""
 
-HandKind = Literal["patches", "one_pad", "two_pads", "rigid"]
+HandKind = Literal["patches", "one_pad", "two_pads", "rigid", "none"]
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,8 @@ class Hand:
 
     ``one_pad`` / ``two_pads``: the hand's wrench itself, in the ellipsoid of thesis eq. 4.1,
     ``||(f_x, f_z, m_y / k)|| <= mu N'`` with ``N' = N`` or ``2 N``; ``f_y, m_x, m_z`` free.
-    ``rigid``: any wrench (the torques alone judge it: C2).
+    ``rigid``: any wrench (the torques alone judge it: C2). ``none``: no hand (whether the
+    part's reaction holds the load by itself).
     """
 
     kind: HandKind
@@ -82,10 +84,12 @@ class Hand:
 
     @property
     def n_vars(self) -> int:
-        return 12 if self.kind == "patches" else 6
+        return {"patches": 12, "none": 0}.get(self.kind, 6)
 
     def wrench_map(self) -> Array:
         """``H`` (6, n_vars): the hand's wrench on the tool from its variables."""
+        if self.kind == "none":
+            return np.zeros((6, 0))
         if self.kind != "patches":
             return np.eye(6)
         h = 0.5 * self.width_m
@@ -110,10 +114,22 @@ class Hand:
             return np.array(one * 2)
         if self.kind == "rigid":
             return np.ones(6)
+        if self.kind == "none":
+            return np.zeros(0)
         return np.array([1.0 / mu2, 1.0, 1.0 / mu2, 1.0 / r2, 1.0 / (mu2 * k * k), 1.0 / r2])
 
     def torsion_k(self) -> float:
         return TORSION_PER_RADIUS * self.radius_m
+
+
+def contact_basis(normal: object) -> Array:
+    """The columns ``(n, t1, t2)`` (3, 3) of a friction contact's variables: its unit normal
+    and two tangents (right-handed), in the axes ``normal`` (3,) is given in."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    t1 = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    return np.stack([n, t1, np.cross(n, t1)], axis=1)
 
 
 @dataclass(frozen=True)
