@@ -81,6 +81,7 @@ def run_work_bench(task_file: Path, configurations: int, seed: int,
         measured["clearance_queries"] = float(np.median(times_rest + times_held) * 1e3)
         for name, (call, calls) in batched.items():
             measured[name] = max(_median_ms(calls) - measured[call], 0.0) / (batch - 1)
+        forces = _force_problem(problem, loaded, rng, batch)
         rows = []
         for name, ms in measured.items():
             rows.append({"operation": name, "median_ms": ms, "weight_ms": WORK_MS[name],
@@ -88,4 +89,48 @@ def run_work_bench(task_file: Path, configurations: int, seed: int,
             if progress:
                 progress(name)
     return {"task": loaded.task.name, "configurations": configurations, "seed": seed,
-            "operations": rows}
+            "operations": rows, "force_problem": forces}
+
+
+FORCE_TARGET_MS = 0.3
+"""Issue 20's target: the force problem at most 0.3 ms per (waypoint, configuration),
+batched."""
+
+
+def _force_problem(problem: Any, loaded: Any, rng: np.random.Generator, batch: int
+                   ) -> dict[str, Any]:
+    """The cost of the joint force problem (pads, reactions, torques; its critical load
+    scale) per (waypoint, configuration): alone, and in a call of ``batch`` of them (the
+    IK solutions of a grasp's waypoints, as C2 and the grasps experiment ask), for grasps
+    and tool poses drawn from ``rng`` (ms, medians over 10 calls)."""
+    from tooluse.constraints.forces import torque_scales
+    from tooluse.constraints.table import WaypointTable
+    from tooluse.model.action import ActionReference
+    from tooluse.model.samplers import sample_tool_start
+
+    single, batched = [], []
+    for k in range(10):
+        grasp = sample_grasp(loaded, rng)
+        action = ActionReference(loaded, grasp.T_ee_tool, sample_tool_start(loaded, rng),
+                                 problem.level)
+        table = WaypointTable(problem, grasp, action, seed=k)
+        with problem.world.holding(grasp.T_ee_tool):
+            rows = table.fill()
+        Q = np.concatenate([r.solutions for r in rows])
+        wp = np.concatenate([np.full(len(r.solutions), i) for i, r in enumerate(rows)])
+        if not len(Q):
+            continue
+        reps = int(np.ceil(batch / len(Q)))
+        Qb, wpb = np.tile(Q, (reps, 1))[:batch], np.tile(wp, reps)[:batch]
+        t0 = time.perf_counter()
+        torque_scales(problem, grasp, action, Qb[:1], wpb[:1], cones=True)
+        t1 = time.perf_counter()
+        torque_scales(problem, grasp, action, Qb, wpb, cones=True)
+        t2 = time.perf_counter()
+        single.append((t1 - t0) * 1e3)
+        batched.append((t2 - t1) * 1e3 / len(Qb))
+    return {"load_model": "statics" if loaded.task.wrench.reaction is not None else "thesis",
+            "grasp_model": loaded.robot.gripper.friction_model, "batch": batch,
+            "single_median_ms": float(np.median(single)) if single else None,
+            "batched_median_ms_per_case": float(np.median(batched)) if batched else None,
+            "target_ms": FORCE_TARGET_MS}

@@ -213,4 +213,10 @@ def bench_work(
         ratio = r["weight_over_measured"]
         table.add_row(r["operation"], f"{r['median_ms']:.4f}", f"{r['weight_ms']:.4f}",
                       "-" if ratio is None else f"{ratio:.2f}")
+    f = report["force_problem"]
+    if f["batched_median_ms_per_case"] is not None:
+        table.add_row(f"force problem ({f['load_model']}, {f['grasp_model']}): one case",
+                      f"{f['single_median_ms']:.4f}", "-", "-")
+        table.add_row(f"force problem: per case of {f['batch']} (target {f['target_ms']:g})",
+                      f"{f['batched_median_ms_per_case']:.4f}", "-", "-")
     show(report, as_json, output, table)
