@@ -185,7 +185,7 @@ def grasp_verdict(name: str, loaded: LoadedTask, action: ActionReference,
     scales = grasp_scales(loaded, action, T_world_ee, waypoints=waypoints)
     s_min = float(np.min(scales))
     loads = load_model(loaded)
-    if loads == "thesis" and g.friction_model in ("one_pad", "two_pads", "soft_fingers"):
+    if _limit_surface(loaded):
         v = limit_surface_verdict(name, loaded, grasp_wrenches(
             loaded, action, T_world_ee, waypoints=waypoints), pad_width(loaded, action.T_ee_tool))
         return Verdict(v.constraint, v.ok, v.reason, {**v.detail, "critical_scale": s_min,
@@ -235,5 +235,18 @@ class Stable(Builtin):
             return "" if grasp_verdict(self.name, problem.loaded, action, T, [i]).ok \
                 else "stable"
 
+        def batch(Q: np.ndarray, i: int) -> list[str]:
+            T = problem.world.fk(Q)
+            return ["" if grasp_verdict(self.name, problem.loaded, action, T[k:k + 1], [i]).ok
+                    else "stable" for k in range(len(Q))] if _limit_surface(problem.loaded) \
+                else ["" if s >= 1.0 else "stable" for s in grasp_scales(
+                    problem.loaded, action, T, waypoints=np.full(len(Q), i))]
+
+        stable.batch = batch  # type: ignore[attr-defined]
         return stable
+
+
+def _limit_surface(loaded: LoadedTask) -> bool:
+    """Whether the grasp is judged on the limit surface (the thesis's models, its loads)."""
+    return load_model(loaded) == "thesis" and loaded.robot.gripper.friction_model in MODELS
 

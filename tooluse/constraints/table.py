@@ -142,21 +142,28 @@ class WaypointTable:
         """The solutions of waypoint ``i`` that every filter accepts (``"torque"`` is read from
         the table's own ratios, computed by the same function; a torque filter marked
         ``joint``, the part's reaction shared with the pads' cones, runs as well), best ratio
-        first."""
+        first. The filters run in their order on the solutions the earlier ones left; one
+        with a ``batch`` attribute (``(Q (k, n), i) -> reasons``) judges them in one call."""
         row = self.row(i)
         key = tuple(sorted(filters))
         found = row.passing.get(key)
         if found is None:
-            keep = []
+            order = [k for k in np.argsort(row.ratio, kind="stable")
+                     if not ("torque" in filters and row.ratio[k] > 1.0)]
+            Q = row.solutions[order]
+            ok = np.ones(len(Q), dtype=bool)
             with self.problem.world.holding(self.grasp.T_ee_tool):
-                for k in np.argsort(row.ratio, kind="stable"):
-                    if "torque" in filters and row.ratio[k] > 1.0:
+                for name, f in filters.items():
+                    left = np.flatnonzero(ok)
+                    if not len(left):
+                        break
+                    if name == "torque" and not getattr(f, "joint", False):
                         continue
-                    q = row.solutions[k]
-                    if all(f(q, i) == "" for name, f in filters.items()
-                           if name != "torque" or getattr(f, "joint", False)):
-                        keep.append(q)
-            found = row.passing[key] = np.asarray(keep).reshape(-1, row.solutions.shape[1])
+                    batch = getattr(f, "batch", None)
+                    reasons = batch(Q[left], i) if batch is not None else [
+                        f(q, i) for q in Q[left]]
+                    ok[left] = [r == "" for r in reasons]
+            found = row.passing[key] = Q[ok].reshape(-1, row.solutions.shape[1])
         return found
 
     def first_blocked(self, filters: dict[str, VertexFilter]) -> int | None:

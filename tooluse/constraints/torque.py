@@ -59,5 +59,10 @@ class Torque(Builtin):
             ratio = torque_ratios(problem, grasp, action, q[None], np.array([i]), cones=joint)
             return "torque" if not np.all(ratio <= 1.0) else ""
 
+        def batch(Q: np.ndarray, i: int) -> list[str]:
+            ratio = torque_ratios(problem, grasp, action, Q, np.full(len(Q), i), cones=joint)
+            return ["" if np.all(r <= 1.0) else "torque" for r in ratio]
+
         torque.joint = joint  # type: ignore[attr-defined]
+        torque.batch = batch  # type: ignore[attr-defined]
         return torque
