@@ -597,9 +597,13 @@ class RefereeWorld:
             else np.zeros(len(self.dof))
         s = p.getLinkState(self.robot, self.ee, computeForwardKinematics=1,
                            physicsClientId=self.c)
-        T_com = make_pose(s[0], quat_matrix(s[1]))  # the link's centre-of-mass frame
+        # calculateJacobian's localPosition is a point in the URDF link frame (measured: its
+        # Jacobian at 0 is the link origin's, by finite differences of FK; its guide says
+        # "around its center of mass", which differs where the inertial origin is offset, as
+        # on the xArm's gripper base)
+        T_link = make_pose(s[4], quat_matrix(s[5]))
         for point, f, m in loads:
-            local = (inv(T_com) @ np.r_[point, 1.0])[:3]  # calculateJacobian: COM-frame point
+            local = (inv(T_link) @ np.r_[point, 1.0])[:3]
             Jv, Jw = p.calculateJacobian(self.robot, self.ee, local.tolist(), q, zero, zero,
                                          physicsClientId=self.c)
             tau -= np.asarray(Jv).T @ f + np.asarray(Jw).T @ m

@@ -173,9 +173,13 @@ def statics(problem: Problem) -> bool:
     return problem.loaded.task.wrench.reaction is not None
 
 
-def _arm(problem: Problem) -> tuple[object, str, Array, bool]:
+def _arm(problem: Problem, grasp: Grasp) -> tuple[object, str, Array, bool]:
+    """The arm's kinematic model with the hand closed on ``grasp`` (the fingers' masses where
+    they hold the handle), its end effector, torque limits and whether its weight counts."""
     w = problem.world
-    return (w.kinematics, w.ee_link, np.asarray(w.torque_limits, dtype=float),
+    with w.holding(grasp.T_ee_tool):
+        kin = w.kinematics
+    return (kin, w.ee_link, np.asarray(w.torque_limits, dtype=float),
             bool(problem.params.include_arm_gravity))
 
 
@@ -196,7 +200,7 @@ def torque_ratios(problem: Problem, grasp: Grasp, action: ActionReference, Q: Ar
             ok = _grasp_holds(problem, action, wp)
             ratios = np.where(ok[:, None], ratios, np.inf)
         return ratios
-    kin, link, lim, gravity = _arm(problem)
+    kin, link, lim, gravity = _arm(problem, grasp)
     sol, tau = torque_solutions(problem.loaded, action, kin, link, Q, wp, lim, gravity,
                                 "ratio", cones)
     return np.where(np.isfinite(sol.value)[:, None], np.abs(tau) / lim, np.inf)
@@ -220,7 +224,7 @@ def torque_scales(problem: Problem, grasp: Grasp, action: ActionReference, Q: Ar
         if cones:
             s = np.minimum(s, grasp_scales(problem.loaded, action, action.reference)[wp])
         return s
-    kin, link, lim, gravity = _arm(problem)
+    kin, link, lim, gravity = _arm(problem, grasp)
     sol, _ = torque_solutions(problem.loaded, action, kin, link, Q, wp, lim, gravity, "scale",
                               cones)
     return sol.value
@@ -245,7 +249,7 @@ def force_plan(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array
     wp = np.arange(m)
     g = loaded.robot.gripper
     model = g.friction_model
-    kin, link, lim, gravity = _arm(problem)
+    kin, link, lim, gravity = _arm(problem, grasp)
     scales = {"C0": grasp_scales(loaded, action, action.reference),
               "C2": torque_scales(problem, grasp, action, Q, wp, cones=False),
               "joint": torque_scales(problem, grasp, action, Q, wp, cones=True)}
