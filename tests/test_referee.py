@@ -214,7 +214,8 @@ def test_the_torque_model_matches_pybullet_dynamics(world: RefereeWorld) -> None
             b = a + rng.normal(size=3) * 0.05
             forces = world.static_torques([(a, f, np.zeros(3)), (b, -f, np.zeros(3))], False)
             couple = world.static_torques([(T_ee[:3, 3], np.zeros(3), np.cross(a - b, f))], False)
-            assert forces == pytest.approx(couple, abs=1e-9)
+            # the link frame PyBullet reports is float32 (about 1e-7 relative)
+            assert forces == pytest.approx(couple, abs=1e-7)
             # virtual work: tau_i = -f . dp/dq_i for a force f at a point fixed in the hand
             local = np.array([0.05, -0.02, 0.12, 1.0])
             tau = world.static_torques([((T_ee @ local)[:3], f, np.zeros(3))], False)
