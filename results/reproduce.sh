@@ -2,7 +2,7 @@
 # Regenerate everything in results/ from the committed code, one step after another (the
 # commands results/README.md lists). Run from a clean checkout with tooluse installed
 # (`pip install -e '.[test]'`, and `pip install --no-deps pybullet-planning` for the second
-# BiRRT); about an hour on a 2-core machine. The old stores are moved aside, not deleted.
+# BiRRT); about an hour and a half on a 2-core machine. The old stores are moved aside, not deleted.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
@@ -23,6 +23,8 @@ done
 $TU bench all --workers 2 --out results --resume
 $TU bench solve --engines adaptive,adaptive:retries=2 --out results --resume --workers 2
 $TU bench solve --robot xarm6 --engines adaptive --trials 5 --out results --resume
+# the second robot's grasps (Table 6.1 and the binding curves of the xArm 6)
+$TU bench all --robot xarm6 --experiment grasps --workers 2 --out results --resume
 rm -rf results/report
 $TU report results
 # the quick run the README shows
