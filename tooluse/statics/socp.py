@@ -14,8 +14,9 @@ Equilibrium is ``fixed + s work + H h + R r = 0``. With ``torque`` (:class:`Torq
 holds the hand's wrench: ``tau = tau0 + A H h`` within ``+-lim`` (``A = J^T`` in the contact
 axes, ``tau0`` the arm's gravity torques). Two questions are asked (:func:`solve`):
 
-* ``"scale"``: the critical load scale ``s* = max s`` in ``[0, S_MAX]`` (0 when even ``s = 0``
-  is infeasible: the tool's weight alone is not held);
+* ``"scale"``: the critical load scale ``s*``, the largest ``s`` in ``[0, S_MAX]`` up to which
+  every scale holds: a distribution at ``s`` and one at ``s = 0`` (convexity gives every scale
+  between); 0 when even ``s = 0`` is infeasible (the tool's weight alone is not held);
 * ``"ratio"``: at ``s = 1``, the least worst-joint ``|tau_j| / lim_j`` over the
   distributions (infinite when none exists): C2's figure;
 * ``"least"``: at ``s = 1``, the distribution that loads the pads least in their cones'
@@ -211,9 +212,10 @@ def _build(question: str, hand: Hand, fixed: Array, work: Array, R: Array,
     nh, nr = hand.n_vars, R.shape[2]
     ratio = question == "ratio"
     fixed_scale = question in ("ratio", "least")
-    nv = 1 + nh + nr + (1 if ratio else 0)
     H = hand.wrench_map()
-    iS, iH, iR, iT = 0, slice(1, 1 + nh), slice(1 + nh, 1 + nh + nr), 1 + nh + nr
+    scale = question == "scale"
+    nv = 1 + (nh + nr) * (2 if scale else 1) + (1 if ratio else 0)
+    iS, iT = 0, 1 + nh + nr
     rows: list[Array] = []  # each (K, r, nv)
     rhs: list[Array] = []  # each (K, r)
     cones: list[object] = []
@@ -223,72 +225,83 @@ def _build(question: str, hand: Hand, fixed: Array, work: Array, R: Array,
         rhs.append(b)
         cones.append(cone)
 
-    # equalities: equilibrium, the squeeze, s = 1 (ratio)
-    eq = np.zeros((K, 6, nv))
-    eq[:, :, iS] = work
-    eq[:, :, iH] = H
-    eq[:, :, iR] = R
-    b_eq = [-fixed]
-    eqs = [eq]
-    if hand.kind == "patches":
-        sq = np.zeros((K, 1, nv))
-        sq[:, 0, 1] = sq[:, 0, 7] = 1.0
-        eqs.append(sq)
-        b_eq.append(np.full((K, 1), 2.0 * hand.grip_n))
-    if fixed_scale:
+    s_rows = np.zeros((K, 2, nv))  # 0 <= s <= S_MAX
+    s_rows[:, 0, iS], s_rows[:, 1, iS] = -1.0, 1.0
+    add(s_rows, np.tile([0.0, S_MAX], (K, 1)), clarabel.NonnegativeConeT(2))
+    if fixed_scale:  # s = 1
         one = np.zeros((K, 1, nv))
         one[:, 0, iS] = 1.0
-        eqs.append(one)
-        b_eq.append(np.ones((K, 1)))
-    add(np.concatenate(eqs, axis=1), np.concatenate(b_eq, axis=1),
-        clarabel.ZeroConeT(sum(e.shape[1] for e in eqs)))
+        add(one, np.ones((K, 1)), clarabel.ZeroConeT(1))
+    # the distribution at the scale s, and for "scale" a second one at s = 0: the program is
+    # convex, so both feasible means every scale between is (s* is the first crossing)
+    for o, scaled in ((1, True), (1 + nh + nr, False)) if scale else ((1, True),):
+        iH, iR = slice(o, o + nh), slice(o + nh, o + nh + nr)
+        eq = np.zeros((K, 6, nv))
+        if scaled:
+            eq[:, :, iS] = work
+        eq[:, :, iH] = H
+        eq[:, :, iR] = R
+        eqs, b_eq = [eq], [-fixed]
+        if hand.kind == "patches":
+            sq = np.zeros((K, 1, nv))
+            sq[:, 0, o] = sq[:, 0, o + 6] = 1.0
+            eqs.append(sq)
+            b_eq.append(np.full((K, 1), 2.0 * hand.grip_n))
+        add(np.concatenate(eqs, axis=1), np.concatenate(b_eq, axis=1),
+            clarabel.ZeroConeT(sum(e.shape[1] for e in eqs)))
+        nn: list[Array] = []
+        b_nn: list[Array] = []
+        if torque is not None:
+            AH = np.einsum("kij,jl->kil", np.asarray(torque.A, dtype=float), H)  # (K, n, nh)
+            tau0 = np.asarray(torque.tau0, dtype=float)
+            lim = np.asarray(torque.lim, dtype=float)
+            n = AH.shape[1]
+            up = np.zeros((K, n, nv))
+            down = np.zeros((K, n, nv))
+            up[:, :, iH], down[:, :, iH] = AH, -AH
+            if ratio:  # t lim -+ (tau0 + A H h) >= 0
+                up[:, :, iT] = down[:, :, iT] = -lim
+                b_nn += [-tau0, tau0]
+            else:  # lim -+ (tau0 + A H h) >= 0
+                b_nn += [lim - tau0, lim + tau0]
+            nn += [up, down]
+        col = o + nh
+        for blk in blocks:  # a contact's normal force is a push (mu = 0 leaves it free)
+            if blk.kind == "friction":
+                push = np.zeros((K, 1, nv))
+                push[:, 0, col] = -1.0
+                nn.append(push)
+                b_nn.append(np.zeros((K, 1)))
+            col += blk.size
+        if nn:
+            add(np.concatenate(nn, axis=1), np.concatenate(b_nn, axis=1),
+                clarabel.NonnegativeConeT(sum(a.shape[1] for a in nn)))
 
-    # inequalities: 0 <= s <= S_MAX, the torque box
-    nn = [np.zeros((K, 2, nv))]
-    nn[0][:, 0, iS], nn[0][:, 1, iS] = -1.0, 1.0
-    b_nn = [np.tile([0.0, S_MAX], (K, 1))]
-    if torque is not None:
-        AH = np.einsum("kij,jl->kil", np.asarray(torque.A, dtype=float), H)  # (K, n, nh)
-        tau0 = np.asarray(torque.tau0, dtype=float)
-        lim = np.asarray(torque.lim, dtype=float)
-        n = AH.shape[1]
-        up = np.zeros((K, n, nv))
-        down = np.zeros((K, n, nv))
-        up[:, :, iH], down[:, :, iH] = AH, -AH
-        if ratio:  # t lim -+ (tau0 + A H h) >= 0
-            up[:, :, iT] = down[:, :, iT] = -lim
-            b_nn += [-tau0, tau0]
-        else:  # lim -+ (tau0 + A H h) >= 0
-            b_nn += [lim - tau0, lim + tau0]
-        nn += [up, down]
-    add(np.concatenate(nn, axis=1), np.concatenate(b_nn, axis=1),
-        clarabel.NonnegativeConeT(sum(a.shape[1] for a in nn)))
+        def soc(entries: list[tuple[int, float]], const: float = 0.0) -> None:
+            """One cone row group: slack_i = b_i - A_i x, with slack_0 = const + its entry
+            and slack_i (i > 0) one variable times a factor."""
+            a = np.zeros((K, len(entries), nv))
+            b = np.zeros((K, len(entries)))
+            b[:, 0] = const
+            for r, (j, c) in enumerate(entries):
+                if j >= 0:
+                    a[:, r, j] = -c
+            add(a, b, clarabel.SecondOrderConeT(len(entries)))
 
-    # second-order cones: the hand's, the contacts'
-    def soc(entries: list[tuple[int, float]], const: float = 0.0) -> None:
-        """One cone row group: slack_i = b_i - A_i x, with slack_0 = const + sum of its
-        entries and slack_i (i > 0) one variable times a factor."""
-        a = np.zeros((K, len(entries), nv))
-        b = np.zeros((K, len(entries)))
-        b[:, 0] = const
-        for r, (j, c) in enumerate(entries):
-            if j >= 0:
-                a[:, r, j] = -c
-        add(a, b, clarabel.SecondOrderConeT(len(entries)))
-
-    mu, k = hand.mu, hand.torsion_k()
-    if hand.kind == "patches":
-        for o in (1, 7):  # (n, t_x, t_z, m_x, m_y, m_z) at o
-            soc([(o, mu), (o + 1, 1.0), (o + 2, 1.0), (o + 4, 1.0 / k)])
-            soc([(o, hand.radius_m), (o + 3, 1.0), (o + 5, 1.0)])
-    elif hand.kind in ("one_pad", "two_pads"):
-        n_eff = hand.grip_n * (2.0 if hand.kind == "two_pads" else 1.0)
-        soc([(-1, 0.0), (1, 1.0), (3, 1.0), (5, 1.0 / k)], const=mu * n_eff)
-    col = 1 + nh
-    for blk in blocks:
-        if blk.kind == "friction":
-            soc([(col, blk.mu), (col + 1, 1.0), (col + 2, 1.0)])
-        col += blk.size
+        mu, k = hand.mu, hand.torsion_k()
+        if hand.kind == "patches":
+            for p in (o, o + 6):  # (n, t_x, t_z, m_x, m_y, m_z) at p
+                soc([(p, mu), (p + 1, 1.0), (p + 2, 1.0), (p + 4, 1.0 / k)])
+                soc([(p, hand.radius_m), (p + 3, 1.0), (p + 5, 1.0)])
+        elif hand.kind in ("one_pad", "two_pads"):
+            n_eff = hand.grip_n * (2.0 if hand.kind == "two_pads" else 1.0)
+            soc([(-1, 0.0), (o, 1.0), (o + 2, 1.0), (o + 4, 1.0 / k)], const=mu * n_eff)
+        col = o + nh
+        for blk in blocks:
+            if blk.kind == "friction":
+                soc([(col, blk.mu), (col + 1, 1.0), (col + 2, 1.0)])
+            col += blk.size
+    iH = slice(1, 1 + nh)
 
     A = np.concatenate(rows, axis=1)  # (K, m, nv)
     b = np.concatenate(rhs, axis=1)  # (K, m)
