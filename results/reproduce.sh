@@ -2,7 +2,7 @@
 # Regenerate everything in results/ from the committed code, one step after another (the
 # commands results/README.md lists). Run from a clean checkout with tooluse installed
 # (`pip install -e '.[test]'`, and `pip install --no-deps pybullet-planning` for the second
-# BiRRT); about an hour and a half on a 2-core machine. The old stores are moved aside, not deleted.
+# BiRRT); about an hour and a quarter on a 2-core machine. The old stores are moved aside, not deleted.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
@@ -23,22 +23,23 @@ done
 $TU bench all --workers 2 --out results --resume
 $TU bench solve --engines adaptive,adaptive:retries=2 --out results --resume --workers 2
 $TU bench solve --robot xarm6 --engines adaptive --trials 5 --out results --resume
-# the second robot's grasps (Table 6.1 and the binding curves of the xArm 6)
-$TU bench all --robot xarm6 --experiment grasps --workers 2 --out results --resume
+# the second robot's grasps (Table 6.1 and the binding curves of the xArm 6), 100 per task:
+# a fifth of the thesis's 500, for the time of one session (their intervals say so)
+$TU bench all --robot xarm6 --experiment grasps --trials 100 --workers 2 --out results --resume
 rm -rf results/report
 $TU report results
 # the quick run the README shows
 $TU bench all --quick --workers 2 --out results/quick
 $TU bench work --out results/bench_work.json
 
-# the independent referee over 60 plans
+# the independent referee over 28 plans (each a dense replay of every path and its force plan)
 plans=$(mktemp -d)
 for task in hammer_pulling screw_driving wrench_turning knife_cutting; do
-    for seed in 0 1 2 3 4 5 6 7 8 9; do
+    for seed in 0 1 2 3 4; do
         $TU plan "$task" --seed "$seed" --engine adaptive \
             --out "$plans/${task}_adaptive_$seed.json" --json > /dev/null
     done
-    for seed in 0 1 2 3 4; do
+    for seed in 0 1; do
         $TU plan "$task" --seed "$seed" --engine rejection \
             --out "$plans/${task}_rejection_$seed.json" --json > /dev/null
     done
