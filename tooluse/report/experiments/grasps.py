@@ -1,7 +1,11 @@
 """The ``grasps`` records as Table 6.1 (grasps satisfying each constraint) at every level and
 under both load models, Table 6.6 (the time to evaluate each) and the critical load scales
 (how far each grasp's C0, C2 and all four hold), beside the thesis's numbers; figures: Table
-6.6 as boxes, the binding curves (the fraction of grasps holding at every load scale)."""
+6.6 as boxes, the binding curves (the fraction of grasps holding at every load scale).
+
+Why one module over 400 lines: its four tables and two figures are views of one aggregate of
+one experiment's records (the slice of the catalogue), which a split would scatter.
+"""
 
 from __future__ import annotations
 
