@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from tooluse.constraints.wrenches import grasp_wrenches, pad_width
+from tooluse.errors import ToolUseError
 from tooluse.model.action import ActionReference
 from tooluse.model.problem import Problem
 from tooluse.model.values import Grasp
@@ -122,8 +123,11 @@ def hand_of(loaded: LoadedTask, action: ActionReference, model: str | None = Non
     g = loaded.robot.gripper
     kind = model or g.friction_model
     if kind == "soft_fingers":
-        raise ValueError("soft_fingers fixes the torsion split by the normal forces: it has "
-                         "no cone form (judge it with reaction: none)")
+        raise ToolUseError(
+            f"{loaded.robot_file}: gripper.friction_model soft_fingers fixes the pads' torsion "
+            "split by their normal forces, so it cannot share a load with the part's reaction "
+            f"({loaded.task_file}: wrench.reaction); use patches, one_pad or two_pads, or plan "
+            "with the thesis's loads (tooluse plan --loads thesis)")
     return Hand(kind, float(g.grip_force_n), float(loaded.friction_coefficient()),  # type: ignore[arg-type]
                 float(g.pad_radius_m), pad_width(loaded, action.T_ee_tool))
 
