@@ -236,6 +236,13 @@ def work_table() -> str:
         ratio = r["weight_over_measured"]
         lines.append(f"| {r['operation']} | {r['median_ms']:.4f} | {r['weight_ms']:.4f} | "
                      + ("—" if ratio is None else f"{ratio:.2f}") + " |")
+    f = report.get("force_problem") or {}
+    if f.get("batched_median_ms_per_case") is not None:
+        lines.append(f"| the force problem ({f['load_model']}, {f['grasp_model']}), one case | "
+                     f"{f['single_median_ms']:.4f} | — | — |")
+        lines.append(f"| the force problem, per case in a batch of {f['batch']} (issue 20's "
+                     f"target {f['target_ms']:g} ms) | {f['batched_median_ms_per_case']:.4f} | "
+                     "— | — |")
     return f"`results/bench_work.json` (commit `{commit}`):\n\n" + "\n".join(lines) + "\n"
 
 
