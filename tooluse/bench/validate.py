@@ -56,8 +56,8 @@ GRASP_CHECKS = ("C0", "stable")
 """The constraints ``grasp_off`` and both torque variants take out of the skeleton."""
 LOAD_SCALE = 4.0
 """The torque variants' plans are made for, and executed at, the task's ``hard`` wrench times
-this: the binding sweep (``grasps``) shows C2 starting to bind at 4-8 x hard on the Panda, and
-not at 1 x, where plans with and without the torque checks are alike."""
+this: with the thesis's loads C2 binds on the Panda only at several x hard (the ``grasps``
+experiment's C2 scales), and at 1 x plans with and without the torque checks are alike."""
 VARIANTS: dict[str, tuple[tuple[str, ...], float, str]] = {
     "torque_on": (GRASP_CHECKS, LOAD_SCALE, "fixed"),
     "torque_off": (GRASP_CHECKS + TORQUE_CHECKS, LOAD_SCALE, "fixed"),
