@@ -404,8 +404,9 @@ class _Runner:
             ramp = min(1.0, (self.t - self.action_t0) / RAMP_S)
             if self.release_t0 is not None:  # the load comes off before the tool does
                 ramp = max(0.0, 1.0 - (self.t - self.release_t0) / RAMP_S)
-            wrench = ramp * self.scale * self.action.task_wrench(T_action)
-            self._apply(wrench, T_action[:3, 3])
+            wrench, point = self._load(T_action)
+            wrench = ramp * self.scale * wrench
+            self._apply(wrench, point)
         c.stepSimulation()
         self.t += self.dt
         self.steps += 1
@@ -440,6 +441,25 @@ class _Runner:
             tr["wrench_world"].append(wrench.tolist())
             tr["slip_mm"].append(slip[0])
             tr["slip_deg"].append(slip[1])
+
+    def _load(self, T_action: Array) -> tuple[Array, Array]:
+        """What the part exerts on the tool now (``[f, m]``, world axes) and where (world):
+        the level's work times its profile factor at the action's nearest waypoint, at the
+        action frame; for a plan by statics, the part's whole wrench the force plan relies
+        on there (work and reactions: ``-(weight + hand)``), at the hand (the part is not
+        simulated as a mechanism: it supplies what the plan says it does)."""
+        assert self.action is not None
+        i = int(np.argmin(np.linalg.norm(self.action.actions[:, :3, 3] - T_action[:3, 3],
+                                         axis=1)))
+        fp = self.plan.force_plan if self.plan is not None else None
+        if fp is not None and fp.load_model == "statics" and \
+                fp.waypoints[i].hand_wrench is not None:
+            row = fp.waypoints[i]
+            T_ee = self.w.fk(self.q_cmd)
+            part = -(np.asarray(row.weight) + np.asarray(row.hand_wrench))
+            R = T_ee[:3, :3]
+            return np.concatenate([R @ part[:3], R @ part[3:]]), T_ee[:3, 3]
+        return self.action.task_wrench(T_action) * self.action.profile[i], T_action[:3, 3]
 
     def _apply(self, wrench: Array, point: Array) -> None:
         """Apply ``wrench`` ([f, m], world axes) at ``point`` (world) to the hand, which holds
