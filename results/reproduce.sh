@@ -53,7 +53,7 @@ $TU simulate "$plans/knife_hard.json" --wrench-scale 1 --wrench-scale 10 \
     --figure results/fig_6_5_knife.png || true  # exit 1: the deeper cut faults, as it should
 rm -rf results/render_knife
 $TU render "$plans/knife_hard.json" --out results/render_knife
-$TU plan hammer_pulling --seed 0 --out "$plans/hammer.json" --json > /dev/null
+$TU plan hammer_pulling --seed 0 --level hard --out "$plans/hammer.json" --json > /dev/null
 rm -rf results/render_hammer
 $TU render "$plans/hammer.json" --out results/render_hammer
 $TU plan screw_driving --robot xarm6 --seed 1 --out "$plans/xarm6_screw.json" --json > /dev/null

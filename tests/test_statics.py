@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
+from tests.conftest import SPECS
 from tooluse.constraints.forces import force_plan, grasp_scales, without_reaction
 from tooluse.constraints.stability import limit_surface_value
 from tooluse.engine.compile import compile_task
@@ -19,7 +20,6 @@ from tooluse.spec.resolve import load_task
 from tooluse.statics.closed import ball_scale, grasp_scale, torque_scale
 from tooluse.statics.socp import S_MAX, TORSION_PER_RADIUS, Block, Hand, Torque, solve
 from tooluse.world.world import World
-from tests.conftest import SPECS
 
 N, MU, R, D = 70.0, 0.5, 0.01, 0.02  # the Panda's grip, pads and a 20 mm handle
 K = TORSION_PER_RADIUS * R
