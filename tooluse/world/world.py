@@ -106,11 +106,11 @@ class World:
         """PyBullet joint indices of the finger joints (the gripper spec's order)."""
         opening = robot.gripper.max_opening_m if finger_opening_m is None else finger_opening_m
         self.finger_positions = self.finger_values(opening)
+        key = tuple(round(v, 9) for v in self.finger_positions)
         self.kinematics = KinematicModel(
             loaded.urdf, robot.arm_joints, base_pose=T_base,
-            fixed_positions=dict(zip(robot.gripper.finger_joints, self.finger_positions,
-                                     strict=True)))
-        self._models = {tuple(round(v, 9) for v in self.finger_positions): self.kinematics}
+            fixed_positions=dict(zip(robot.gripper.finger_joints, key, strict=True)))
+        self._models = {key: self.kinematics}
         self.ee_link = loaded.ee_link
         self.ee_index = self.link_index[self.ee_link]
         """PyBullet link index of the end-effector (hand) link, ``ee_link``."""
@@ -212,11 +212,11 @@ class World:
         self.finger_positions = values
         self._set_fingers()
         key = tuple(round(v, 9) for v in values)
-        if key not in self._models:
-            robot = self.loaded.robot
+        if key not in self._models:  # built from the key, not from the first caller's values:
+            robot = self.loaded.robot  # a model must not depend on what ran before
             self._models[key] = KinematicModel(
                 self.loaded.urdf, robot.arm_joints, base_pose=robot.base_pose.matrix(),
-                fixed_positions=dict(zip(robot.gripper.finger_joints, values, strict=True)))
+                fixed_positions=dict(zip(robot.gripper.finger_joints, key, strict=True)))
         self.kinematics = self._models[key]
         self.set_configuration(self.q)
 
