@@ -33,6 +33,7 @@ from tooluse.errors import ToolUseError
 from tooluse.model.action import ActionReference
 from tooluse.model.problem import Problem
 from tooluse.model.values import Grasp
+from tooluse.spec.reaction import reaction_columns
 from tooluse.spec.resolve import LoadedTask
 from tooluse.statics import closed
 from tooluse.statics.socp import Block, Hand, Solution, Torque, contact_basis, solve
@@ -93,28 +94,19 @@ def loads(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
     wp = np.arange(K) if waypoints is None else np.asarray(waypoints)
     own, task = grasp_wrenches(loaded, action, T, split=True, waypoints=wp)
     reaction = loaded.task.wrench.reaction
-    cols: list[Array] = []
-    blocks: list[Block] = []
-    if reaction is not None:
-        S = action.T_world_start
-        origin = np.broadcast_to(S[:3, 3], (K, 3))
-        if reaction.bilateral is not None:
-            B = reaction.bilateral.columns()  # start axes about the start origin
-            Bw = np.concatenate([S[:3, :3] @ B[:3], S[:3, :3] @ B[3:]])
-            cols.append(_to_contact(T, origin, np.broadcast_to(Bw, (K, 6, B.shape[1]))))
-            blocks.append(Block("free", B.shape[1]))
-        for c in reaction.contacts:
-            dirs = S[:3, :3] @ contact_basis(c.normal)  # world (3, 3)
-            if c.point == "rolling":
-                pts = loaded.task.tool_path.contacts()[wp]  # type: ignore[union-attr]
-            else:
-                pts = np.broadcast_to(np.asarray(c.point, dtype=float), (K, 3))
-            pw = pts @ S[:3, :3].T + S[:3, 3]
-            cw = np.concatenate([np.broadcast_to(dirs, (K, 3, 3)), np.zeros((K, 3, 3))], axis=1)
-            cols.append(_to_contact(T, pw, cw))
-            blocks.append(Block("friction", 3, float(c.friction_coefficient)))
-    R = np.concatenate(cols, axis=2) if cols else np.zeros((K, 6, 0))
-    return Loads(own, task, R, tuple(blocks))
+    if reaction is None:
+        return Loads(own, task, np.zeros((K, 6, 0)), ())
+    S = action.T_world_start
+    rolling = loaded.task.tool_path.contacts() if any(  # type: ignore[union-attr]
+        c.point == "rolling" for c in reaction.contacts) else None
+    cols = []
+    for i in wp:  # the contact points of waypoint i, start frame
+        pts = [rolling[i] if c.point == "rolling" else c.point  # type: ignore[index]
+               for c in reaction.contacts]
+        C, blocks = reaction_columns(reaction, np.asarray(pts, dtype=float))
+        cols.append(np.concatenate([S[:3, :3] @ C[:3], S[:3, :3] @ C[3:]]))  # world axes
+    R = _to_contact(T, np.broadcast_to(S[:3, 3], (K, 3)), np.stack(cols))
+    return Loads(own, task, R, tuple(Block(*b) for b in blocks))  # type: ignore[arg-type]
 
 
 def hand_of(loaded: LoadedTask, action: ActionReference, model: str | None = None) -> Hand:

@@ -69,35 +69,28 @@ class WaypointTable:
         found = self.rows.get(i)
         if found is not None:
             return found
-        if self._source is not None:
-            src = self._source.row(i)
-            Q, reason = src.solutions, src.reason
-        else:
-            p = self.problem
-            result = p.ik.solve(self.action.reference[i], np.random.default_rng([self.seed, i]),
-                                max_solutions=self.max_solutions)
-            Q = np.asarray(result.solutions, dtype=float).reshape(-1, p.world.lower.size)
-            reason = result.reason
+        Q, reason = self._ik(i)
         found = self.rows[i] = self._solutions(i, Q, reason)
         return found
+
+    def _ik(self, i: int) -> tuple[Array, str]:
+        """Waypoint ``i``'s IK solutions (k, n) and the failure reason: the source table's
+        when this one reuses another's, else solved from the waypoint's own stream."""
+        if self._source is not None:
+            src = self._source.row(i)
+            return src.solutions, src.reason
+        p = self.problem
+        result = p.ik.solve(self.action.reference[i], np.random.default_rng([self.seed, i]),
+                            max_solutions=self.max_solutions)
+        return np.asarray(result.solutions, dtype=float).reshape(-1, p.world.lower.size), \
+            result.reason
 
     def fill(self) -> list[WaypointSolutions]:
         """Every waypoint's row: the IK of those not yet solved, then their torque ratios in
         one batch of the force problem (the same numbers as :meth:`row`, one call)."""
         todo = [i for i in range(len(self)) if i not in self.rows]
         if todo:
-            solved = []
-            for i in todo:
-                if self._source is not None:
-                    src = self._source.row(i)
-                    solved.append((i, src.solutions, src.reason))
-                    continue
-                p = self.problem
-                result = p.ik.solve(self.action.reference[i],
-                                    np.random.default_rng([self.seed, i]),
-                                    max_solutions=self.max_solutions)
-                solved.append((i, np.asarray(result.solutions, dtype=float).reshape(
-                    -1, p.world.lower.size), result.reason))
+            solved = [(i, *self._ik(i)) for i in todo]
             Q = np.concatenate([q for _, q, _ in solved])
             wp = np.concatenate([np.full(len(q), i) for i, q, _ in solved])
             ratios = torque_ratios(self.problem, self.grasp, self.action, Q, wp, cones=False) \

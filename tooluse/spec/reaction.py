@@ -25,7 +25,7 @@ from pydantic import Field, NonNegativeFloat, field_validator, model_validator
 from tooluse.spec.base import Identifier, StrictModel, Vec3, require_distinct
 
 __all__ = ["AXES", "Axis", "Bilateral", "ContactSpec", "ReactionSpec", "contact_on_surface",
-           "holds_alone"]
+           "holds_alone", "reaction_columns"]
 
 Axis = Literal["x", "y", "z"]
 AXES: tuple[Axis, ...] = ("x", "y", "z")
@@ -138,24 +138,36 @@ def contact_on_surface(point: np.ndarray, vertices: np.ndarray, faces: np.ndarra
     return float(np.min(d))
 
 
+def reaction_columns(reaction: ReactionSpec, points: np.ndarray) -> tuple[np.ndarray, list[
+        tuple[str, int, float]]]:
+    """The unit wrenches the reaction spans, ``[f, m]`` in start axes about the start frame's
+    origin, with the contacts at ``points`` (c, 3) (start frame, one per contact): (6, nr), and
+    their blocks ``(kind, size, mu)``: the bilateral set (free), then each contact's normal
+    and two tangents (its friction cone)."""
+    from tooluse.statics.socp import contact_basis
+
+    cols, blocks = [], []
+    if reaction.bilateral is not None:
+        cols.append(reaction.bilateral.columns())
+        blocks.append(("free", cols[-1].shape[1], 0.0))
+    for c, p in zip(reaction.contacts, np.asarray(points, dtype=float).reshape(-1, 3),
+                    strict=True):
+        d = contact_basis(c.normal)
+        cols.append(np.concatenate([d, np.cross(p, d.T).T]))
+        blocks.append(("friction", 3, float(c.friction_coefficient)))
+    return np.concatenate(cols, axis=1), blocks
+
+
 def holds_alone(reaction: ReactionSpec, work: np.ndarray, points: list[np.ndarray]) -> bool:
     """Whether ``reaction`` balances the work wrench ``work`` (6,) (start axes about the start
     frame's origin) with no hand, at every set of contact points in ``points`` (one (c, 3)
     array per waypoint, start frame): then it leaves nothing for the hand."""
-    from tooluse.statics.socp import Block, Hand, contact_basis, solve
+    from tooluse.statics.socp import Block, Hand, solve
 
     for pts in points:
-        cols, blocks = [], []
-        if reaction.bilateral is not None:
-            cols.append(reaction.bilateral.columns())
-            blocks.append(Block("free", cols[-1].shape[1]))
-        for c, p in zip(reaction.contacts, pts, strict=True):
-            d = contact_basis(c.normal)
-            cols.append(np.concatenate([d, np.cross(p, d.T).T]))
-            blocks.append(Block("friction", 3, float(c.friction_coefficient)))
-        R = np.concatenate(cols, axis=1)[None]
-        sol = solve("scale", Hand("none"), np.zeros(6), work, R, tuple(blocks))
+        R, blocks = reaction_columns(reaction, pts)
+        sol = solve("scale", Hand("none"), np.zeros(6), work, R[None],
+                    tuple(Block(*b) for b in blocks))  # type: ignore[arg-type]
         if sol.value[0] < 1.0:
             return False
     return True
-
