@@ -10,8 +10,6 @@ construction and a path changed afterwards does not.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
 from tooluse.constraints.base import Builtin, EdgeFilter, VertexFilter
@@ -43,11 +41,10 @@ class CollisionFree(Builtin):
                 bad: tuple[int, np.ndarray, str] | None = None
                 if space.collides(Q[0]):
                     bad = (seg.start, Q[0], "collision")
-                else:
-                    for k, (a, b) in enumerate(itertools.pairwise(Q)):
+                else:  # every edge of the stretch at once (batched where the space batches)
+                    for k, hit in enumerate(space.blocked_edges(Q[:-1], Q[1:])):
                         edges += 1
                         configurations += 1
-                        hit = space.blocked_at(a, b)
                         if hit is not None:
                             bad = (seg.start + k, *hit)
                             break

@@ -19,7 +19,6 @@ goes on.
 
 from __future__ import annotations
 
-import itertools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -206,9 +205,10 @@ def _certify(path: Array, space: Space, original: Array | None,
     ``original``'s)."""
     path = np.asarray(path, dtype=float)
     out = [path[0]]
+    hits = space.blocked_edges(path[:-1], path[1:])  # every edge at once where it batches
     for k in range(len(path) - 1):
         a, b = path[k], path[k + 1]
-        hit = space.blocked_at(a, b)
+        hit = hits[k]
         if hit is None:
             out.append(b)
             continue
@@ -218,8 +218,8 @@ def _certify(path: Array, space: Space, original: Array | None,
         if origin[k + 1] - origin[k] < 2:
             return None, origin[k], why
         stretch = np.asarray(original[origin[k]: origin[k + 1] + 1], dtype=float)
-        for e, (x, y) in enumerate(itertools.pairwise(stretch)):
-            again = space.blocked_at(x, y)
+        for e, again in enumerate(space.blocked_edges(stretch[:-1], stretch[1:])):
+            x, y = stretch[e], stretch[e + 1]
             if again is not None:
                 return (None, origin[k] + e,
                         f"{again[1]} on an edge {np.max(np.abs(y - x)):.3f} rad long")

@@ -38,13 +38,26 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["CERTIFIED_LENGTH_M", "Space", "coarse_to_fine", "path_length"]
+__all__ = ["CERTIFIED_LENGTH_M", "LEVELS", "MAX_SPLIT", "MIN_ROOM_M", "Space", "coarse_to_fine",
+           "path_length"]
 
 Array = NDArray[np.float64]
 
 CERTIFIED_LENGTH_M = 1e-7
 """An edge whose bound is shorter than this (m) and whose ends are free counts as certified
 (bisection ends there: every point of it is within half of this of an end)."""
+
+
+MAX_SPLIT = 16
+"""With a batched lower bound, an uncertified piece of an edge is split into as many pieces
+as its motion bound is times the room its ends' bounds leave (and a quarter more), at most
+this many."""
+MIN_ROOM_M = 0.004
+"""With a batched lower bound, a piece whose ends' bounds leave less room than this (m) for
+the class that needs it most gets the exact clearances of its ends instead of a split."""
+LEVELS = 4
+"""With a batched lower bound, pieces are split this many times before the bisection on the
+exact clearance takes over what is left."""
 
 
 def _euclidean(a: Array, b: Array) -> float:
@@ -93,8 +106,13 @@ class Space:
     loose_bound_fn: Callable[[Array, Array], float | Array] | None = None
     min_clearance: float = 0.0
     max_checks: int = 2000
+    lower_clearance_fn: Callable[[Array], Array] | None = None
+    bounds_fn: Callable[[Array, Array], Array] | None = None
+    free_fn: Callable[[Array], NDArray[np.bool_]] | None = None
     checks: int = field(default=0, init=False)
+    bound_checks: int = field(default=0, init=False)
     _clearances: dict[bytes, Array] = field(default_factory=dict, init=False, repr=False)
+    _lower: dict[bytes, Array] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.lower = np.asarray(self.lower, dtype=float)
@@ -146,15 +164,52 @@ class Space:
                                                                      dtype=float))
         return found
 
+    def lower_clearances(self, Q: Array) -> Array:
+        """``lower_clearance_fn`` at the configurations ``Q`` (k, n) in one call, each
+        configuration once (cached): (k, C) m, counted in ``bound_checks``."""
+        assert self.lower_clearance_fn is not None
+        Q = np.asarray(Q, dtype=float)
+        keys = [q.tobytes() for q in Q]
+        todo = [i for i, key in enumerate(keys) if key not in self._lower]
+        if todo:
+            if len(self._lower) > 16384:
+                self._lower.clear()
+            self.bound_checks += len(todo)
+            found = np.atleast_2d(np.asarray(self.lower_clearance_fn(Q[todo]), dtype=float))
+            for i, row in zip(todo, found, strict=True):
+                self._lower[keys[i]] = row
+        return np.array([self._lower[key] for key in keys])
+
+    def best_clearance(self, q: Array) -> Array:
+        """The clearance of ``q`` (m, per class) as the guarantee knows it: the exact one,
+        or, with a lower bound, the larger of both (a lower bound too)."""
+        exact = self.clearance(q)
+        if self.lower_clearance_fn is None:
+            return exact
+        return np.maximum(exact, self.lower_clearances(np.asarray(q, dtype=float)[None])[0])
+
     def collides_fast(self, q: Array) -> bool:
         """``collision_fn(q)``, counted: the exploration test."""
         self.checks += 1
         return bool(self.collision_fn(q))
 
+    def free_fast(self, Q: Array) -> NDArray[np.bool_]:
+        """Which configurations of ``Q`` (k, n) ``free_fn`` (a batched, conservative test)
+        finds free, so that ``collision_fn`` need not run there (all False without it)."""
+        if self.free_fn is None or not len(Q):
+            return np.zeros(len(Q), dtype=bool)
+        self.bound_checks += len(Q)
+        return np.asarray(self.free_fn(np.asarray(Q, dtype=float)), dtype=bool)
+
     def collides(self, q: Array) -> bool:
         """Whether ``q`` is not free by the guarantee: clearance below ``min_clearance`` when
-        certified, else ``collision_fn(q)``."""
+        certified (a lower bound that clears it settles it without the exact clearance), else
+        ``collision_fn(q)``."""
         if self.certified:
+            if self.lower_clearance_fn is not None and np.min(
+                    self.lower_clearances(np.asarray(q, dtype=float)[None])[0]) \
+                    >= self.min_clearance:
+                return False
             return bool(np.min(self.clearance(q)) < self.min_clearance)
         return self.collides_fast(q)
 
@@ -181,7 +236,13 @@ class Space:
         collision (``a`` is taken as already checked; ``b`` too unless ``check_end``)."""
         steps, point = self._edge(a, b)
         last = steps if check_end else steps - 1
-        return not any(self.collides_fast(point(i)) for i in coarse_to_fine(last))
+        if self.free_fn is None:
+            return not any(self.collides_fast(point(i)) for i in coarse_to_fine(last))
+        order = coarse_to_fine(last)
+        points = np.array([point(i) for i in order]).reshape(-1, self.n)
+        free = self.free_fast(points)
+        return not any(self.collides_fast(q) for q, ok in zip(points, free, strict=True)
+                       if not ok)
 
     def edge_free(self, a: Array, b: Array, check_end: bool = True) -> bool:
         """Whether the straight joint-space segment a -> b is free by the guarantee
@@ -202,12 +263,19 @@ class Space:
                 if self.collides_fast(q):
                     return q, "collision"
             return None
-        assert self.bound_fn is not None
+        if self.lower_clearance_fn is not None and self.bounds_fn is not None:
+            return self._blocked_batched(a[None], b[None])[0]
         c = self.min_clearance
         for end in (a, b):
             if np.min(self.clearance(end)) < c:
                 return end, "collision"
-        queue = collections.deque([(a, b, self.clearance(a), self.clearance(b))])
+        return self._bisect(a, b)
+
+    def _bisect(self, a: Array, b: Array) -> tuple[Array, str] | None:
+        """The certificate of one edge by bisection on the clearance (both ends free)."""
+        assert self.bound_fn is not None
+        c = self.min_clearance
+        queue = collections.deque([(a, b, self.best_clearance(a), self.best_clearance(b))])
         checks = 0
         while queue:
             x, y, dx, dy = queue.popleft()
@@ -218,7 +286,7 @@ class Space:
             if np.all((dx - c) + (dy - c) > bound) or np.max(bound) <= CERTIFIED_LENGTH_M:
                 continue
             m = (x + y) * 0.5  # the same point whichever way the edge is walked
-            dm = self.clearance(m)
+            dm = self.best_clearance(m)
             if np.min(dm) < c:
                 return m, "collision"
             checks += 1
@@ -227,6 +295,90 @@ class Space:
             queue.append((x, m, dx, dm))
             queue.append((m, y, dm, dy))
         return None
+
+    def _known(self, Q: Array) -> Array:
+        """The best known clearance (k, C) of each configuration of ``Q`` (k, n): the lower
+        bound, raised to the exact clearance where that was computed."""
+        D = self.lower_clearances(Q)
+        for i, q in enumerate(Q):
+            exact = self._clearances.get(q.tobytes())
+            if exact is not None:
+                D[i] = np.maximum(D[i], exact)
+        return D
+
+    def blocked_edges(self, A: Array, B: Array) -> list[tuple[Array, str] | None]:
+        """:meth:`blocked_at` of the edges ``A[i] -> B[i]`` ((k, n) each), every edge judged:
+        with a batched lower bound all of them at once (:meth:`_blocked_batched`), else one
+        by one."""
+        A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+        if self.certified and self.lower_clearance_fn is not None and self.bounds_fn is not None:
+            return self._blocked_batched(A, B)
+        return [self.blocked_at(a, b) for a, b in zip(A, B, strict=True)]
+
+    def _blocked_batched(self, A: Array, B: Array) -> list[tuple[Array, str] | None]:
+        """The certificate of the edges ``A[i] -> B[i]`` with the batched lower bound: their
+        pieces are bounded and certified all at once, each uncertified piece split (in as
+        many as its bound asks, up to :data:`MAX_SPLIT`) and the new points bounded in one
+        call, :data:`LEVELS` times; what is left goes to the bisection on the exact clearance
+        (:meth:`_bisect`). A point whose
+        bound does not clear ``min_clearance`` gets its exact clearance: a collision is only
+        ever found by it. Split points are computed from the lexicographically smaller end
+        of their piece, so an edge walked either way visits the same configurations."""
+        assert self.bounds_fn is not None
+        c = self.min_clearance
+        hits: list[tuple[Array, str] | None] = [None] * len(A)
+
+        def collides_at(P: Array, owner: list[int]) -> None:
+            for q, low, e in zip(P, self.lower_clearances(P), owner, strict=True):
+                if hits[e] is None and np.min(low) < c and np.min(self.clearance(q)) < c:
+                    hits[e] = (q, "collision")
+
+        collides_at(np.vstack([A, B]), [*range(len(A)), *range(len(A))])
+        pieces = [(e, a, b) for e, (a, b) in enumerate(zip(A, B, strict=True))
+                  if hits[e] is None]
+        for level in range(LEVELS + 1):
+            if not pieces:
+                break
+            X = np.array([x for _, x, _ in pieces])
+            Y = np.array([y for _, _, y in pieces])
+            DX, DY = self._known(X), self._known(Y)
+            bound = np.asarray(self.bounds_fn(X, Y), dtype=float)
+            room = (DX - c) + (DY - c)
+            done = np.all(room > bound, axis=1) | (np.max(bound, axis=1) <= CERTIFIED_LENGTH_M)
+            # how many pieces would certify with the bounds as they are (ratio of the motion
+            # bound to the room the ends' clearances leave, worst class)
+            tight = bound / np.maximum(room, 1e-12)
+            ratio = np.max(tight, axis=1)
+            worst_room = room[np.arange(len(room)), np.argmax(tight, axis=1)]
+            keep = [k for k, p in enumerate(pieces) if not done[k] and hits[p[0]] is None]
+            if not keep or level == LEVELS:
+                pieces = [pieces[k] for k in keep]
+                break
+            children, points, owner = [], [], []
+            for k in keep:
+                e, x, y = pieces[k]
+                if worst_room[k] < MIN_ROOM_M:  # the bounds leave no room: the exact clearances
+                    for q in (x, y):  # of the ends, then the bisection, take it
+                        if hits[e] is None and np.min(self.clearance(q)) < c:
+                            hits[e] = (q, "collision")
+                    children.append((e, x, y))
+                    continue
+                parts = min(MAX_SPLIT, max(2, int(np.ceil(ratio[k] * 1.25))))
+                flip = tuple(y) < tuple(x)
+                lo, hi = (y, x) if flip else (x, y)
+                inner = lo + (hi - lo) * (np.arange(1, parts)[:, None] / parts)
+                if flip:
+                    inner = inner[::-1]
+                children += [(e, p, q) for p, q in itertools.pairwise([x, *inner, y])]
+                points.append(inner)
+                owner += [e] * len(inner)
+            if points:
+                collides_at(np.vstack(points), owner)
+            pieces = [p for p in children if hits[p[0]] is None]
+        for e, x, y in pieces:
+            if hits[e] is None:
+                hits[e] = self._bisect(x, y)
+        return hits
 
     def interpolate(self, path: Array) -> Array:
         """``path`` (m, n) with points inserted so no step exceeds ``resolution`` (max-norm)."""

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from tooluse.geometry.se3 import quat_xyzw_to_matrix
 
-__all__ = ["ROBOT_HULL_MARGIN_M", "Clearance", "link_radii"]
+__all__ = ["ROBOT_HULL_MARGIN_M", "Clearance", "collision_points", "link_radii"]
 
 Array = NDArray[np.float64]
 
@@ -55,46 +55,53 @@ def _pose(pos: Sequence[float], orn: Sequence[float]) -> Array:
     return T
 
 
-def link_radii(client: Any, body: int, links: Sequence[int]) -> dict[int, float]:
-    """For each link of ``body`` with collision geometry: the largest distance (m) from its
-    link frame origin to its collision geometry (mesh vertices, or the corners of a primitive's
-    bounding box), margin included. Rigid, so one configuration tells."""
+def collision_points(client: Any, body: int, link: int) -> Array | None:
+    """The points (k, 3, world frame, m, current configuration) whose convex hull is the
+    collision geometry of ``link`` of ``body`` (a mesh's vertices, for PyBullet collides a
+    URDF mesh as its hull; the corners of a box; the corners of a cube enclosing any other
+    primitive), without PyBullet's hull margin; None when the link has none."""
     import trimesh  # when used: reading a store needs no mesh library
 
+    shapes = client.getCollisionShapeData(body, link)
+    if not shapes:
+        return None
+    if link == -1:
+        inertial = client.getBasePositionAndOrientation(body)
+    else:
+        state = client.getLinkState(body, link, computeForwardKinematics=True)
+        inertial = (state[0], state[1])
+    out = []
+    for shape in shapes:
+        kind, dims, path = shape[2], np.asarray(shape[3], dtype=float), shape[4]
+        T = _pose(*inertial) @ _pose(shape[5], shape[6])
+        if kind == client.GEOM_MESH and path:
+            mesh = trimesh.load_mesh(path.decode() if isinstance(path, bytes) else path,
+                                     force="mesh")
+            v = mesh.vertices * dims
+        else:  # a primitive: its bounding box
+            half = np.abs(dims) / 2.0 if kind == client.GEOM_BOX else np.full(3, dims.max())
+            v = np.array(list(itertools.product(*[(-h, h) for h in half])))
+        out.append(v @ T[:3, :3].T + T[:3, 3])
+    return np.vstack(out)
+
+
+def link_radii(client: Any, body: int, links: Sequence[int]) -> dict[int, float]:
+    """For each link of ``body`` with collision geometry: the largest distance (m) from its
+    link frame origin to its collision geometry (:func:`collision_points`), margin included.
+    Rigid, so one configuration tells."""
     out: dict[int, float] = {}
     for link in links:
-        shapes = client.getCollisionShapeData(body, link)
-        if not shapes:
+        points = collision_points(client, body, link)
+        if points is None:
             continue
         if link == -1:
-            pos, orn = client.getBasePositionAndOrientation(body)
-            origin, inertial = np.asarray(pos), (pos, orn)
+            origin = np.asarray(client.getBasePositionAndOrientation(body)[0])
         else:
-            state = client.getLinkState(body, link, computeForwardKinematics=True)
-            origin, inertial = np.asarray(state[4]), (state[0], state[1])
-        r = 0.0
-        for shape in shapes:
-            kind, dims, path = shape[2], np.asarray(shape[3], dtype=float), shape[4]
-            T = _pose(*inertial) @ _pose(shape[5], shape[6])
-            if kind == client.GEOM_MESH and path:
-                mesh = trimesh.load_mesh(path.decode() if isinstance(path, bytes) else path,
-                                         force="mesh")
-                v = mesh.vertices * dims
-            else:  # a primitive: its bounding box
-                half = np.abs(dims) / 2.0 if kind == client.GEOM_BOX else np.full(3, dims.max())
-                v = np.array(list(itertools.product(*[(-h, h) for h in half])))
-            points = v @ T[:3, :3].T + T[:3, 3]
-            r = max(r, float(np.max(np.linalg.norm(points - origin, axis=1))))
+            origin = np.asarray(client.getLinkState(body, link,
+                                                    computeForwardKinematics=True)[4])
+        r = float(np.max(np.linalg.norm(points - origin, axis=1)))
         out[link] = r + ROBOT_HULL_MARGIN_M
     return out
-
-
-def _rotate(q: Array, v: Array) -> Array:
-    """Vectors ``v`` (k, 3) rotated by unit quaternions ``q`` (k, 4, xyzw), row by row:
-    ``v + 2 w (u x v) + 2 u x (u x v)``."""
-    u, w = q[:, :3], q[:, 3:]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
 
 
 def _gaps(lo_a: Array, hi_a: Array, lo_b: Array, hi_b: Array) -> Array:
@@ -147,19 +154,6 @@ class Clearance:
         self.fixture_lo = np.array([boxes[f][0] for f in self.fixtures])
         self.fixture_hi = np.array([boxes[f][1] for f in self.fixtures])
         self._local_terms: dict[bool, tuple[Array, Array, Array, Array]] = {}
-        # the PyBullet links whose frames local() reads: every robot link that is a body
-        # centre of some class or the child of an arm joint
-        jinfo = {c.getJointInfo(world.robot_id, j)[1].decode(): c.getJointInfo(world.robot_id, j)
-                 for j in range(c.getNumJoints(world.robot_id))}
-        model_names = km.link_names
-        self.model_links = [world.link_index[name] for name in model_names
-                            if world.link_index.get(name, -1) >= 0]
-        self.row_of_model = {km.link_index(world.link_name[link]): i
-                             for i, link in enumerate(self.model_links)}
-        arm = world.loaded.robot.arm_joints
-        self.joint_rows = np.array([self.row_of_model[km.link_index(world.link_name[
-            jinfo[name][0]])] for name in arm], dtype=int)
-        self.joint_axes = np.array([jinfo[name][13] for name in arm], dtype=float)
 
     def robot_allowed(self, ok: frozenset[tuple[int, int, int, int]], body: int) -> bool:
         """Whether every moving robot link may touch ``body`` (then its distances do not
@@ -209,33 +203,33 @@ class Clearance:
                     R[c, k] += reach[k][center] + e
         return R
 
-    def local(self, tool_radius: float) -> Array:
-        """``r`` (C, n), m: the same as :meth:`bounds` at the current configuration: the
-        distance of each body's centre from each joint's axis there, plus its radius (and
-        1 µm for PyBullet's float32 link frames)."""
-        w = self.world
-        states = w.client.getLinkStates(w.robot_id, self.model_links, computeForwardKinematics=1)
-        frames = np.array([s[4] for s in states])  # (L, 3) link frame origins
-        orns = np.array([s[5] for s in states])
-        joint_o = frames[self.joint_rows]
-        axes = _rotate(orns[self.joint_rows], self.joint_axes)
-        cache = self._local_terms.get(tool_radius > 0)
+    def local_batch(self, poses: Array, tool_radius: float) -> Array:
+        """``r`` (N, C, n), m: the same as :meth:`bounds` at each configuration of the link
+        poses ``poses`` (N, L, 4, 4, :meth:`KinematicModel.link_poses`): the distance of each
+        body's centre from each joint's axis there, plus its radius (and 1 µm)."""
+        km = self.world.kinematics
+        key = tool_radius > 0
+        cache = self._local_terms.get(key)
         if cache is None:
             terms = self._terms(tool_radius > 0)
-            rows = [(c, self.row_of_model[center], extent, mask) for c, ts in enumerate(terms)
+            rows = [(c, center, extent, mask) for c, ts in enumerate(terms)
                     for center, extent, mask in ts if mask.any()]
             onehot = np.zeros((self.size, len(rows)))
             onehot[[r[0] for r in rows], np.arange(len(rows))] = 1.0
-            cache = self._local_terms[tool_radius > 0] = (
+            cache = self._local_terms[key] = (
                 onehot, np.array([r[1] for r in rows], int),
                 np.array([np.nan if r[2] is None else r[2] for r in rows]),
                 np.array([r[3] for r in rows], dtype=float))
         onehot, center, extent, mask = cache
         extent = np.where(np.isnan(extent), tool_radius, extent) + 1e-6
-        v = frames[center][:, None, :] - joint_o[None]  # (T, n, 3)
-        along = np.einsum("tki,ki->tk", v, axes)
-        dist = np.sqrt(np.maximum(np.einsum("tki,tki->tk", v, v) - along**2, 0.0))
-        return onehot @ (mask * (dist + extent[:, None]))
+        unique, row = np.unique(center, return_inverse=True)
+        joint_T = poses[:, km._arm_joint_child]  # (N, n, 4, 4)
+        joint_o = joint_T[..., :3, 3]
+        axes = np.einsum("nkij,kj->nki", joint_T[..., :3, :3], km._axes)
+        v = poses[..., :3, 3][:, unique, None] - joint_o[:, None]  # (N, U, n, 3)
+        dist = np.linalg.norm(np.cross(v, axes[:, None]), axis=3)  # (N, U, n), axes unit
+        return np.einsum("ct,ntk->nck", onehot, mask * (dist[:, row.reshape(-1)]
+                                                        + extent[:, None]))
 
     def __call__(self, ok: frozenset[tuple[int, int, int, int]], cap: float) -> Array:
         """The clearance (m, at most ``cap``) of each class in the current configuration,

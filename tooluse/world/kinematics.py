@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from tooluse.geometry.se3 import make_pose, rpy_to_matrix
 from tooluse.spec.urdf import UrdfInfo
+from tooluse.world.fk_kernel import FIXED, PRISMATIC, REVOLUTE, link_poses_kernel
 
 __all__ = ["GRAVITY", "KinematicModel", "Payload"]
 
@@ -104,6 +105,7 @@ class KinematicModel:
         self._parent_joint = {jt.child: jt for jt in joints}
         self._compile_cache: dict[int, tuple[list[tuple[Array, _Joint]], Array]] = {}
         self._reach: list[dict[int, float]] | None = None
+        self._fk_arrays: tuple[Array, ...] | None = None  # the tree for the compiled FK
         # the arm joints that move each link (its ancestors), as a boolean mask (L, n)
         n = len(self.arm_joints)
         self._moves = np.zeros((len(order), n), dtype=bool)
@@ -216,7 +218,28 @@ class KinematicModel:
         return q[:, jt.var] if jt.var >= 0 else np.full(q.shape[0], jt.fixed_value)
 
     def link_poses(self, q: ArrayLike) -> Array:
-        """World poses of every link: (L, 4, 4) for q (n,), or (N, L, 4, 4) for q (N, n)."""
+        """World poses of every link: (L, 4, 4) for q (n,), or (N, L, 4, 4) for q (N, n); the
+        compiled loop (:mod:`tooluse.world.fk_kernel`), equal to :meth:`link_poses_numpy`."""
+        q2, single = self._batch(q)
+        if self._fk_arrays is None:
+            kinds = {"fixed": FIXED, "revolute": REVOLUTE, "prismatic": PRISMATIC}
+            J = self._joints
+            self._fk_arrays = (
+                np.ascontiguousarray(self.T_world_base, dtype=float),
+                np.array([jt.parent for jt in J], dtype=np.int64),
+                np.array([jt.child for jt in J], dtype=np.int64),
+                np.ascontiguousarray(np.stack([jt.origin for jt in J])),
+                np.array([kinds[jt.kind] for jt in J], dtype=np.int64),
+                np.ascontiguousarray(np.stack([jt.axis for jt in J])),
+                np.array([jt.var for jt in J], dtype=np.int64),
+                np.array([jt.fixed_value for jt in J], dtype=float))
+        out = np.empty((q2.shape[0], len(self.link_names), 4, 4))
+        link_poses_kernel(np.ascontiguousarray(q2), *self._fk_arrays, out)
+        return out[0] if single else out
+
+    def link_poses_numpy(self, q: ArrayLike) -> Array:
+        """:meth:`link_poses` in numpy, the whole batch one joint at a time (the reference the
+        compiled loop is tested against)."""
         q2, single = self._batch(q)
         N = q2.shape[0]
         out = np.empty((N, len(self.link_names), 4, 4))

@@ -28,6 +28,8 @@ WORK_MS: dict[str, float] = {
     "fk_configurations": 0.001,
     "torque_calls": 0.15,
     "torque_configurations": 0.005,
+    "bound_queries": 0.05,
+    "bound_configurations": 0.005,
 }
 """Relative cost of one operation (ms on the project machine; see the module docstring)."""
 
@@ -47,6 +49,8 @@ class Meter:
     fk_configurations: int = 0  # beyond the first of each call
     torque_calls: int = 0
     torque_configurations: int = 0  # beyond the first of each call
+    bound_queries: int = 0  # calls of the sphere model's clearance bound
+    bound_configurations: int = 0  # configurations it bounded
 
     def __post_init__(self) -> None:
         self.deadline: float | None = None

@@ -9,11 +9,16 @@ import numpy as np
 from tooluse.planners.space import Space
 from tooluse.world.world import World
 
-__all__ = ["CLEARANCE_CAP_M", "configuration_space"]
+__all__ = ["CLEARANCE_CAP_M", "FREE_CAP_M", "configuration_space"]
 
 CLEARANCE_CAP_M = 0.05
 """Clearances are computed up to this (m): farther counts as this far. Larger caps certify
 longer edges with one check but make each check dearer."""
+
+
+FREE_CAP_M = 1e-3
+"""The cap of the bound asked by the fast check's shortcut (m): it only asks whether every
+class's bound is positive, and a small cap prunes the search for the least sphere distance."""
 
 
 def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
@@ -39,13 +44,7 @@ def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
         return world.clearance(q, pairs, CLEARANCE_CAP_M)
 
     def radii(q: np.ndarray) -> np.ndarray:
-        key = q.tobytes()
-        found = local.get(key)
-        if found is None:
-            if len(local) > 4096:
-                local.clear()
-            found = local[key] = world.local_motion_radii(q)
-        return found
+        return radii_of(q[None])[0]
 
     def bound(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         dq = np.abs(b - a)
@@ -57,7 +56,36 @@ def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
     def loose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return R @ np.abs(b - a)
 
+    def lower(Q: np.ndarray) -> np.ndarray:
+        return world.clearance_bound(Q, pairs)
+
+    def radii_of(Q: np.ndarray) -> np.ndarray:  # radii() of many configurations, cached
+        keys = [q.tobytes() for q in Q]
+        todo = [i for i, key in enumerate(keys) if key not in local]
+        if todo:
+            if len(local) > 4096:
+                local.clear()
+            for i, r in zip(todo, world.local_motion_radii_batch(Q[todo]), strict=True):
+                local[keys[i]] = r
+        return np.array([local[key] for key in keys])
+
+    def bounds(A: np.ndarray, B: np.ndarray) -> np.ndarray:  # bound() for k edges at once
+        dq = np.abs(B - A)  # (k, n)
+        w = R[None] * dq[:, None, :]  # (k, C, n)
+        tail = np.cumsum(w[..., ::-1], axis=2)[..., ::-1] - w
+        ra, rb = radii_of(A), radii_of(B)
+        return np.minimum(np.einsum("kcn,kn->kc", np.minimum(R, ra + tail), dq),
+                          np.einsum("kcn,kn->kc", np.minimum(R, rb + tail), dq))
+
+    # the fast check's shortcut: where every class's bound is positive nothing touches,
+    # unless two bodies that never move relative to each other touch now (no class has them)
+    constant = bool(world.constant_contacts(pairs))
+
+    def free(Q: np.ndarray) -> np.ndarray:  # a small cap: only whether it is positive counts
+        return world.clearance_bound(Q, pairs, FREE_CAP_M).min(axis=1) > 0.0
+
     return Space(world.lower.copy(), world.upper.copy(),
                  lambda q: world.in_collision(q, pairs), resolution=resolution,
                  clearance_fn=clearance, bound_fn=bound, loose_bound_fn=loose,
-                 min_clearance=min_clearance)
+                 min_clearance=min_clearance, lower_clearance_fn=lower, bounds_fn=bounds,
+                 free_fn=None if constant else free)

@@ -39,6 +39,7 @@ from tooluse.geometry.se3 import (
     rpy_to_matrix,
 )
 from tooluse.spec.resolve import LoadedTask
+from tooluse.world.bound import BOUND_CAP_M, ClearanceBound
 from tooluse.world.clearance import ROBOT_HULL_MARGIN_M, Clearance, link_radii
 from tooluse.world.contacts import ROBOT, TOOL, Contact, pair_allowed
 from tooluse.world.kinematics import KinematicModel, Payload
@@ -157,6 +158,7 @@ class World:
         parts = read_obj_parts(convex_decomposition(loaded.tool_mesh_file))
         self._tool_points = np.vstack(parts) * loaded.tool.mesh_scale  # tool frame, m
         self._radii: dict[tuple[object, ...], Array] = {}
+        self._bound: ClearanceBound | None = None  # the sphere model, built when first asked
         holder = loaded.scene.tool_rest.fixture
         self.rest_contacts = [k for k in self.contacts(tolerance=REST_PENETRATION_M)
                               if TOOL in (k.a, k.b) and ({k.a, k.b} & set(self.fixture_ids))
@@ -403,6 +405,22 @@ class World:
         ok, _ = self._allowed_ids(tuple(allowed))
         return self._clearance(ok, cap)
 
+    def clearance_bound(self, Q: ArrayLike, allowed: Iterable[tuple[str, str]] = (),
+                        cap: float = BOUND_CAP_M) -> Array:
+        """Lower bounds (N, C) (m, at most ``cap``) of :meth:`clearance` at the configurations
+        ``Q`` (N, n), in one batched call of the sphere model
+        (:class:`~tooluse.world.bound.ClearanceBound`): where a bound is positive, the exact
+        clearance of that class is at least that. What the world holds now counts, as in
+        :meth:`clearance`; the configuration is not changed."""
+        if self._bound is None:
+            self._bound = ClearanceBound(self, self._clearance)
+        ok, _ = self._allowed_ids(tuple(allowed))
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        self.meter.tick()
+        self.meter.bound_queries += 1
+        self.meter.bound_configurations += len(Q)
+        return self._bound(Q, ok, cap)
+
     def _tool_radius(self) -> float:
         """How far the held tool's collision geometry reaches from the end-effector origin
         (m; 0 when nothing is held)."""
@@ -414,10 +432,32 @@ class World:
     def local_motion_radii(self, q: ArrayLike | None = None) -> Array:
         """The radii of :meth:`motion_bounds` at configuration ``q`` (default: the current
         one) (C, n): each body's distance from each joint's axis there, plus its radius; see
-        :meth:`~tooluse.world.clearance.Clearance.local`."""
-        if q is not None:
-            self.set_configuration(q)
-        return self._clearance.local(self._tool_radius())
+        :meth:`~tooluse.world.clearance.Clearance.local_batch`."""
+        return self.local_motion_radii_batch(self.q if q is None else q)[0]
+
+    def local_motion_radii_batch(self, Q: ArrayLike) -> Array:
+        """:meth:`local_motion_radii` at the configurations ``Q`` (N, n), from the numpy
+        kinematic model's link poses in one batched pass (double precision: PyBullet's
+        single-precision frames lose 1e-4 m in a distance from an axis near 0): (N, C, n);
+        the configuration is not changed."""
+        poses = self.kinematics.link_poses(np.atleast_2d(np.asarray(Q, dtype=float)))
+        return self._clearance.local_batch(poses, self._tool_radius())
+
+    def constant_contacts(self, allowed: Iterable[tuple[str, str]] = ()) -> list[Contact]:
+        """The contacts of :meth:`contacts` (at the current configuration) between bodies that
+        no arm motion moves relative to each other (two links moved by the same joints, the
+        hand and the tool it holds, two static bodies): the clearance classes leave them out,
+        since no motion changes them."""
+        km = self.kinematics
+        none = (False,) * km.n
+        held = km.moved_by(self.ee_link) if self.T_ee_tool is not None else none
+
+        def moved(name: str) -> tuple[bool, ...]:
+            if name.startswith(f"{ROBOT}."):
+                return km.moved_by(name[len(ROBOT) + 1:])
+            return held if name == TOOL else none
+
+        return [k for k in self.contacts(allowed=allowed) if moved(k.a) == moved(k.b)]
 
     def motion_bounds(self) -> Array:
         """``r`` (C, n), m per rad: along a straight joint motion ``dq`` the bodies of class
