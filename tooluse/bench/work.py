@@ -66,8 +66,12 @@ def run_work_bench(task_file: Path, configurations: int, seed: int,
             "torque_calls": [lambda q=q, p=p: world.static_torques(q, p, wrench)
                              for q, p in zip(Q, points, strict=True)],
         }
+        world.clearance_bound(Q[:1])  # the sphere model built, its kernel compiled
+        single["bound_queries"] = [lambda q=q: world.clearance_bound(q[None]) for q in Q]
         batched = {  # a call of `batch` configurations: each one past the first
             "fk_configurations": ("fk_calls", [lambda c=c: world.fk(Q[c]) for c in chunks]),
+            "bound_configurations": ("bound_queries", [lambda c=c: world.clearance_bound(Q[c])
+                                                       for c in chunks]),
             "torque_configurations": ("torque_calls", [
                 lambda c=c: world.static_torques(Q[c], points[c], wrench) for c in chunks]),
         }

@@ -200,7 +200,7 @@ def cluster(centres: Array, radii: Array, size: int = 8) -> tuple[Array, Array, 
     return np.array(pc).reshape(-1, 3), np.array(pr), members
 
 
-def enclosing_planes(vertices: Array, n_facets: int = 38) -> Array:
+def enclosing_planes(vertices: Array, n_facets: int = 14) -> Array:
     """Halfspaces containing ``conv(vertices)`` (k, 3): ``(P, 4)`` rows ``[n, h]`` with ``|n| =
     1`` and ``n . x <= h`` on the hull: the 26-DOP's support planes and the hull's
     ``n_facets`` largest facets (coplanar triangles merged)."""

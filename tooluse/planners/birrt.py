@@ -105,8 +105,9 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
 
     With the Euclidean metric the nodes lie on the straight segment ``step`` apart, which
     stays inside the joint limits when both ends do, so they are computed at once (and
-    clamped); each new edge is checked by :meth:`Space.edge_free_fast` (new node first, then
-    coarse to fine). A custom ``distance_fn`` takes the step-by-step form of the algorithm."""
+    clamped); the new edges are checked as one chain by :meth:`Space.free_prefix_fast` (each
+    new node first, then coarse to fine, the batched shortcut over all of them at once). A
+    custom ``distance_fn`` takes the step-by-step form of the algorithm."""
     if space.distance_fn is not None:
         return _extend_stepwise(space, tree, near, target, step)
     q0 = tree.nodes[near].copy()
@@ -117,12 +118,10 @@ def _extend(space: Space, tree: _Tree, near: int, target: Array, step: float) ->
     n = int(np.ceil(gap / step - 1e-12))
     nodes = space.clamp(q0 + (np.minimum(np.arange(1, n + 1) * step, gap) / gap)[:, None]
                         * delta)  # a no-op unless an end lies outside the limits
-    k, prev = near, q0
-    for q_new in nodes:
-        if not space.edge_free_fast(prev, q_new):
-            return k
+    reached = space.free_prefix_fast(np.vstack([q0, nodes[:-1]]), nodes)  # one batch
+    k = near
+    for q_new in nodes[:reached]:
         k = tree.add(q_new, k)
-        prev = q_new
     return k
 
 

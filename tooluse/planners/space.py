@@ -25,6 +25,11 @@ Two levels of checks:
 
 A planner that explores with the fast checks certifies what it returns
 (:func:`~tooluse.planners.birrt.birrt` does), so its paths carry the guarantee.
+
+Why one module over 400 lines: the Space is one object, the checks a planner may ask of a
+configuration space; the batched certificate (a lower bound first, the exact clearance where
+it leaves no room) is the same statement as the bisection it falls back to, and the two share
+the clearance caches, so they stay together.
 """
 
 from __future__ import annotations
@@ -243,6 +248,32 @@ class Space:
         free = self.free_fast(points)
         return not any(self.collides_fast(q) for q, ok in zip(points, free, strict=True)
                        if not ok)
+
+    def free_prefix_fast(self, A: Array, B: Array) -> int:
+        """How many of the edges ``A[i] -> B[i]`` ((k, n) each, a chain walked in order) pass
+        :meth:`edge_free_fast` before the first that does not (k when all do). With
+        ``free_fn`` the points of every edge are prefiltered in one call; ``collision_fn``
+        then runs where that does not clear them, edge by edge, coarse to fine."""
+        A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+        if self.free_fn is None:
+            for i, (a, b) in enumerate(zip(A, B, strict=True)):
+                if not self.edge_free_fast(a, b):
+                    return i
+            return len(A)
+        points, owner = [], []
+        for i, (a, b) in enumerate(zip(A, B, strict=True)):
+            steps, point = self._edge(a, b)
+            for j in coarse_to_fine(steps):
+                points.append(point(j))
+                owner.append(i)
+        if not points:
+            return len(A)
+        P = np.array(points)
+        free = self.free_fast(P)
+        for q, ok, i in zip(P, free, owner, strict=True):
+            if not ok and self.collides_fast(q):
+                return i
+        return len(A)
 
     def edge_free(self, a: Array, b: Array, check_end: bool = True) -> bool:
         """Whether the straight joint-space segment a -> b is free by the guarantee

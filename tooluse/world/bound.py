@@ -27,6 +27,7 @@ under the collision cache (``spheres/``), keyed by the points and the radius.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import os
 from pathlib import Path
@@ -54,7 +55,7 @@ BOUND_CAP_M = 0.15
 clearance's cap, since a bound costs the same whatever it is, and a long edge certifies
 with one bound at each end."""
 _PAD_M = 2e-6  # PyBullet's link frames are single precision: 1e-7 m, with room
-_COVER_VERSION = 1
+_COVER_VERSION = 2
 
 
 def cached_cover(points: Array, max_radius: float) -> tuple[Array, Array]:
@@ -142,6 +143,32 @@ class _Bodies:
         self.body_c, self.body_r = np.array(body_c), np.array(body_r)
         self.body_frame = np.array(frames, dtype=np.int64)
 
+    def moved(self, T: Array, frame: int) -> _Bodies:
+        """These bodies with every centre mapped by the rigid motion ``T`` (4, 4) and their
+        frame ``frame``: a held tool's spheres from its frame into the hand's."""
+        out = copy.copy(self)
+        R, p = T[:3, :3], T[:3, 3]
+        out.sph_c, out.cl_c, out.body_c = (x @ R.T + p for x in (self.sph_c, self.cl_c,
+                                                                  self.body_c))
+        out.body_frame = np.full_like(self.body_frame, frame)
+        return out
+
+    def __add__(self, other: _Bodies) -> _Bodies:
+        """The bodies of both, ``other``'s after these (its indices shifted)."""
+        out = copy.copy(self)
+        S, K, B = len(self.sph_r), len(self.cl_r), len(self.body_r)
+        out.sph_c, out.sph_r = np.vstack([self.sph_c, other.sph_c]), np.r_[self.sph_r,
+                                                                            other.sph_r]
+        out.sph_body = np.r_[self.sph_body, other.sph_body + B]
+        out.cl_c, out.cl_r = np.vstack([self.cl_c, other.cl_c]), np.r_[self.cl_r, other.cl_r]
+        out.cl_start = np.r_[self.cl_start, other.cl_start[1:] + self.cl_start[-1]]
+        out.cl_members = np.r_[self.cl_members, other.cl_members + S]
+        out.body_start = np.r_[self.body_start, other.body_start[1:] + K]
+        out.body_c, out.body_r = np.vstack([self.body_c, other.body_c]), np.r_[self.body_r,
+                                                                                other.body_r]
+        out.body_frame = np.r_[self.body_frame, other.body_frame]
+        return out
+
 
 def _centre_of(points: Array) -> tuple[Array, float]:
     c = (points.min(axis=0) + points.max(axis=0)) / 2.0
@@ -189,6 +216,7 @@ class ClearanceBound:
             for link in self.static_links}
         frames = [self.model_index[link] for link in self.links]
         self.robot_bodies = _Bodies(self.link_covers, frames)
+        self.tool_bodies = _Bodies([self.tool_cover], [0])  # in the tool frame
         self._terms: dict[tuple[Any, ...], tuple[Any, ...]] = {}
         self.evaluations = 0
         """Configurations bounded so far."""
@@ -238,17 +266,16 @@ class ClearanceBound:
         found = self._terms.get(key)
         if found is not None:
             return found
+        if len(self._terms) > 64:  # a grasp each: keep the cache small
+            self._terms.clear()
         robot, tool = w.robot_id, w.tool_id
         ids, group_planes, group_start, planes = self._static_objects(held)
         bodies = self.robot_bodies
         gi = {link: i for i, link in enumerate(self.links)}
         tool_body = len(self.links)
         if held:  # the tool's spheres in the hand's frame, through the grasp
-            T = w.T_ee_tool
-            centres, radii = self.tool_cover
-            bodies = _Bodies([*self.link_covers, (centres @ T[:3, :3].T + T[:3, 3], radii)],
-                             [*self.robot_bodies.body_frame,
-                              w.kinematics.link_index(w.ee_link)])
+            bodies = bodies + self.tool_bodies.moved(w.T_ee_tool,
+                                                     w.kinematics.link_index(w.ee_link))
         static = []  # (class, body, object group)
         group = {body: o for o, body in enumerate(ids)}
         for link in cl.moving:

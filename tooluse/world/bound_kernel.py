@@ -64,6 +64,18 @@ def _argmin(x: Array, n: int) -> int:  # pragma: no cover - compiled
     return j
 
 
+@njit(cache=True, inline="always")
+def _open(k: int, F: Array, placed: NDArray[np.bool_], cl_start: NDArray[np.int64],
+          cl_members: NDArray[np.int64], body_frame: NDArray[np.int64],
+          sph_body: NDArray[np.int64], sph_c: Array, ws: Array) -> None:  # pragma: no cover
+    """Place cluster ``k``'s spheres in the world (``ws``) once per configuration."""
+    if not placed[k]:
+        for m in range(cl_start[k], cl_start[k + 1]):
+            s = cl_members[m]
+            _place(F[body_frame[sph_body[s]]], sph_c[s], ws[s])
+        placed[k] = True
+
+
 @njit(cache=True)
 def bound_kernel(frames: Array, sph_c: Array, sph_r: Array, cl_c: Array, cl_r: Array,
                  cl_start: NDArray[np.int64], cl_members: NDArray[np.int64],
@@ -110,11 +122,7 @@ def bound_kernel(frames: Array, sph_c: Array, sph_r: Array, cl_c: Array, cl_r: A
                         break
                     near[j] = np.inf
                     k = k0 + j
-                    if not placed[k]:
-                        for m in range(cl_start[k], cl_start[k + 1]):
-                            s = cl_members[m]
-                            _place(F[body_frame[sph_body[s]]], sph_c[s], ws[s])
-                        placed[k] = True
+                    _open(k, F, placed, cl_start, cl_members, body_frame, sph_body, sph_c, ws)
                     for m in range(cl_start[k], cl_start[k + 1]):
                         s = cl_members[m]
                         v = _to_planes(ws[s], planes[o]) - sph_r[s]
@@ -141,11 +149,7 @@ def bound_kernel(frames: Array, sph_c: Array, sph_r: Array, cl_c: Array, cl_r: A
                 near[j] = np.inf
                 ka, kb = a0 + j // nb, b0 + j % nb
                 for kk in (ka, kb):
-                    if not placed[kk]:
-                        for m in range(cl_start[kk], cl_start[kk + 1]):
-                            s = cl_members[m]
-                            _place(F[body_frame[sph_body[s]]], sph_c[s], ws[s])
-                        placed[kk] = True
+                    _open(kk, F, placed, cl_start, cl_members, body_frame, sph_body, sph_c, ws)
                 for ma in range(cl_start[ka], cl_start[ka + 1]):
                     sa = cl_members[ma]
                     for mb in range(cl_start[kb], cl_start[kb + 1]):

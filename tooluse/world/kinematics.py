@@ -1,4 +1,4 @@
-"""Forward kinematics, Jacobians and gravity torques of a fixed-base robot, in pure numpy.
+"""Forward kinematics, Jacobians and gravity torques of a fixed-base robot, in numpy.
 
 A :class:`KinematicModel` is built once from the URDF (via :mod:`tooluse.spec.urdf`) and then
 evaluated on one configuration ``q`` of shape ``(n,)`` or a batch of shape ``(N, n)``; ``n`` is
@@ -6,7 +6,13 @@ the number of arm joints, in the robot spec's order. Other movable joints (the f
 at fixed positions. Frames are URDF link frames; everything is expressed in the world frame
 (the robot base sits at ``base_pose``) unless a function says otherwise. Units: m, rad, kg, N·m.
 
-Nothing here starts PyBullet; tests check it against PyBullet to 1e-9 m.
+Nothing here starts PyBullet; tests check it against PyBullet to 1e-9 m. Every link's FK
+(:meth:`KinematicModel.link_poses`) runs the same arithmetic compiled
+(:mod:`tooluse.world.fk_kernel`), tested equal to the numpy form to 1e-12.
+
+Why one module over 400 lines: the model is one object, the tree of one robot and every
+quantity of it the planners ask (poses, Jacobians, torques, bounds on its motion), which
+share its compiled chains.
 """
 
 from __future__ import annotations

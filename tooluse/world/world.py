@@ -412,14 +412,20 @@ class World:
         (:class:`~tooluse.world.bound.ClearanceBound`): where a bound is positive, the exact
         clearance of that class is at least that. What the world holds now counts, as in
         :meth:`clearance`; the configuration is not changed."""
-        if self._bound is None:
-            self._bound = ClearanceBound(self, self._clearance)
         ok, _ = self._allowed_ids(tuple(allowed))
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         self.meter.tick()
         self.meter.bound_queries += 1
         self.meter.bound_configurations += len(Q)
-        return self._bound(Q, ok, cap)
+        return self.sphere_model(Q, ok, cap)
+
+    @property
+    def sphere_model(self) -> ClearanceBound:
+        """The sphere model of the robot, the tool and the fixtures (built when first asked;
+        its covers are cached on disk)."""
+        if self._bound is None:
+            self._bound = ClearanceBound(self, self._clearance)
+        return self._bound
 
     def _tool_radius(self) -> float:
         """How far the held tool's collision geometry reaches from the end-effector origin
