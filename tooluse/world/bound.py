@@ -62,7 +62,7 @@ def cached_cover(points: Array, max_radius: float) -> tuple[Array, Array]:
     """:func:`~tooluse.geometry.spheres.cover` of ``points`` (k, 3, m), cached on disk by the
     points' bytes and the radius (a cover costs 0.1-2 s; a world is built in many
     processes)."""
-    points = np.ascontiguousarray(points, dtype=float)
+    points = np.ascontiguousarray(np.round(points, 9), dtype=float)  # no float noise in a key
     key = hashlib.sha256(points.tobytes() + repr((max_radius, _PAD_M, _COVER_VERSION)).encode()
                          ).hexdigest()[:32]
     path = cache_dir() / "spheres" / f"{key}.npz"
@@ -185,14 +185,11 @@ class ClearanceBound:
         self.world = world
         self.exact = clearance
         c, km = world.client, world.kinematics
-        poses = km.link_poses(world.q)
         self.links = list(clearance.shaped)  # PyBullet link indices with collision geometry
         self.model_index = {link: km.link_index(world.link_name[link]) for link in self.links}
         self.link_covers = []
         for link in self.links:
-            points = collision_points(c, world.robot_id, link)
-            T = poses[self.model_index[link]]
-            local = (points - T[:3, 3]) @ T[:3, :3]  # into the URDF link frame
+            local = collision_points(c, world.robot_id, link, local=True)
             self.link_covers.append(cached_cover(local, ROBOT_SPHERE_M))
         # the tool's parts, in the tool frame
         parts = read_obj_parts(convex_decomposition(world.loaded.tool_mesh_file))

@@ -55,17 +55,22 @@ def _pose(pos: Sequence[float], orn: Sequence[float]) -> Array:
     return T
 
 
-def collision_points(client: Any, body: int, link: int) -> Array | None:
-    """The points (k, 3, world frame, m, current configuration) whose convex hull is the
-    collision geometry of ``link`` of ``body`` (a mesh's vertices, for PyBullet collides a
-    URDF mesh as its hull; the corners of a box; the corners of a cube enclosing any other
-    primitive), without PyBullet's hull margin; None when the link has none."""
+def collision_points(client: Any, body: int, link: int, local: bool = False) -> Array | None:
+    """The points (k, 3, m) whose convex hull is the collision geometry of ``link`` of
+    ``body`` (a mesh's vertices, for PyBullet collides a URDF mesh as its hull; the corners of
+    a box; the corners of a cube enclosing any other primitive), without PyBullet's hull
+    margin: in the world frame at the current configuration, or with ``local`` in the link's
+    URDF frame (from the URDF's own offsets, so the same bytes in every process and state);
+    None when the link has none."""
     import trimesh  # when used: reading a store needs no mesh library
 
     shapes = client.getCollisionShapeData(body, link)
     if not shapes:
         return None
-    if link == -1:
+    if local:  # the inertial frame in the link frame
+        info = client.getDynamicsInfo(body, link)
+        inertial = (info[3], info[4])
+    elif link == -1:
         inertial = client.getBasePositionAndOrientation(body)
     else:
         state = client.getLinkState(body, link, computeForwardKinematics=True)
