@@ -70,3 +70,25 @@ def test_bench_birrt_and_follow_report_their_problems_as_json(tmp_path: Path) ->
     assert all(r.result.frechet_m <= r.result.tolerance_m for r in store.records())
     bad = runner.invoke(app, ["bench", "birrt", "--runs", "1", "--planners", "prm"])
     assert bad.exit_code == 2 and "unknown planner 'prm'" in bad.output
+
+
+def test_ompl_is_a_peer_in_bench_birrt_with_our_certificate(tmp_path: Path) -> None:
+    """OMPL's RRTConnect (the ``ompl`` package, in the test extra) runs on the same problems
+    with our fast check and resolution; its simplified path counts as found only when our
+    certification passes it, and its time includes that certification."""
+    from tooluse.bench.birrt import available_planners
+
+    assert "ompl" in available_planners()
+    res = runner.invoke(app, ["bench", "birrt", "--task", str(SPECS / "screw_driving.yaml"),
+                              "--runs", "2", "--planners", "tooluse,ompl", "--out",
+                              str(tmp_path / "b"), "--json"])
+    assert res.exit_code == 0, res.output
+    rows = json.loads(res.stdout)["experiments"]["birrt"]
+    ours = [v for k, v in rows.items() if " tooluse " in k]
+    theirs = [v for k, v in rows.items() if " ompl " in k]
+    assert len(ours) == len(theirs) == 3
+    assert sum(v["Found"]["k"] for v in theirs) >= 4  # of 6: the screw's problems are open
+    records = [r for r in Store(tmp_path / "b").records() if r.result.planner == "ompl"]
+    assert len(records) == 6 and all(r.status in ("ok", "failed") for r in records)
+    for r in records:  # a failure is a path that did not certify, or none in the budget
+        assert r.result.ok or "certify" in r.result.reason or "budget" in r.result.reason

@@ -135,7 +135,8 @@ def _ours(world: World, loaded: LoadedTask, problem: MotionQuery,
               timeout_s=p.birrt_timeout_s, shortcut_s=p.shortcut_timeout_s,
               goal_sample_probability=p.goal_sample_probability,
               max_iterations=p.birrt_max_iterations)
-    return {"ok": r.ok, "seconds": r.plan_seconds, "shortcut_seconds": r.shortcut_seconds,
+    return {"ok": r.ok, "seconds": r.plan_seconds + r.shortcut_seconds,  # the whole query
+            "shortcut_seconds": r.shortcut_seconds,
             "iterations": r.iterations, "nodes": int(r.nodes),
             "length_before": r.length_before, "length_after": r.length_after,
             "collision_checks": r.collision_checks, "shortcut_checks": r.shortcut_checks,
@@ -178,25 +179,108 @@ def _pybullet_planning(world: World, loaded: LoadedTask, problem: MotionQuery,
             "collision_checks": space.checks - checks0, "reason": reason}
 
 
+def _ompl(world: World, loaded: LoadedTask, problem: MotionQuery,
+          rng: np.random.Generator) -> dict[str, Any]:
+    """OMPL's RRTConnect on the problem: our fast check (the batched bound's shortcut, then
+    PyBullet) as its state validity checker, its discrete motion validator at our resolution
+    (OMPL's resolution is a fraction of the space's extent, steps in the Euclidean metric,
+    so it checks at least as densely as our max-norm step), its range our step, its
+    simplifier (``simplifySolution``) as shortcutting in our shortcut budget, then our
+    certification (:func:`~tooluse.planners.birrt.certify`) inside the timed total, as ours
+    and pybullet-planning's: the same guarantee as ours. OMPL's random generator is seeded
+    from the trial's."""
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    ou.RNG.setSeed(int(rng.integers(1, 2**31)))
+    p = loaded.task.planner
+    space = _setup(world, problem, p.clearance_m)
+    n = space.n
+    state_space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(space.lower[i]))
+        bounds.setHigh(i, float(space.upper[i]))
+    state_space.setBounds(bounds)
+    ss = og.SimpleSetup(state_space)
+
+    def valid(s: Any) -> bool:
+        q = np.array([s[i] for i in range(n)])
+        return bool(space.free_fast(q[None])[0]) or not space.collides_fast(q)
+
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(space.resolution / state_space.getMaximumExtent())
+
+    def state(q: np.ndarray) -> Any:
+        out = state_space.allocState()
+        for i, v in enumerate(q):
+            out[i] = float(v)
+        return out
+
+    ss.setStartAndGoalStates(state(problem.start), state(problem.goal))
+    planner = og.RRTConnect(si)
+    planner.setRange(p.birrt_step_rad)
+    ss.setPlanner(planner)
+    checks0 = space.checks
+    t0 = time.perf_counter()
+    solved = ss.solve(p.birrt_timeout_s)
+    found = bool(solved) and str(solved) == "Exact solution"
+    path = None
+    reason = "" if found else f"no path within the budget ({solved})"
+    t1 = time.perf_counter()
+    length_before = float("nan")
+    if found:
+        raw = ss.getSolutionPath()
+        length_before = float(raw.length())
+        ss.simplifySolution(p.shortcut_timeout_s)
+        sol = ss.getSolutionPath()
+        path = np.array([[sol.getState(k)[i] for i in range(n)]
+                         for k in range(sol.getStateCount())])
+        certified, why = certify(path, space)
+        if certified is None:
+            path, reason = None, f"the path found does not certify: {why}"
+        else:
+            path = certified
+    return {"ok": path is not None, "seconds": time.perf_counter() - t0,  # the whole query
+            "shortcut_seconds": time.perf_counter() - t1 if found else 0.0,
+            "iterations": None, "nodes": None,
+            "length_before": length_before,
+            "length_after": path_length(path, space.distance) if path is not None
+            else float("nan"),
+            "collision_checks": space.checks - checks0, "reason": reason}
+
+
 PLANNERS: dict[str, Callable[..., dict[str, Any]]] = {
-    "tooluse": _ours, "pybullet-planning": _pybullet_planning}
+    "tooluse": _ours, "pybullet-planning": _pybullet_planning, "ompl": _ompl}
 
 
 def available_planners() -> list[str]:
-    """Planners that can run here (pybullet-planning only when it is installed)."""
+    """Planners that can run here: tooluse, and pybullet-planning and OMPL (the ``ompl``
+    package) when installed."""
+    out = ["tooluse"]
     try:
         with quiet_stdout(stderr=True):
             import pybullet_planning.motion_planners  # noqa: F401
+        out.append("pybullet-planning")
     except ImportError:
-        return ["tooluse"]
-    return ["tooluse", "pybullet-planning"]
+        pass
+    try:
+        import ompl.geometric  # noqa: F401
+        out.append("ompl")
+    except ImportError:
+        pass
+    return out
 
 
 class BirrtResult(Result):
-    """One planner run on one problem: found or not, the planning time (s; with the
-    certification), the returned path's length (rad of joint space, after shortcutting when the
-    planner does; null when none), the tree's nodes and the iterations (null for
-    pybullet-planning, which does not report them) and why not ("" when found)."""
+    """One planner run on one problem: found or not, the time of the whole query (s:
+    planning, shortcutting and the certification), the returned path's length (rad of joint
+    space, after shortcutting when the planner does; null when none), the tree's nodes and
+    the iterations (null for pybullet-planning and OMPL, which do not report them) and why
+    not ("" when found)."""
 
     planner: str
     problem: str = Field(description="'<task>/transit', '<task>/transfer' or '<task>/return'")

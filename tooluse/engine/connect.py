@@ -24,8 +24,6 @@ in the space the ``collision_free`` check checks it in
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -149,9 +147,10 @@ def _via_hint(a: Array, b: Array, hint: Array, space: Space) -> Array | None:
     for q in chain[1:]:
         if float(np.max(np.abs(q - keep[-1]))) > 1e-12:
             keep.append(q)
-    if any(not space.edge_free_fast(x, y) for x, y in itertools.pairwise(keep)):
+    K = np.asarray(keep)
+    if space.free_prefix_fast(K[:-1], K[1:]) < len(K) - 1:  # the chain's edges at once
         return None
-    return np.asarray(keep)
+    return K
 
 
 def plan_path(problem: Problem, assignment: Assignment, variable: str,

@@ -94,28 +94,40 @@ def cartesian_path(q_start: Array, poses: Array, ik_fn: Callable[[Array, Array],
         return CartesianResult(False, "the start configuration collides", None)
     T_prev = np.asarray(fk_fn(path[0]), dtype=float).reshape(4, 4)
     todo = [(np.asarray(T, dtype=float), 0, i) for i, T in enumerate(poses)][::-1]
+    steps: list[str] = []  # where each edge of the path ends
+    failure = ""
     while todo:
         T, depth, i = todo.pop()
         where = f"step {i + 1} of {len(poses)}"
         q = ik_fn(T, path[-1])
         if q is None:
-            return CartesianResult(False, f"no IK solution at {where}", None)
+            failure = f"no IK solution at {where}"
+            break
         jump = float(np.max(np.abs(q - path[-1])))
         if jump > max_joint_step:
-            return CartesianResult(False, f"IK jumps {jump:.2f} rad at {where}", None)
+            failure = f"IK jumps {jump:.2f} rad at {where}"
+            break
         n = max(2, int(np.ceil(jump / SAMPLE_STEP_RAD)))  # the middle at least
         Q = path[-1] + np.linspace(0.0, 1.0, n + 1)[1:, None] * (q - path[-1])
         off = line_deviation(np.asarray(fk_fn(Q), dtype=float).reshape(n, 4, 4), T_prev, T)
         if off > max_deviation_m:
             if depth >= MAX_HALVINGS:
-                return CartesianResult(False, f"the hand leaves its line by {off * 1e3:.2f} mm "
-                                       f"at {where}", None)
+                failure = f"the hand leaves its line by {off * 1e3:.2f} mm at {where}"
+                break
             T_mid = T.copy()
             T_mid[:3, 3] = 0.5 * (T_prev[:3, 3] + T[:3, 3])
             todo += [(T, depth + 1, i), (T_mid, depth + 1, i)]  # the middle first
             continue
-        if not space.edge_free(path[-1], q):
-            return CartesianResult(False, f"collision at {where}", None)
         path.append(q)
+        steps.append(where)
         T_prev = T
+    # the edges walked so far, certified at once; the first failure along the line is the one
+    # reported (a collision before the step where the walk stopped comes first)
+    if len(path) > 1:
+        P = np.asarray(path)
+        for where, hit in zip(steps, space.blocked_edges(P[:-1], P[1:]), strict=True):
+            if hit is not None:
+                return CartesianResult(False, f"collision at {where}", None)
+    if failure:
+        return CartesianResult(False, failure, None)
     return CartesianResult(True, "", np.asarray(path))
