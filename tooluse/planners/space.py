@@ -43,8 +43,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["CERTIFIED_LENGTH_M", "LEVELS", "MAX_SPLIT", "MIN_ROOM_M", "Space", "coarse_to_fine",
-           "path_length"]
+__all__ = ["CERTIFIED_LENGTH_M", "FAST_CHUNK", "LEVELS", "MAX_SPLIT", "MIN_ROOM_M", "Space",
+           "coarse_to_fine", "path_length"]
 
 Array = NDArray[np.float64]
 
@@ -53,6 +53,10 @@ CERTIFIED_LENGTH_M = 1e-7
 (bisection ends there: every point of it is within half of this of an end)."""
 
 
+FAST_CHUNK = 8
+"""With ``free_fn``, the fast checks of an edge take its points coarse to fine in batches of
+this many, then four times as many, and so on: an edge that collides stops early, a free one
+costs a few calls."""
 MAX_SPLIT = 16
 """With a batched lower bound, an uncertified piece of an edge is split into as many pieces
 as its motion bound is times the room its ends' bounds leave (and a quarter more), at most
@@ -244,10 +248,14 @@ class Space:
         if self.free_fn is None:
             return not any(self.collides_fast(point(i)) for i in coarse_to_fine(last))
         order = coarse_to_fine(last)
-        points = np.array([point(i) for i in order]).reshape(-1, self.n)
-        free = self.free_fast(points)
-        return not any(self.collides_fast(q) for q, ok in zip(points, free, strict=True)
-                       if not ok)
+        start, size = 0, FAST_CHUNK
+        while start < len(order):  # coarse to fine in growing batches: an edge that fails
+            chunk = np.array([point(i) for i in order[start:start + size]])  # stops early
+            for q, ok in zip(chunk, self.free_fast(chunk), strict=True):
+                if not ok and self.collides_fast(q):
+                    return False
+            start, size = start + size, size * 4
+        return True
 
     def free_prefix_fast(self, A: Array, B: Array) -> int:
         """How many of the edges ``A[i] -> B[i]`` ((k, n) each, a chain walked in order) pass
@@ -266,13 +274,13 @@ class Space:
             for j in coarse_to_fine(steps):
                 points.append(point(j))
                 owner.append(i)
-        if not points:
-            return len(A)
-        P = np.array(points)
-        free = self.free_fast(P)
-        for q, ok, i in zip(P, free, owner, strict=True):
-            if not ok and self.collides_fast(q):
-                return i
+        start, size = 0, FAST_CHUNK
+        while start < len(points):  # the edges in order, in growing batches
+            P = np.array(points[start:start + size])
+            for q, ok, i in zip(P, self.free_fast(P), owner[start:start + size], strict=True):
+                if not ok and self.collides_fast(q):
+                    return i
+            start, size = start + size, size * 4
         return len(A)
 
     def edge_free(self, a: Array, b: Array, check_end: bool = True) -> bool:
@@ -302,11 +310,18 @@ class Space:
                 return end, "collision"
         return self._bisect(a, b)
 
+    def _exact_known(self, q: Array) -> Array:
+        """The exact clearance of ``q``, raised to its lower bound where that was computed
+        (the bisection runs where the bound leaves no room: it is not asked again there)."""
+        exact = self.clearance(q)
+        low = self._lower.get(np.asarray(q, dtype=float).tobytes())
+        return exact if low is None else np.maximum(exact, low)
+
     def _bisect(self, a: Array, b: Array) -> tuple[Array, str] | None:
         """The certificate of one edge by bisection on the clearance (both ends free)."""
         assert self.bound_fn is not None
         c = self.min_clearance
-        queue = collections.deque([(a, b, self.best_clearance(a), self.best_clearance(b))])
+        queue = collections.deque([(a, b, self._exact_known(a), self._exact_known(b))])
         checks = 0
         while queue:
             x, y, dx, dy = queue.popleft()
@@ -317,7 +332,7 @@ class Space:
             if np.all((dx - c) + (dy - c) > bound) or np.max(bound) <= CERTIFIED_LENGTH_M:
                 continue
             m = (x + y) * 0.5  # the same point whichever way the edge is walked
-            dm = self.best_clearance(m)
+            dm = self._exact_known(m)
             if np.min(dm) < c:
                 return m, "collision"
             checks += 1
