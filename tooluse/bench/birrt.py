@@ -100,9 +100,9 @@ def build_problems(loaded: LoadedTask, world: World, rng: np.random.Generator,
         action = action_reference(problem, a)
         space = segment_space(problem, act.allowed)
         with world.holding(a.grasp.T_ee_tool):
-            first = [q for q in problem.ik.solve(action.reference[0], rng,
-                                                 max_solutions=8).solutions
-                     if not space.collides(q)]
+            solutions = problem.ik.solve(action.reference[0], rng, max_solutions=8).solutions
+            space.prefetch(solutions)
+            first = [q for q in solutions if not space.collides(q)]
         if not first:
             continue
         lifted = leg(problem, a, move, "grasp", gc.q, True)[0]

@@ -66,9 +66,21 @@ class CollisionFree(Builtin):
     def vertex_filter(self, problem: Problem, assignment: Assignment,
                       variable: str) -> VertexFilter:
         """For the action (tool held): ``"collision"`` when ``q`` penetrates what its stage
-        does not allow (the fast check; the edge filter certifies the vertices it joins)."""
+        does not allow (the fast check; the edge filter certifies the vertices it joins);
+        its ``batch`` judges many at once (the bound's shortcut, then the fast check where it
+        does not clear them)."""
         space = self._space(problem, assignment, variable)
-        return lambda q, i: "collision" if space.collides_fast(q) else ""
+
+        def collision(q: np.ndarray, i: int) -> str:
+            return "collision" if space.collides_fast(q) else ""
+
+        def batch(Q: np.ndarray, i: int) -> list[str]:  # the bound's shortcut over all at once
+            free = space.free_fast(Q)
+            return ["" if ok or not space.collides_fast(q) else "collision"
+                    for q, ok in zip(Q, free, strict=True)]
+
+        collision.batch = batch  # type: ignore[attr-defined]
+        return collision
 
     def edge_filter(self, problem: Problem, assignment: Assignment,
                     variable: str) -> EdgeFilter:

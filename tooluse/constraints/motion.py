@@ -86,6 +86,7 @@ def _grasp_configuration(problem: Problem, G: Grasp) -> GraspConfiguration:
         space = segment_space(problem, allowed)
         T_grasp = world.T_world_tool_rest @ G.T_tool_ee
         result = problem.ik.solve(T_grasp, rng, max_solutions=GRASP_IK_SOLUTIONS)
+        space.prefetch(result.solutions)  # every solution's bound in one call
         free = [q for q in result.solutions if not space.collides(q)]
         detail = {"grasp_ik_solutions": len(result.solutions), "collision_free_ik": len(free)}
 

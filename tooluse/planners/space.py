@@ -189,6 +189,13 @@ class Space:
                 self._lower[keys[i]] = row
         return np.array([self._lower[key] for key in keys])
 
+    def prefetch(self, Q: Array | list[Array]) -> None:
+        """Bound the configurations ``Q`` (k, n) in one call (with a batched lower bound; a
+        no-op without), so that :meth:`collides` of each asks nothing more where the bound
+        settles it."""
+        if self.lower_clearance_fn is not None and self.certified and len(Q):
+            self.lower_clearances(np.asarray(Q, dtype=float).reshape(len(Q), self.n))
+
     def best_clearance(self, q: Array) -> Array:
         """The clearance of ``q`` (m, per class) as the guarantee knows it: the exact one,
         or, with a lower bound, the larger of both (a lower bound too)."""

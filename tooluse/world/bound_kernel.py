@@ -34,13 +34,13 @@ __all__ = ["bound_kernel", "reference"]
 Array = NDArray[np.float64]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _place(F: Array, p: Array, out: Array) -> None:  # pragma: no cover - compiled
     for i in range(3):
         out[i] = F[i, 0] * p[0] + F[i, 1] * p[1] + F[i, 2] * p[2] + F[i, 3]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _to_planes(x: Array, planes: Array) -> float:  # pragma: no cover - compiled
     best = -np.inf
     for j in range(planes.shape[0]):
@@ -50,12 +50,12 @@ def _to_planes(x: Array, planes: Array) -> float:  # pragma: no cover - compiled
     return best
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _dist(a: Array, b: Array) -> float:  # pragma: no cover - compiled
     return np.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _argmin(x: Array, n: int) -> int:  # pragma: no cover - compiled
     j = 0
     for i in range(1, n):
@@ -64,7 +64,7 @@ def _argmin(x: Array, n: int) -> int:  # pragma: no cover - compiled
     return j
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _open(k: int, F: Array, placed: NDArray[np.bool_], cl_start: NDArray[np.int64],
           cl_members: NDArray[np.int64], body_frame: NDArray[np.int64],
           sph_body: NDArray[np.int64], sph_c: Array, ws: Array) -> None:  # pragma: no cover

@@ -169,6 +169,10 @@ class World:
         the meshes of the built-in scenes to it."""
         self._rest_is_free = not self.rest_contacts
         self.place_tool(self.T_world_tool_rest)
+        # the sphere model built and its compiled loops loaded now, not inside a timed solve
+        # (numba compiles them once per machine, ~7 s, and caches them next to the source)
+        ok, _ = self._allowed_ids(())
+        self.sphere_model(self.q[None], ok, BOUND_CAP_M)
 
     # -- loading ----------------------------------------------------------------------------
 
