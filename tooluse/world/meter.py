@@ -28,8 +28,8 @@ WORK_MS: dict[str, float] = {
     "fk_configurations": 0.001,
     "torque_calls": 0.15,
     "torque_configurations": 0.005,
-    "bound_queries": 0.05,
-    "bound_configurations": 0.005,
+    "bound_queries": 0.06,
+    "bound_configurations": 0.08,
 }
 """Relative cost of one operation (ms on the project machine; see the module docstring)."""
 
