@@ -2,27 +2,29 @@
 
 :class:`~tooluse.world.clearance.Clearance` asks PyBullet for the exact clearance of one
 configuration (0.2-0.5 ms). :class:`ClearanceBound` answers the same classes, in the same
-order, for a batch of configurations (N, n) in a few numpy calls, with numbers that are never
+order, for a batch of configurations (N, n) in one compiled call, with numbers that are never
 larger where the bodies are apart:
 
 - each robot link with collision geometry is covered by spheres (its collision hull cut into
-  pieces, :func:`~tooluse.geometry.spheres.cover`, at most :data:`ROBOT_SPHERE_M` in radius),
-  in its URDF link frame, placed by the batched FK of the numpy kinematic model; the held
+  pieces, :func:`~tooluse.geometry.spheres.cover`, reaching at most :data:`ROBOT_SPHERE_M`
+  beyond it), in its URDF link frame, placed by the kinematic model's FK; the held
   tool's convex parts the same way (:data:`TOOL_SPHERE_M`), in the end-effector frame through
   the grasp;
 - each fixture, and the resting tool's convex parts, by halfspaces that contain it
   (:func:`~tooluse.geometry.spheres.enclosing_planes`: a 26-DOP and its largest facets; a
   cylinder through the prism about it, a concave mesh through its hull);
 - a link against a fixture: ``min_s (max_j n_j . c_s - h_j) - r_s``; two covered bodies:
-  ``min |c_s - c_t| - r_s - r_t``. Each body's spheres are enclosed by one bounding sphere too,
-  and only the pairs whose bounding spheres come within the cap get the fine bound.
+  ``min |c_s - c_t| - r_s - r_t``. Each body's spheres are grouped in clusters of at most
+  8 and enclosed by one bounding sphere; the compiled loop (:mod:`tooluse.world.bound_kernel`)
+  tests bounding spheres, then clusters nearest first, then their spheres, and stops for a
+  class once its bound is not positive.
 
 The geometry is that of PyBullet's collision shapes (:func:`collision_points`, the hulls of
 the URDF's meshes without the 1 mm margin, which the exact clearance adds back too), so a
 bound that is positive is at most the exact clearance (a test samples 10,000 configurations
 per scene, hand empty and holding each tool). Where the bound is not positive it says
 nothing; the exact clearance decides there. Covers are computed once per geometry and cached
-under the collision cache (``spheres/``), keyed by the points and the radius.
+under the collision cache (``spheres/``), keyed by the points and the tolerance.
 """
 
 from __future__ import annotations
@@ -46,10 +48,12 @@ __all__ = ["BOUND_CAP_M", "ROBOT_SPHERE_M", "TOOL_SPHERE_M", "ClearanceBound", "
 Array = NDArray[np.float64]
 
 ROBOT_SPHERE_M = 0.01
-"""Largest sphere radius of a robot link's cover (m). Smaller spheres bound closer to the
-exact clearance (a sphere reaches at most its radius beyond the hull) and cost more."""
+"""How far (m) a robot link's cover may reach beyond the link's enclosing halfspaces (the
+``tolerance`` of :func:`~tooluse.geometry.spheres.cover`): smaller bounds closer to the exact
+clearance with more spheres (Panda: 581 at 10 mm; the bound's median gap to the exact
+clearance 11-12 mm, tests/test_bound.py holds it under 3 cm)."""
 TOOL_SPHERE_M = 0.004
-"""Largest sphere radius of a held tool's convex part's cover (m)."""
+"""The same for a held tool's convex parts (m): tools are small and held near the links."""
 BOUND_CAP_M = 0.15
 """The bound is computed up to this (m): farther counts as this far. Larger than the exact
 clearance's cap, since a bound costs the same whatever it is, and a long edge certifies
@@ -58,18 +62,18 @@ _PAD_M = 2e-6  # PyBullet's link frames are single precision: 1e-7 m, with room
 _COVER_VERSION = 2
 
 
-def cached_cover(points: Array, max_radius: float) -> tuple[Array, Array]:
+def cached_cover(points: Array, tolerance: float) -> tuple[Array, Array]:
     """:func:`~tooluse.geometry.spheres.cover` of ``points`` (k, 3, m), cached on disk by the
-    points' bytes and the radius (a cover costs 0.1-2 s; a world is built in many
+    points' bytes and the tolerance (a cover costs 0.1-2 s; a world is built in many
     processes)."""
     points = np.ascontiguousarray(np.round(points, 9), dtype=float)  # no float noise in a key
-    key = hashlib.sha256(points.tobytes() + repr((max_radius, _PAD_M, _COVER_VERSION)).encode()
+    key = hashlib.sha256(points.tobytes() + repr((tolerance, _PAD_M, _COVER_VERSION)).encode()
                          ).hexdigest()[:32]
     path = cache_dir() / "spheres" / f"{key}.npz"
     if path.is_file():
         with np.load(path) as data:
             return data["centres"], data["radii"]
-    centres, radii = cover(points, max_radius, pad=_PAD_M)
+    centres, radii = cover(points, tolerance, pad=_PAD_M)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
     np.savez(tmp, centres=centres, radii=radii)
