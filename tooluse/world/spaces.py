@@ -34,7 +34,11 @@ def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
     (:class:`~tooluse.planners.space.Space`) with the bounds of :meth:`World.motion_bounds`,
     tightened at the edge's ends: a body's distance from joint k's axis is at most its
     distance there (:meth:`World.local_motion_radii`) plus how far the joints after k can move
-    it along the edge.
+    it along the edge. The sphere model's batched bound (:meth:`World.clearance_bound`) is the
+    first phase of both: the certificate asks the exact clearance only where the bound leaves
+    no room, and the fast check skips :meth:`World.in_collision` where every class's bound is
+    positive (unless :meth:`World.constant_contacts` finds two bodies touching that no class
+    covers).
     """
     pairs = tuple(allowed)
     R = world.motion_bounds().copy()
