@@ -53,6 +53,22 @@ def test_fk_agrees_with_pybullet_link_states(world: World) -> None:
                                np.stack([km.fk(q, "panda_hand") for q in batch]), atol=1e-12)
 
 
+def test_batched_kinematics_equal_the_single_configuration_code(world: World) -> None:
+    """FK of every link, Jacobians and gravity torques of a batch (N, n) equal the same
+    functions called one configuration at a time, to 1e-12 (the planners' loops take the
+    batched forms)."""
+    km = world.kinematics
+    Q = _random_q(world, np.random.default_rng(5), 20)
+    np.testing.assert_allclose(km.link_poses(Q), np.stack([km.link_poses(q) for q in Q]),
+                               atol=1e-12)
+    for frame in ("world", "local"):
+        np.testing.assert_allclose(km.jacobian(Q, world.ee_link, frame=frame),
+                                   np.stack([km.jacobian(q, world.ee_link, frame=frame)
+                                             for q in Q]), atol=1e-12)
+    np.testing.assert_allclose(km.gravity_torques(Q), np.stack([km.gravity_torques(q)
+                                                                for q in Q]), atol=1e-12)
+
+
 @pytest.mark.parametrize("frame", ["world", "local"])
 def test_jacobian_matches_finite_differences_of_fk(world: World, frame: str) -> None:
     rng = np.random.default_rng(2)
