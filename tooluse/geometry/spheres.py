@@ -30,8 +30,8 @@ import itertools
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["DIRECTIONS", "cluster", "cover", "enclosing_planes", "plane_distance",
-           "sphere_distance", "tight_sphere"]
+__all__ = ["DIRECTIONS", "bounding_sphere", "cluster", "cover", "enclosing_planes",
+           "plane_distance", "sphere_distance", "tight_sphere"]
 
 Array = NDArray[np.float64]
 
@@ -83,8 +83,8 @@ def _clip(V: Array, n: Array, d: float) -> Array:
 
 
 def _centre(W: Array) -> tuple[Array, float]:
-    """A sphere containing the points ``W``: the centre of their box in their principal
-    axes and the largest distance to it."""
+    """A sphere containing the points ``W`` (k, 3): the centre of their box in their
+    principal axes and the largest distance to it."""
     mean = W.mean(axis=0)
     _, _, axes = np.linalg.svd(W - mean, full_matrices=False) if len(W) > 1 else \
         (None, None, np.eye(3))
@@ -170,6 +170,13 @@ def cover(vertices: Array, tolerance: float, pad: float = 1e-6,
     return np.array(centres).reshape(-1, 3), np.array(radii)
 
 
+def bounding_sphere(centres: Array, radii: Array) -> tuple[Array, float]:
+    """A sphere ``(c, R)`` containing the spheres ``(centres (S, 3), radii (S,))``: about the
+    centre of their centres' box in its principal axes, ``R = max |c_i - c| + r_i``."""
+    c = _centre(centres)[0] if len(centres) > 1 else np.asarray(centres[0], dtype=float)
+    return c, float(np.max(np.linalg.norm(centres - c, axis=1) + radii))
+
+
 def cluster(centres: Array, radii: Array, size: int = 8) -> tuple[Array, Array, Array]:
     """Spheres ``(centres (S, 3), radii (S,))`` grouped into clusters of at most ``size``
     (the centres halved across their longest principal extent): ``(parent centres (C, 3),
@@ -193,9 +200,9 @@ def cluster(centres: Array, radii: Array, size: int = 8) -> tuple[Array, Array, 
     halve(np.arange(len(radii)))
     pc, pr = [], []
     for g in groups:
-        c, _ = _centre(centres[g]) if len(g) > 1 else (centres[g[0]], 0.0)
+        c, r = bounding_sphere(centres[g], radii[g])
         pc.append(c)
-        pr.append(float(np.max(np.linalg.norm(centres[g] - c, axis=1) + radii[g])))
+        pr.append(r)
     members = np.stack([np.concatenate([g, np.repeat(g[:1], size - len(g))]) for g in groups])
     return np.array(pc).reshape(-1, 3), np.array(pr), members
 

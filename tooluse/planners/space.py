@@ -196,14 +196,6 @@ class Space:
         if self.lower_clearance_fn is not None and self.certified and len(Q):
             self.lower_clearances(np.asarray(Q, dtype=float).reshape(len(Q), self.n))
 
-    def best_clearance(self, q: Array) -> Array:
-        """The clearance of ``q`` (m, per class) as the guarantee knows it: the exact one,
-        or, with a lower bound, the larger of both (a lower bound too)."""
-        exact = self.clearance(q)
-        if self.lower_clearance_fn is None:
-            return exact
-        return np.maximum(exact, self.lower_clearances(np.asarray(q, dtype=float)[None])[0])
-
     def collides_fast(self, q: Array) -> bool:
         """``collision_fn(q)``, counted: the exploration test."""
         self.checks += 1

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tooluse.geometry.spheres import cluster, cover, enclosing_planes
+from tooluse.geometry.spheres import bounding_sphere, cluster, cover, enclosing_planes
 from tooluse.world.bound_kernel import bound_kernel, reference
 from tooluse.world.clearance import Clearance, collision_points
 from tooluse.world.shapes import cache_dir, convex_decomposition, read_obj_parts
@@ -134,9 +134,9 @@ class _Bodies:
             sph_c.append(centres)
             sph_r.append(radii)
             sph_body.append(np.full(len(radii), b))
-            c, _ = _centre_of(p_c)
+            c, r = bounding_sphere(p_c, p_r)
             body_c.append(c)
-            body_r.append(float(np.max(np.linalg.norm(p_c - c, axis=1) + p_r)))
+            body_r.append(r)
             s0 += len(radii)
         self.sph_c, self.sph_r = np.vstack(sph_c), np.concatenate(sph_r)
         self.sph_body = np.concatenate(sph_body).astype(np.int64)
@@ -172,11 +172,6 @@ class _Bodies:
                                                                                 other.body_r]
         out.body_frame = np.r_[self.body_frame, other.body_frame]
         return out
-
-
-def _centre_of(points: Array) -> tuple[Array, float]:
-    c = (points.min(axis=0) + points.max(axis=0)) / 2.0
-    return c, float(np.max(np.linalg.norm(points - c, axis=1)))
 
 
 class ClearanceBound:
@@ -219,8 +214,6 @@ class ClearanceBound:
         self.robot_bodies = _Bodies(self.link_covers, frames)
         self.tool_bodies = _Bodies([self.tool_cover], [0])  # in the tool frame
         self._terms: dict[tuple[Any, ...], tuple[Any, ...]] = {}
-        self.evaluations = 0
-        """Configurations bounded so far."""
 
     @property
     def sphere_count(self) -> int:
@@ -315,7 +308,6 @@ class ClearanceBound:
         the exact clearance is at least that; where it is not, nothing is said."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         b, objects, static, pairs = self._setup(ok)
-        self.evaluations += len(Q)
         frames = np.ascontiguousarray(self.world.kinematics.link_poses(Q))  # (N, L, 4, 4)
         out = np.full((len(Q), self.exact.size), float(cap))
         bound_kernel(frames, b.sph_c, b.sph_r, b.cl_c, b.cl_r, b.cl_start, b.cl_members,

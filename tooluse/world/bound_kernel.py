@@ -29,6 +29,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from tooluse.geometry.spheres import plane_distance, sphere_distance
+
 __all__ = ["bound_kernel", "reference"]
 
 Array = NDArray[np.float64]
@@ -166,17 +168,18 @@ def reference(frames: Array, sph_c: Array, sph_r: Array, body_frame: NDArray[np.
               sph_body: NDArray[np.int64], group_start: NDArray[np.int64], planes: Array,
               static: NDArray[np.int64], pairs: NDArray[np.int64], out: Array) -> None:
     """The same bounds as :func:`bound_kernel` from every sphere and pair of spheres, no
-    pruning, in numpy (slow; for tests): ``out`` (N, C) filled with the cap, lowered."""
+    pruning, by the geometry layer's statements of them
+    (:func:`~tooluse.geometry.spheres.plane_distance`,
+    :func:`~tooluse.geometry.spheres.sphere_distance`; slow, for tests): ``out`` (N, C) filled
+    with the cap, lowered."""
     T = frames[:, body_frame[sph_body]]  # (N, S, 4, 4)
     placed = np.einsum("nsij,sj->nsi", T[..., :3, :3], sph_c) + T[..., :3, 3]  # (N, S, 3)
     for c, b, g in static:
         s = np.flatnonzero(sph_body == b)
         for o in range(group_start[g], group_start[g + 1]):
-            d = (np.einsum("nsi,pi->nsp", placed[:, s], planes[o, :, :3])
-                 - planes[o, :, 3]).max(axis=2) - sph_r[s]
+            d = plane_distance(placed[:, s], planes[o]) - sph_r[s]
             out[:, c] = np.minimum(out[:, c], d.min(axis=1))
     for c, a, b in pairs:
         sa, sb = np.flatnonzero(sph_body == a), np.flatnonzero(sph_body == b)
-        d = np.linalg.norm(placed[:, sa, None] - placed[:, None, sb], axis=3) \
-            - sph_r[sa][:, None] - sph_r[sb][None]
-        out[:, c] = np.minimum(out[:, c], d.min(axis=(1, 2)))
+        out[:, c] = np.minimum(out[:, c], sphere_distance(placed[:, sa], sph_r[sa],
+                                                          placed[:, sb], sph_r[sb]))

@@ -33,12 +33,12 @@ def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
     an edge when certified
     (:class:`~tooluse.planners.space.Space`) with the bounds of :meth:`World.motion_bounds`,
     tightened at the edge's ends: a body's distance from joint k's axis is at most its
-    distance there (:meth:`World.local_motion_radii`) plus how far the joints after k can move
-    it along the edge. The sphere model's batched bound (:meth:`World.clearance_bound`) is the
-    first phase of both: the certificate asks the exact clearance only where the bound leaves
-    no room, and the fast check skips :meth:`World.in_collision` where every class's bound is
-    positive (unless :meth:`World.constant_contacts` finds two bodies touching that no class
-    covers).
+    distance there (:meth:`World.local_motion_radii_batch`) plus how far the joints after k
+    can move it along the edge. The sphere model's batched bound
+    (:meth:`World.clearance_bound`) is the first phase of both: the certificate asks the
+    exact clearance only where the bound leaves no room, and the fast check skips
+    :meth:`World.in_collision` where every class's bound is positive (unless
+    :meth:`World.constant_contacts` finds two bodies touching that no class covers).
     """
     pairs = tuple(allowed)
     R = world.motion_bounds().copy()
@@ -47,15 +47,8 @@ def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
     def clearance(q: np.ndarray) -> np.ndarray:
         return world.clearance(q, pairs, CLEARANCE_CAP_M)
 
-    def radii(q: np.ndarray) -> np.ndarray:
-        return radii_of(q[None])[0]
-
     def bound(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        dq = np.abs(b - a)
-        w = R * dq
-        tail = np.cumsum(w[:, ::-1], axis=1)[:, ::-1] - w  # joints after each one
-        return np.minimum(np.minimum(R, radii(a) + tail) @ dq,
-                          np.minimum(R, radii(b) + tail) @ dq)
+        return bounds(a[None], b[None])[0]
 
     def loose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         return R @ np.abs(b - a)
@@ -76,7 +69,7 @@ def configuration_space(world: World, allowed: Iterable[tuple[str, str]] = (),
     def bounds(A: np.ndarray, B: np.ndarray) -> np.ndarray:  # bound() for k edges at once
         dq = np.abs(B - A)  # (k, n)
         w = R[None] * dq[:, None, :]  # (k, C, n)
-        tail = np.cumsum(w[..., ::-1], axis=2)[..., ::-1] - w
+        tail = np.cumsum(w[..., ::-1], axis=2)[..., ::-1] - w  # the joints after each one
         ra, rb = radii_of(A), radii_of(B)
         return np.minimum(np.einsum("kcn,kn->kc", np.minimum(R, ra + tail), dq),
                           np.einsum("kcn,kn->kc", np.minimum(R, rb + tail), dq))

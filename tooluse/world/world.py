@@ -439,15 +439,11 @@ class World:
         pts = self._tool_points @ self.T_ee_tool[:3, :3].T + self.T_ee_tool[:3, 3]
         return float(np.max(np.linalg.norm(pts, axis=1)))
 
-    def local_motion_radii(self, q: ArrayLike | None = None) -> Array:
-        """The radii of :meth:`motion_bounds` at configuration ``q`` (default: the current
-        one) (C, n): each body's distance from each joint's axis there, plus its radius; see
-        :meth:`~tooluse.world.clearance.Clearance.local_batch`."""
-        return self.local_motion_radii_batch(self.q if q is None else q)[0]
-
     def local_motion_radii_batch(self, Q: ArrayLike) -> Array:
-        """:meth:`local_motion_radii` at the configurations ``Q`` (N, n), from the numpy
-        kinematic model's link poses in one batched pass (double precision: PyBullet's
+        """The radii of :meth:`motion_bounds` at each configuration of ``Q`` (N, n): each
+        body's distance from each joint's axis there, plus its radius
+        (:meth:`~tooluse.world.clearance.Clearance.local_batch`), from the kinematic model's
+        link poses in one batched pass (double precision: PyBullet's
         single-precision frames lose 1e-4 m in a distance from an axis near 0): (N, C, n);
         the configuration is not changed."""
         poses = self.kinematics.link_poses(np.atleast_2d(np.asarray(Q, dtype=float)))
