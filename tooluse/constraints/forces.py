@@ -100,12 +100,13 @@ def loads(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
     rolling = loaded.task.tool_path.contacts() if any(  # type: ignore[union-attr]
         c.point == "rolling" for c in reaction.contacts) else None
     cols = []
-    for i in wp:  # the contact points of waypoint i, start frame
+    for i in (wp if rolling is not None else wp[:1]):  # fixed points: one set serves all
         pts = [rolling[i] if c.point == "rolling" else c.point  # type: ignore[index]
                for c in reaction.contacts]
         C, blocks = reaction_columns(reaction, np.asarray(pts, dtype=float))
         cols.append(np.concatenate([S[:3, :3] @ C[:3], S[:3, :3] @ C[3:]]))  # world axes
-    R = _to_contact(T, np.broadcast_to(S[:3, 3], (K, 3)), np.stack(cols))
+    W = np.stack(cols) if rolling is not None else np.broadcast_to(cols[0], (K, *cols[0].shape))
+    R = _to_contact(T, np.broadcast_to(S[:3, 3], (K, 3)), W)
     return Loads(own, task, R, tuple(Block(*b) for b in blocks))  # type: ignore[arg-type]
 
 

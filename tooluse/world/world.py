@@ -159,6 +159,7 @@ class World:
         self._tool_points = np.vstack(parts) * loaded.tool.mesh_scale  # tool frame, m
         self._radii: dict[tuple[object, ...], Array] = {}
         self._bound: ClearanceBound | None = None  # the sphere model, built when first asked
+        self._constant: dict[tuple[object, ...], list[Contact]] = {}  # constant_contacts
         holder = loaded.scene.tool_rest.fixture
         self.rest_contacts = [k for k in self.contacts(tolerance=REST_PENETRATION_M)
                               if TOOL in (k.a, k.b) and ({k.a, k.b} & set(self.fixture_ids))
@@ -454,6 +455,12 @@ class World:
         no arm motion moves relative to each other (two links moved by the same joints, the
         hand and the tool it holds, two static bodies): the clearance classes leave them out,
         since no motion changes them."""
+        pairs = tuple(allowed)
+        key = (pairs, tuple(self.finger_positions), self._T_world_tool.tobytes() if
+               self.T_ee_tool is None else self.T_ee_tool.tobytes(), self.T_ee_tool is None)
+        found = self._constant.get(key)  # no arm motion changes them: once per state
+        if found is not None:
+            return found
         km = self.kinematics
         none = (False,) * km.n
         held = km.moved_by(self.ee_link) if self.T_ee_tool is not None else none
@@ -463,7 +470,11 @@ class World:
                 return km.moved_by(name[len(ROBOT) + 1:])
             return held if name == TOOL else none
 
-        return [k for k in self.contacts(allowed=allowed) if moved(k.a) == moved(k.b)]
+        found = [k for k in self.contacts(allowed=pairs) if moved(k.a) == moved(k.b)]
+        if len(self._constant) > 256:
+            self._constant.clear()
+        self._constant[key] = found
+        return found
 
     def motion_bounds(self) -> Array:
         """``r`` (C, n), m per rad: along a straight joint motion ``dq`` the bodies of class
