@@ -189,6 +189,29 @@ def test_a_roll_paths_contact_stays_on_the_plane_and_moves_by_the_arc() -> None:
         centres[:, 2] - pts[:, 2], 0.05)
 
 
+def test_reaction_columns_of_many_contact_sets_are_each_sets_unit_wrenches() -> None:
+    """A bilateral force along z and a friction contact at p with normal n: the columns are
+    e_z, then [d; p x d] for d = n and its two tangents, for every set of a batch alike."""
+    from tooluse.spec.reaction import ReactionSpec, reaction_columns
+
+    spec = ReactionSpec.model_validate({
+        "bilateral": {"forces": ["z"], "moments": []},
+        "contacts": [{"name": "c", "fixture": "f", "point": "rolling",
+                      "normal": [0.0, 0.0, 1.0], "friction_coefficient": 0.3}],
+        "source": "a test"})
+    pts = np.array([[[0.1, 0.0, 0.0]], [[0.0, 0.2, -0.1]]])  # two sets of one contact
+    C, blocks = reaction_columns(spec, pts)
+    assert C.shape == (2, 6, 4) and blocks == [("free", 1, 0.0), ("friction", 3, 0.3)]
+    for k, p in enumerate(pts[:, 0]):
+        assert np.array_equal(C[k, :, 0], [0, 0, 1, 0, 0, 0])
+        d = C[k, :3, 1:]
+        assert np.allclose(d[:, 0], [0, 0, 1]) and np.allclose(d.T @ d, np.eye(3))
+        for j in range(3):
+            assert np.allclose(C[k, 3:, 1 + j], np.cross(p, d[:, j]), atol=1e-15)
+        one, _ = reaction_columns(spec, pts[k])
+        assert np.array_equal(one, C[k])
+
+
 @pytest.fixture(scope="module")
 def hammer():
     loaded = load_task(SPECS / "hammer_pulling.yaml")

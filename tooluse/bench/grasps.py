@@ -217,9 +217,7 @@ def _scales(problem: Problem, grasp: Grasp, poses: list[ToolPose],
             out = {"C0": c0}
             for key, cones in (("C2", False), ("joint", True)):
                 s = torque_scales(p, grasp, action, Q, wp, cones) if len(Q) else np.zeros(0)
-                per = [float(np.max(s[wp == i])) if np.any(wp == i) else 0.0
-                       for i in range(len(rows))]
-                out[key] = min(per)
+                out[key] = _min_max(s, wp, len(rows))
             for key, v in out.items():
                 best[model][key] = max(best[model][key], v)
             if model == "thesis":
@@ -230,6 +228,12 @@ def _scales(problem: Problem, grasp: Grasp, poses: list[ToolPose],
                         All=round(b["joint"], 9) if kinematic else 0.0)
               for m, b in best.items()}
     return scales, {m: round(v, 9) for m, v in by_model.items()}
+
+
+def _min_max(s: np.ndarray, wp: np.ndarray, n: int) -> float:
+    """The least over the ``n`` waypoints of the best of their solutions' ``s`` (K,) (0 at
+    a waypoint without one)."""
+    return min(float(np.max(s[wp == i])) if np.any(wp == i) else 0.0 for i in range(n))
 
 
 EXPERIMENT = GraspsExperiment()

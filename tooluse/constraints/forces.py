@@ -97,15 +97,15 @@ def loads(loaded: LoadedTask, action: ActionReference, T_world_ee: Array,
     if reaction is None:
         return Loads(own, task, np.zeros((K, 6, 0)), ())
     S = action.T_world_start
-    rolling = loaded.task.tool_path.contacts() if any(  # type: ignore[union-attr]
-        c.point == "rolling" for c in reaction.contacts) else None
-    cols = []
-    for i in (wp if rolling is not None else wp[:1]):  # fixed points: one set serves all
-        pts = [rolling[i] if c.point == "rolling" else c.point  # type: ignore[index]
-               for c in reaction.contacts]
-        C, blocks = reaction_columns(reaction, np.asarray(pts, dtype=float))
-        cols.append(np.concatenate([S[:3, :3] @ C[:3], S[:3, :3] @ C[3:]]))  # world axes
-    W = np.stack(cols) if rolling is not None else np.broadcast_to(cols[0], (K, *cols[0].shape))
+    rolling = any(c.point == "rolling" for c in reaction.contacts)
+    path = loaded.task.tool_path.contacts() if rolling else None  # type: ignore[union-attr]
+    at = wp if rolling else wp[:1]  # fixed points: one set serves every waypoint
+    pts = np.empty((len(at), len(reaction.contacts), 3))  # (w, c, 3)
+    for j, c in enumerate(reaction.contacts):
+        pts[:, j] = path[at] if c.point == "rolling" else c.point  # type: ignore[index]
+    C, blocks = reaction_columns(reaction, pts)  # (w, 6, nr), start axes
+    W = np.concatenate([S[:3, :3] @ C[:, :3], S[:3, :3] @ C[:, 3:]], axis=1)  # world axes
+    W = np.broadcast_to(W, (K, *W.shape[1:]))
     R = _to_contact(T, np.broadcast_to(S[:3, 3], (K, 3)), W)
     return Loads(own, task, R, tuple(Block(*b) for b in blocks))  # type: ignore[arg-type]
 

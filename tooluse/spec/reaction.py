@@ -141,21 +141,27 @@ def contact_on_surface(point: np.ndarray, vertices: np.ndarray, faces: np.ndarra
 def reaction_columns(reaction: ReactionSpec, points: np.ndarray) -> tuple[np.ndarray, list[
         tuple[str, int, float]]]:
     """The unit wrenches the reaction spans, ``[f, m]`` in start axes about the start frame's
-    origin, with the contacts at ``points`` (c, 3) (start frame, one per contact): (6, nr), and
-    their blocks ``(kind, size, mu)``: the bilateral set (free), then each contact's normal
-    and two tangents (its friction cone)."""
+    origin, with the contacts at ``points`` (..., c, 3) (start frame, one per contact; any
+    leading axes, e.g. one set per waypoint): (..., 6, nr), and their blocks
+    ``(kind, size, mu)``: the bilateral set (free), then each contact's normal and two
+    tangents (its friction cone)."""
     from tooluse.statics.socp import contact_basis
 
+    pts = np.asarray(points, dtype=float)
+    lead = pts.shape[:-2]
+    pts = pts.reshape(*lead, len(reaction.contacts), 3)
     cols, blocks = [], []
     if reaction.bilateral is not None:
-        cols.append(reaction.bilateral.columns())
-        blocks.append(("free", cols[-1].shape[1], 0.0))
-    for c, p in zip(reaction.contacts, np.asarray(points, dtype=float).reshape(-1, 3),
-                    strict=True):
-        d = contact_basis(c.normal)
-        cols.append(np.concatenate([d, np.cross(p, d.T).T]))
+        b = reaction.bilateral.columns()
+        cols.append(np.broadcast_to(b, (*lead, *b.shape)))
+        blocks.append(("free", cols[-1].shape[-1], 0.0))
+    for i, c in enumerate(reaction.contacts):
+        d = contact_basis(c.normal)  # (3, 3): columns n, t1, t2
+        m = np.cross(pts[..., i, None, :], d.T)  # (..., 3 columns, 3): p x d_j
+        cols.append(np.concatenate([np.broadcast_to(d, (*lead, 3, 3)),
+                                    np.swapaxes(m, -1, -2)], axis=-2))
         blocks.append(("friction", 3, float(c.friction_coefficient)))
-    return np.concatenate(cols, axis=1), blocks
+    return np.concatenate(cols, axis=-1), blocks
 
 
 def holds_alone(reaction: ReactionSpec, work: np.ndarray, points: list[np.ndarray]) -> bool:

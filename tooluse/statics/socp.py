@@ -26,8 +26,8 @@ axes, ``tau0`` the arm's gravity torques). Two questions are asked (:func:`solve
   force at a lever to a couple the pads must hold, as a person pushes a wrench's end.
 
 The K cases are independent blocks of one program (objective: the sum of theirs), so one solve
-gives every case's optimum; when the solver does not report the batch solved (a case is
-infeasible), each case is solved alone.
+gives every case's optimum (in programs of at most :data:`CHUNK` cases); when the solver does
+not report a program solved (a case is infeasible), each of its cases is solved alone.
 """
 
 from __future__ import annotations
@@ -40,8 +40,8 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-__all__ = ["S_MAX", "TORSION_PER_RADIUS", "Block", "Hand", "Solution", "Torque", "contact_basis",
-           "solve"]
+__all__ = ["CHUNK", "S_MAX", "TORSION_PER_RADIUS", "Block", "Hand", "Solution", "Torque",
+           "contact_basis", "solve"]
 
 Array = NDArray[np.float64]
 
@@ -54,6 +54,13 @@ simulation (:mod:`tooluse.sim.execute`) use it."""
 S_MAX = 100.0
 """The largest load scale searched (x the work wrench): a case that holds at ``S_MAX`` has
 ``s* = S_MAX``, read as "at least"."""
+
+CHUNK = 12
+"""Cases per program: the interior-point iterations grow with the number of blocks (the
+worst one sets them), so many small programs beat one large one: 12 took 0.94 s for a
+grasps trial's 81 calls where one program per call took 1.38 s, 16 took 1.02 s and 4 took
+1.04 s (this 2-core machine, 2026-12-18). Each case's optimum does not depend on it beyond
+the solver's tolerance."""
 
 HandKind = Literal["patches", "one_pad", "two_pads", "rigid", "none"]
 
@@ -178,6 +185,13 @@ def solve(question: Literal["scale", "ratio", "least"], hand: Hand, fixed: Array
         raise ValueError("question 'ratio' needs the torques")
     if question not in ("scale", "ratio", "least"):
         raise ValueError(f"question: expected scale, ratio or least, got {question!r}")
+    if K > CHUNK:
+        parts = [solve(question, hand, fixed[i:i + CHUNK], work[i:i + CHUNK],
+                       R[i:i + CHUNK], blocks, None if torque is None else Torque(
+                           torque.A[i:i + CHUNK], torque.tau0[i:i + CHUNK], torque.lim))
+                 for i in range(0, K, CHUNK)]
+        return Solution(*(np.concatenate([getattr(p, f) for p in parts])
+                          for f in ("value", "hand", "reactions", "scale")))
     built = _build(question, hand, fixed, work, R, blocks, torque)
     x, ok = _run(*built, K)
 
