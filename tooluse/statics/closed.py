@@ -70,27 +70,25 @@ def grasp_scale(model: str, fixed: Array, work: Array, N: float, mu: float, r: f
     if model != "soft_fingers":
         raise ValueError(f"model: expected one of {', '.join(MODELS)}, got {model!r}")
     grid = np.concatenate([[0.0], np.geomspace(1e-4, S_MAX, SCAN)])
-    out = np.empty(len(fixed))
-    for i, (a, b) in enumerate(zip(fixed, work, strict=True)):
-        v = soft_fingers_value(a[None, :] + grid[:, None] * b[None, :], N, mu, r, width_m)
-        bad = np.flatnonzero(~(v < 1.0))
-        if not len(bad):
-            out[i] = S_MAX
-            continue
-        j = int(bad[0])
-        if j == 0:
-            out[i] = 0.0
-            continue
-        lo, hi = grid[j - 1], grid[j]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if soft_fingers_value((a + mid * b)[None, :], N, mu, r, width_m)[0] < 1.0:
-                lo = mid
-            else:
-                hi = mid
-            if hi - lo <= 1e-9 * hi:
-                break
-        out[i] = lo
+    K = len(fixed)
+    v = soft_fingers_value((fixed[:, None, :] + grid[None, :, None] * work[:, None, :])
+                           .reshape(-1, 6), N, mu, r, width_m).reshape(K, len(grid))
+    bad = ~(v < 1.0)
+    j = np.where(bad.any(axis=1), np.argmax(bad, axis=1), len(grid))  # first crossing
+    out = np.where(j == len(grid), S_MAX, 0.0)
+    live = np.flatnonzero((j > 0) & (j < len(grid)))  # bisect these, all at once
+    lo, hi = grid[j[live] - 1], grid[j[live]]
+    for _ in range(60):
+        if not len(live):
+            break
+        mid = 0.5 * (lo + hi)
+        ok = soft_fingers_value(fixed[live] + mid[:, None] * work[live], N, mu, r,
+                                width_m) < 1.0
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+        done = hi - lo <= 1e-9 * hi
+        out[live[done]] = lo[done]
+        live, lo, hi = live[~done], lo[~done], hi[~done]
+    out[live] = lo
     return out
 
 
