@@ -20,7 +20,12 @@ done
 
 # one store, results/: every experiment at its full size, then the engine option and the
 # second robot added to it (the single benches are views of the same store)
-$TU bench all --workers 2 --out results --resume
+# (the planning experiments first, then the two dynamics ones: runs.jsonl times each part)
+$TU bench all --workers 2 --out results --resume --experiment grasps --experiment layers \
+    --experiment transit --experiment solve --experiment ik --experiment birrt \
+    --experiment follow
+$TU bench all --workers 2 --out results --resume --experiment validate --experiment slip
+$TU bench all --workers 2 --out results --resume  # nothing left: checks the store is whole
 $TU bench solve --engines adaptive,adaptive:retries=2 --out results --resume --workers 2
 $TU bench solve --robot xarm6 --engines adaptive --trials 5 --out results --resume
 # the second robot's grasps (Table 6.1 and the binding curves of the xArm 6), 100 per task:

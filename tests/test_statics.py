@@ -294,3 +294,22 @@ def test_sampled_grasps_draw_the_scales_the_experiment_stores() -> None:
         soft = grasp_scales(loaded, a, a.reference, "soft_fingers")
         patches = grasp_scales(loaded, a, a.reference, "patches")
         assert np.all(patches >= soft - 1e-6)
+
+
+def test_a_batch_over_several_programs_gives_each_cases_own_optimum() -> None:
+    """More cases than one program takes (``CHUNK``), one of them infeasible (the weight alone
+    is beyond the pads): each case's s* is the one it has when solved alone."""
+    from tooluse.statics.socp import CHUNK
+
+    rng = np.random.default_rng(3)
+    K = 2 * CHUNK + 5
+    fixed = rng.normal(size=(K, 6)) * [2.0, 2.0, 2.0, 0.05, 0.05, 0.05]
+    work = rng.normal(size=(K, 6)) * [5.0, 5.0, 5.0, 0.2, 0.2, 0.2]
+    fixed[CHUNK + 1] = [500.0, 0, 0, 0, 0, 0]  # 500 N along the pads: s* = 0
+    hand = Hand("patches", N, MU, R, D)
+    batch = solve("scale", hand, fixed, work).value
+    alone = np.array([_scale(hand, list(w), list(f)) for f, w in zip(fixed, work, strict=True)])
+    assert batch[CHUNK + 1] == 0.0 and alone[CHUNK + 1] == 0.0
+    others = np.delete(alone, CHUNK + 1)
+    assert np.all((others > 0.01) & (others < S_MAX)), others  # interior optima
+    np.testing.assert_allclose(batch, alone, rtol=1e-5, atol=1e-6)
