@@ -156,9 +156,26 @@ def _work(spec_json: str, run: RunInfo) -> str:
         return execute(TrialSpec.model_validate_json(spec_json), run).line()
 
 
+PARENT_POLL_S = 0.5
+"""How often a pool worker looks whether the run that started it is still alive (s)."""
+
+
 def _init_worker() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C
+    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True,
+                     name="tooluse-parent-watch").start()
+
+
+def _watch_parent(parent: int) -> None:
+    """End this worker once its parent has gone (then it is another process's child: a
+    killed run, ``kill -9`` included, must not leave workers computing trials nobody will
+    store). Every :data:`PARENT_POLL_S`; ``os._exit``, since the trial in hand is lost
+    anyway."""
+    while True:
+        time.sleep(PARENT_POLL_S)
+        if os.getppid() != parent:
+            os._exit(1)
 
 
 def run_trials(specs: Sequence[TrialSpec], store: Store, run: RunInfo, *, workers: int = 1,

@@ -28,6 +28,7 @@ from tooluse.cli.common import (
 from tooluse.cli.results import (
     OutOption,
     ResumeOption,
+    WaitOption,
     WorkersOption,
     _robot,
     engines_of,
@@ -50,10 +51,10 @@ def _names(text: str | None, option: str) -> tuple[str, ...] | None:
 
 
 def _single(name: str, sel: object, store: Path | None, resume: bool, workers: int,
-            as_json: bool) -> None:
+            as_json: bool, wait: bool = False) -> None:
     """Run experiment ``name`` for ``sel`` into its store and print its tables."""
     st = open_store(store, name, resume)
-    s = run_selection([name], sel, st, workers=workers, title=f"bench {name}")
+    s = run_selection([name], sel, st, workers=workers, title=f"bench {name}", wait=wait)
     if as_json:
         print(json.dumps(summary_json(s)))
         return
@@ -71,6 +72,7 @@ def bench_ik(
     "fast,dls,pybullet",
     store: OutOption = None,
     resume: ResumeOption = False,
+    wait: WaitOption = False,
     workers: WorkersOption = 1,
     as_json: JsonOption = False,
 ) -> None:
@@ -90,7 +92,7 @@ def bench_ik(
                                f"{', '.join(sorted(IK_SOLVERS))}")
     sel = Selection(tasks=(task_file(task),), solvers=names, master_seed=seed,
                     trials=math.ceil(targets / CHUNK))
-    _single("ik", sel, store, resume, workers, as_json)
+    _single("ik", sel, store, resume, workers, as_json, wait)
 
 
 @bench_app.command("birrt")
@@ -104,6 +106,7 @@ def bench_birrt(
                                                  "installed)")] = None,
     store: OutOption = None,
     resume: ResumeOption = False,
+    wait: WaitOption = False,
     workers: WorkersOption = 1,
     as_json: JsonOption = False,
 ) -> None:
@@ -124,7 +127,7 @@ def bench_birrt(
                                f"{', '.join(PLANNERS)}")
     sel = Selection(tasks=tuple(task_files(task)), planners=names, master_seed=seed,
                     trials=runs)
-    _single("birrt", sel, store, resume, workers, as_json)
+    _single("birrt", sel, store, resume, workers, as_json, wait)
 
 
 @bench_app.command("follow")
@@ -135,6 +138,7 @@ def bench_follow(
     seed: SeedOption = 0,
     store: OutOption = None,
     resume: ResumeOption = False,
+    wait: WaitOption = False,
     workers: WorkersOption = 1,
     as_json: JsonOption = False,
 ) -> None:
@@ -147,7 +151,7 @@ def bench_follow(
     from tooluse.bench.experiment import Selection
 
     sel = Selection(tasks=tuple(task_files(task)), master_seed=seed, trials=runs)
-    _single("follow", sel, store, resume, workers, as_json)
+    _single("follow", sel, store, resume, workers, as_json, wait)
 
 
 @bench_app.command("solve")
@@ -164,6 +168,7 @@ def bench_solve(
         "panda, xarm6) or a robot spec file")] = None,
     store: OutOption = None,
     resume: ResumeOption = False,
+    wait: WaitOption = False,
     workers: WorkersOption = 1,
     as_json: JsonOption = False,
 ) -> None:
@@ -182,7 +187,7 @@ def bench_solve(
     sel = Selection(tasks=tuple(task_files(task)), robot=_robot(task, robot),
                     engines=engines_of(list(named) if named else None), master_seed=seed,
                     trials=trials)
-    _single("solve", sel, store, resume, workers, as_json)
+    _single("solve", sel, store, resume, workers, as_json, wait)
 
 
 @bench_app.command("work")

@@ -20,6 +20,7 @@ from tooluse.cli.common import (
     TasksOption,
     app,
     bench_app,
+    err,
     out,
     print_table,
     task_files,
@@ -34,6 +35,9 @@ ResumeOption = Annotated[bool, typer.Option(
     "--resume", help="run only the trials the --out store lacks, into it (without it, a "
     "store that holds trials is refused)")]
 WorkersOption = Annotated[int, typer.Option(min=1, help="parallel worker processes")]
+WaitOption = Annotated[bool, typer.Option(
+    "--wait", help="when another run is writing the store, wait for it to end (without it, "
+    "this run is refused)")]
 DaskOption = Annotated[str | None, typer.Option(
     help="address of a Dask distributed scheduler (tcp://host:8786) to run the trials on")]
 TimeLimitOption = Annotated[float | None, typer.Option(
@@ -107,15 +111,30 @@ def selection_meta(names: list[str], sel: Any) -> dict[str, Any]:
 
 
 def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
-                  dask: str | None = None, title: str = "bench") -> RunSummary:
-    """Run the trials of ``names`` for ``sel`` that ``st`` lacks, with progress on stderr;
-    record the invocation in ``runs.jsonl`` (unless it has nothing to run: then it only reads
-    the store, and ``tooluse bench <name> --out STORE --resume`` is a view of it)."""
+                  dask: str | None = None, title: str = "bench", wait: bool = False
+                  ) -> RunSummary:
+    """Run the trials of ``names`` for ``sel`` that ``st`` lacks, with progress on stderr,
+    holding the store's lock (:mod:`tooluse.bench.lock`; ``wait``: for another writer), and
+    record the invocation in ``runs.jsonl``; with nothing to run, only read the store (no
+    lock: ``tooluse bench <name> --out STORE --resume`` is a view of it)."""
     from tooluse.bench.catalogue import expand
-    from tooluse.bench.runner import check_fits, new_run, run_trials
+    from tooluse.bench.lock import store_lock
 
     specs = expand(names, sel)
     done = st.by_id()
+    if not any(s.id not in done for s in specs):  # a view: nothing to write
+        return _run_locked(names, sel, specs, st, done, workers, dask, title)
+    st.root.mkdir(parents=True, exist_ok=True)
+    with store_lock(st.root, wait=wait, say=lambda m: err.print(m, highlight=False,
+                                                                markup=False)):
+        return _run_locked(names, sel, specs, st, st.by_id(), workers, dask, title)
+
+
+def _run_locked(names: list[str], sel: Any, specs: list[Any], st: Any, done: dict[str, Any],
+                workers: int, dask: str | None, title: str) -> RunSummary:
+    """:func:`run_selection`'s work, with the store's lock held when it writes."""
+    from tooluse.bench.runner import check_fits, new_run, run_trials
+
     check_fits(specs, st, done)
     todo = sum(s.id not in done for s in specs)
     run = new_run()
@@ -217,6 +236,7 @@ def bench_all(
     workers: WorkersOption = 1,
     dask: DaskOption = None,
     time_limit: TimeLimitOption = None,
+    wait: WaitOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Run the thesis's experiments (§6) into a results store: one JSON line per trial in
@@ -239,7 +259,8 @@ def bench_all(
                     engines=engines_of(engine), master_seed=seed, quick=quick, trials=trials,
                     time_limit_s=time_limit)
     st = open_store(store, "all", resume)
-    s = run_selection(names, sel, st, workers=workers, dask=dask, title="bench all")
+    s = run_selection(names, sel, st, workers=workers, dask=dask, title="bench all",
+                      wait=wait)
     if as_json:
         print(json.dumps(summary_json(s)))
         return
