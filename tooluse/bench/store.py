@@ -4,15 +4,16 @@
 one line per ``bench all`` invocation (its command line, selection, code and machine). Each
 line is written with one ``write`` on a file opened for appending and then ``fsync``-ed, so a
 run killed at any moment (``kill -9``) leaves whole lines and at most one torn last line
-without its newline; :meth:`Store.records` ignores that tail and :meth:`Store.append` cuts it
-off before writing, so no torn line survives. A run started again skips the ids the store
-holds (:meth:`Store.done_ids`): nothing is redone or lost.
+without its newline; :meth:`Store.records` ignores that tail (said in ``Store.notes``) and
+:meth:`Store.append` cuts it off before writing, so no torn line survives. A run started
+again skips the ids the store holds (:meth:`Store.done_ids`): nothing is redone or lost.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -23,10 +24,12 @@ from tooluse.bench.catalogue import result_models
 from tooluse.bench.record import RESULT_MODELS, TrialRecord
 from tooluse.errors import ToolUseError
 
-__all__ = ["RUNS_FILE", "TRIALS_FILE", "Store"]
+__all__ = ["MAX_LINE_BYTES", "RUNS_FILE", "TRIALS_FILE", "Store"]
 
 TRIALS_FILE = "trials.jsonl"
 RUNS_FILE = "runs.jsonl"
+MAX_LINE_BYTES = 16_000_000
+"""The longest line read (a record is a few kB): a file without newlines is not loaded whole."""
 
 
 def _append_line(path: Path, line: str) -> None:
@@ -89,6 +92,7 @@ class Store:
 
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
+        self.notes: list[str] = []  # what reading found and passed over (torn tail, repeats)
         if self.root.exists() and not self.root.is_dir():
             raise ToolUseError(f"{self.root}: the results store is a directory, this is a file")
 
@@ -101,22 +105,49 @@ class Store:
         return self.root / RUNS_FILE
 
     def _lines(self, path: Path) -> Iterator[tuple[int, str]]:
-        if not path.exists():
+        """The lines of ``path`` with their numbers (blank ones skipped). A torn last line (no
+        newline: a run killed mid-write) is not yielded and is said in :attr:`notes`; a line
+        that is not UTF-8, or longer than :data:`MAX_LINE_BYTES`, and a ``path`` that is not
+        a regular file (a directory, a device, a FIFO) are ToolUseErrors naming it."""
+        try:
+            st = path.stat()
+        except FileNotFoundError:
             return
-        with open(path, encoding="utf-8") as f:
-            for n, line in enumerate(f, start=1):
-                if not line.endswith("\n"):
-                    return  # a torn last line (a crash mid-write): not a record
+        except OSError as exc:
+            raise ToolUseError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        if not stat.S_ISREG(st.st_mode):
+            raise ToolUseError(f"{path}: not a regular file (a store's {path.name} is a file "
+                               "of JSON lines)")
+        with open(path, "rb") as f:
+            n = 0
+            while raw := f.readline(MAX_LINE_BYTES + 1):
+                n += 1
+                if len(raw) > MAX_LINE_BYTES:
+                    raise ToolUseError(f"{path}:{n}: a line longer than {MAX_LINE_BYTES:,} "
+                                       "bytes: not a store record")
+                if not raw.endswith(b"\n"):
+                    self.notes.append(
+                        f"{path}:{n}: a torn last line ({len(raw):,} bytes without a newline: "
+                        "a run killed while writing it) is not read; the next run's first "
+                        "append cuts it off")
+                    return
+                try:
+                    line = raw.decode("utf-8")
+                except UnicodeDecodeError as exc:
+                    raise ToolUseError(f"{path}:{n}: not UTF-8 text (byte "
+                                       f"{raw[exc.start]:#04x} at column {exc.start + 1})"
+                                       ) from None
                 if line.strip():
                     yield n, line
 
     def records(self) -> list[TrialRecord]:
         """Every whole record, in the order written, its ``result`` validated (strictly)
-        against its experiment's model; a later record of an id already seen is dropped (it
-        cannot be written by the runner, which skips done ids). Lines that do not fit are a
-        ToolUseError naming the file, the line and the field of each (up to ten)."""
+        against its experiment's model. Lines that do not fit are a ToolUseError naming the
+        file, the line and the field of each (up to ten); so is an id written twice with
+        different records (times aside). The same record twice (a second writer's) is read
+        once and said in :attr:`notes`."""
         context = {RESULT_MODELS: result_models(), "strict": True}
-        seen: set[str] = set()
+        seen: dict[str, tuple[int, TrialRecord]] = {}
         out: list[TrialRecord] = []
         bad: list[str] = []
         for n, line in self._lines(self.trials_file):
@@ -128,8 +159,16 @@ class Store:
                     break
                 continue
             if rec.id not in seen:
-                seen.add(rec.id)
+                seen[rec.id] = (n, rec)
                 out.append(rec)
+                continue
+            m, first = seen[rec.id]
+            if first.comparable() != rec.comparable():
+                bad.append(f"{self.trials_file}:{n}: trial {rec.id} again, with another record "
+                           f"than line {m}'s: a store holds one record per trial (remove one)")
+            else:
+                self.notes.append(f"{self.trials_file}:{n}: trial {rec.id} again, the same "
+                                  f"record as line {m}'s (times aside): read once")
         if bad:
             raise ToolUseError("\n".join(bad))
         return out
@@ -164,5 +203,17 @@ class Store:
         _append_line(self.runs_file, json.dumps(meta, sort_keys=True) + "\n")
 
     def runs(self) -> list[dict[str, Any]]:
-        """Every invocation recorded, in order."""
-        return [json.loads(line) for _, line in self._lines(self.runs_file)]
+        """Every invocation recorded, in order; a line that is not a JSON object is a
+        ToolUseError naming it."""
+        out = []
+        for n, line in self._lines(self.runs_file):
+            try:
+                run = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise ToolUseError(f"{self.runs_file}:{n}: not JSON ({exc.msg} at column "
+                                   f"{exc.colno})") from None
+            if not isinstance(run, dict):
+                raise ToolUseError(f"{self.runs_file}:{n}: expected a JSON object, got "
+                                   f"{type(run).__name__}")
+            out.append(run)
+        return out

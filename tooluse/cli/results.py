@@ -54,8 +54,7 @@ def open_store(given: Path | None, name: str, resume: bool) -> Any:
         if resume:
             raise ToolUseError("--resume: name the store to resume with --out DIR")
         stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
-        given = RUNS_DIR / f"{name}-{stamp}"
-        k = 2
+        given, k = RUNS_DIR / f"{name}-{stamp}", 2
         while given.exists():
             given, k = RUNS_DIR / f"{name}-{stamp}-{k}", k + 1
     try:
@@ -105,9 +104,8 @@ class RunSummary:
 
 def selection_meta(names: list[str], sel: Any) -> dict[str, Any]:
     """The selection as ``runs.jsonl`` records it (enough to expand it again)."""
-    d = asdict(sel)
-    d["tasks"] = [str(t) for t in sel.tasks]
-    return {"experiments": names, "selection": d}
+    return {"experiments": names, "selection": {**asdict(sel),
+                                                 "tasks": [str(t) for t in sel.tasks]}}
 
 
 def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
@@ -120,13 +118,13 @@ def run_selection(names: list[str], sel: Any, st: Any, *, workers: int = 1,
     from tooluse.bench.catalogue import expand
     from tooluse.bench.lock import store_lock
 
-    specs = expand(names, sel)
-    done = st.by_id()
+    specs, done = expand(names, sel), st.by_id()
+    for note in st.notes:
+        err.print(f"note: {note}", markup=False)
     if not any(s.id not in done for s in specs):  # a view: nothing to write
         return _run_locked(names, sel, specs, st, done, workers, dask, title)
     st.root.mkdir(parents=True, exist_ok=True)
-    with store_lock(st.root, wait=wait, say=lambda m: err.print(m, highlight=False,
-                                                                markup=False)):
+    with store_lock(st.root, wait=wait, say=lambda m: err.print(m, markup=False)):
         return _run_locked(names, sel, specs, st, st.by_id(), workers, dask, title)
 
 
@@ -358,6 +356,8 @@ def report(
     from tooluse.report.build import build
 
     summary, analysis = build(store, out_dir, compare)
+    for note in summary["store_notes"]:  # what reading passed over, said whatever the output
+        err.print(f"note: {note}", markup=False)
     if ompl_db is not None:
         from tooluse.bench.store import Store
         from tooluse.report.ompl import export_ompl_db

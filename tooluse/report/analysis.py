@@ -42,9 +42,11 @@ def analyse(records: Sequence[TrialRecord], runs: Sequence[dict[str, Any]] = ())
                     status(mine))
 
 
-def load_records(store_root: Path) -> tuple[list[TrialRecord], list[dict[str, Any]]]:
+def load_records(store_root: Path, notes: list[str] | None = None
+                 ) -> tuple[list[TrialRecord], list[dict[str, Any]]]:
     """The records and runs of the store at ``store_root``; raises ``ToolUseError`` when there
-    is no store there or it holds no trial."""
+    is no store there or it holds no trial. What reading passed over (a torn last line, a
+    repeated record: ``Store.notes``) is appended to ``notes``."""
     root = Path(store_root)
     if not root.exists():
         raise ToolUseError(f"{root}: no results store here (the directory does not exist); "
@@ -53,7 +55,9 @@ def load_records(store_root: Path) -> tuple[list[TrialRecord], list[dict[str, An
     if not (root / TRIALS_FILE).exists():
         raise ToolUseError(f"{root}: not a results store (no {TRIALS_FILE}); "
                            "`tooluse bench all` writes one")
-    records = store.records()
+    records, runs = store.records(), store.runs()
+    if notes is not None:
+        notes += store.notes
     if not records:
         raise ToolUseError(f"{root / TRIALS_FILE}: the results store holds no trial")
-    return records, store.runs()
+    return records, runs

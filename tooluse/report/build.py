@@ -92,18 +92,21 @@ def build(store_root: Path, out_dir: Path | None = None,
     ``out_dir``, ``compare``, ``files`` (names written, relative to ``out_dir``), ``tables``
     and ``figures`` (the keys written),
     ``trials`` (counts by status: n, ok, failed, error, timeout), ``by_experiment`` (the same
-    per experiment), ``experiments`` (each view's summary) and ``seconds`` (wall time of the
-    build, s). Raises ``ToolUseError`` for a missing or empty store or an output place that
-    cannot be written.
+    per experiment), ``experiments`` (each view's summary), ``seconds`` (wall time of the
+    build, s) and ``store_notes`` (what reading the stores passed over: a torn last line).
+    Raises ``ToolUseError`` for a missing or empty store or an output place that cannot be
+    written.
     """
     t0 = time.perf_counter()
     store_root = Path(store_root)
-    a = analyse(*load_records(store_root))
-    other = analyse(load_records(Path(compare_root))[0]) if compare_root is not None else None
+    notes: list[str] = []
+    a = analyse(*load_records(store_root, notes))
+    other = (analyse(load_records(Path(compare_root), notes)[0]) if compare_root is not None
+             else None)
     out = Path(out_dir) if out_dir is not None else store_root / "report"
     try:
         out.mkdir(parents=True, exist_ok=True)
-        return _write(store_root, out, compare_root, a, other, t0), a
+        return {**_write(store_root, out, compare_root, a, other, t0), "store_notes": notes}, a
     except OSError as exc:  # a file in the way, no permission, a full disk
         raise ToolUseError(f"{out}: cannot write the report there ({exc.strerror or exc})"
                            ) from None
