@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from tooluse.bench.store import Store
 from tooluse.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,6 +50,9 @@ def test_a_torn_last_line_is_said_and_the_rest_reported(tmp_path: Path) -> None:
     n = len(lines) + 1
     assert f"trials.jsonl:{n}: a torn last line (50 bytes without a newline" in out
     assert f"{len(lines)} trials in" in out
+    st = Store(store)
+    assert len(st.records()) == len(lines) and len(st.records()) == len(lines)
+    assert len(st.notes) == 1 and "torn last line" in st.notes[0]  # a read again: said once
 
 
 def test_an_id_twice_with_another_record_is_a_located_error(tmp_path: Path) -> None:

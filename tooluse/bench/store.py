@@ -92,9 +92,15 @@ class Store:
 
     def __init__(self, root: Path) -> None:
         self.root = Path(root)
-        self.notes: list[str] = []  # what reading found and passed over (torn tail, repeats)
+        self._notes: dict[str, list[str]] = {}  # per file, from its latest read
         if self.root.exists() and not self.root.is_dir():
             raise ToolUseError(f"{self.root}: the results store is a directory, this is a file")
+
+    @property
+    def notes(self) -> list[str]:
+        """What the latest read of each file passed over (a torn last line, a repeated
+        record), one line each."""
+        return [n for notes in self._notes.values() for n in notes]
 
     @property
     def trials_file(self) -> Path:
@@ -109,6 +115,7 @@ class Store:
         newline: a run killed mid-write) is not yielded and is said in :attr:`notes`; a line
         that is not UTF-8, or longer than :data:`MAX_LINE_BYTES`, and a ``path`` that is not
         a regular file (a directory, a device, a FIFO) are ToolUseErrors naming it."""
+        notes = self._notes[str(path)] = []  # this read's, replacing the last one's
         try:
             st = path.stat()
         except FileNotFoundError:
@@ -126,7 +133,7 @@ class Store:
                     raise ToolUseError(f"{path}:{n}: a line longer than {MAX_LINE_BYTES:,} "
                                        "bytes: not a store record")
                 if not raw.endswith(b"\n"):
-                    self.notes.append(
+                    notes.append(
                         f"{path}:{n}: a torn last line ({len(raw):,} bytes without a newline: "
                         "a run killed while writing it) is not read; the next run's first "
                         "append cuts it off")
@@ -167,8 +174,9 @@ class Store:
                 bad.append(f"{self.trials_file}:{n}: trial {rec.id} again, with another record "
                            f"than line {m}'s: a store holds one record per trial (remove one)")
             else:
-                self.notes.append(f"{self.trials_file}:{n}: trial {rec.id} again, the same "
-                                  f"record as line {m}'s (times aside): read once")
+                self._notes[str(self.trials_file)].append(
+                    f"{self.trials_file}:{n}: trial {rec.id} again, the same record as line "
+                    f"{m}'s (times aside): read once")
         if bad:
             raise ToolUseError("\n".join(bad))
         return out

@@ -57,10 +57,11 @@ S_MAX = 100.0
 
 CHUNK = 12
 """Cases per program: the interior-point iterations grow with the number of blocks (the
-worst one sets them), so many small programs beat one large one: 12 took 0.94 s for a
-grasps trial's 81 calls where one program per call took 1.38 s, 16 took 1.02 s and 4 took
-1.04 s (this 2-core machine, 2026-12-18). Each case's optimum does not depend on it beyond
-the solver's tolerance."""
+worst one sets them), so several small programs beat one large one. ``results/chunk_size.py``
+times the 81 calls of one grasps trial of the hammer per size: on this 2-core machine
+(2026-12-18) 12 cases took 0.94 s and 1.15 s in two sessions, one program per call 1.38 s
+and 1.55 s; 4, 8, 16 and 32 fell between (runs vary by about 15 %). Each case's optimum does
+not depend on it beyond the solver's tolerance."""
 
 HandKind = Literal["patches", "one_pad", "two_pads", "rigid", "none"]
 
