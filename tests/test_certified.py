@@ -165,3 +165,20 @@ def test_birrt_paths_do_not_cross_a_thin_wall(seed: int, batched: bool) -> None:
         assert not segment_hits_box(a, b, *wall)
         assert s.edge_free(a, b)
     assert np.max(path[:, 1]) > 3.5
+
+
+@pytest.mark.parametrize("batched", [False, True])
+def test_the_batched_fast_test_is_the_fast_test_and_asks_collision_fn_only_where_needed(
+        batched: bool) -> None:
+    """``collisions_fast`` gives ``collides_fast``'s verdict on every configuration; with the
+    bound, ``collision_fn`` runs only where the bound does not clear (within LOOSENESS_M)."""
+    space = walls_space([THIN], batched=batched)
+    Q = np.random.default_rng(0).uniform(0.0, 4.0, (300, 2))
+    hits = space.collisions_fast(Q)
+    space.checks = 0
+    assert hits.tolist() == [space.collides_fast(q) for q in Q]
+    assert hits.any() and not hits.all()
+    near = sum(box_distance(q, *THIN) < LOOSENESS_M for q in Q)
+    space.checks = 0
+    space.collisions_fast(Q)
+    assert space.checks == (near if batched else len(Q))

@@ -207,8 +207,7 @@ def _ompl(world: World, loaded: LoadedTask, problem: MotionQuery,
     ss = og.SimpleSetup(state_space)
 
     def valid(s: Any) -> bool:
-        q = np.array([s[i] for i in range(n)])
-        return bool(space.free_fast(q[None])[0]) or not space.collides_fast(q)
+        return not space.collisions_fast(np.array([s[i] for i in range(n)]))[0]
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()

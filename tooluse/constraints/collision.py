@@ -75,9 +75,7 @@ class CollisionFree(Builtin):
             return "collision" if space.collides_fast(q) else ""
 
         def batch(Q: np.ndarray, i: int) -> list[str]:  # the bound's shortcut over all at once
-            free = space.free_fast(Q)
-            return ["" if ok or not space.collides_fast(q) else "collision"
-                    for q, ok in zip(Q, free, strict=True)]
+            return ["collision" if hit else "" for hit in space.collisions_fast(Q)]
 
         collision.batch = batch  # type: ignore[attr-defined]
         return collision

@@ -209,6 +209,14 @@ class Space:
         self.bound_checks += len(Q)
         return np.asarray(self.free_fn(np.asarray(Q, dtype=float)), dtype=bool)
 
+    def collisions_fast(self, Q: Array) -> NDArray[np.bool_]:
+        """Which configurations of ``Q`` (k, n) collide by the fast test: :meth:`free_fast`
+        over all at once, then :meth:`collides_fast` where it does not clear them."""
+        Q = np.asarray(Q, dtype=float).reshape(-1, self.n)
+        free = self.free_fast(Q)
+        return np.array([not ok and self.collides_fast(q) for q, ok in zip(Q, free, strict=True)],
+                        dtype=bool)
+
     def collides(self, q: Array) -> bool:
         """Whether ``q`` is not free by the guarantee: clearance below ``min_clearance`` when
         certified (a lower bound that clears it settles it without the exact clearance), else
