@@ -9,9 +9,12 @@ no case may end in a traceback or an internal error (exit 3).
 
 from __future__ import annotations
 
+import copy
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 __all__ = ["CASES", "Bad"]
 
@@ -28,6 +31,10 @@ class Bad:
     """Run through the console script in a subprocess, not typer's test runner: a mesh handed
     to a C++ library (an abort there fails the case, not the session), and typer's usage
     errors, which the console script formats."""
+    plan: Callable[[dict[str, Any]], Any] | None = None
+    """Write ``{tmp}/plan.json`` first: this function of a copy of a solved screw_driving
+    plan of the scratch specs (a dict is written as JSON, ``"@raw:TEXT"`` strings as TEXT; a
+    str or bytes as it is)."""
 
 
 V = ("validate", "{specs}")  # every spec file of the copy
@@ -50,6 +57,82 @@ def _xarm_opening(block: str) -> str:
 
 def _spec(id: str, file: str, old: str, new: str, *words: str) -> Bad:
     return Bad(id, V, tuple(words), edits=((file, old, new),))
+
+
+REPORT = ("report", "{specs}/store")
+
+
+def _stored(**changes: Any) -> str:
+    """:data:`STORED` with top-level fields (``result.<key>`` for the result's) changed."""
+    import json
+
+    r = json.loads(STORED)
+    for key, value in changes.items():
+        if key.startswith("result_"):
+            r["result"][key[7:]] = value
+        else:
+            r[key] = value
+    return json.dumps(r) + "\n"
+
+
+def _store(id: str, trials: str, *words: str, code: int = 2, **files: str) -> Bad:
+    return Bad(id, REPORT, tuple(words), code=code,
+               files=(("store/trials.jsonl", trials),
+                      *((f"store/{k.replace('_', '.')}", v) for k, v in files.items())))
+
+
+SIM = ("simulate", "{tmp}/plan.json")
+RENDER = ("render", "{tmp}/plan.json", "--out", "{tmp}/render")
+
+
+def _edit(*steps: tuple[tuple[Any, ...], Any]) -> Callable[[dict[str, Any]], dict[str, Any]]:
+    """A plan edit: each step sets the value at a path of keys and indices (``DELETE``
+    removes it; a callable is applied to the value there)."""
+
+    def apply(record: dict[str, Any]) -> dict[str, Any]:
+        r = copy.deepcopy(record)
+        for loc, value in steps:
+            node = r
+            for key in loc[:-1]:
+                node = node[key]
+            if value is DELETE:
+                del node[loc[-1]]
+            elif callable(value):
+                node[loc[-1]] = value(node[loc[-1]])
+            else:
+                node[loc[-1]] = value
+        return r
+
+    return apply
+
+
+DELETE = object()
+XI_M = ("values", "xi_m")
+
+
+def _rename_xi_m(r: dict[str, Any]) -> dict[str, Any]:
+    r = copy.deepcopy(r)
+    r["values"]["xi_q"] = r["values"].pop("xi_m")
+    r["execution_order"] = ["xi_q" if n == "xi_m" else n for n in r["execution_order"]]
+    for step in r["execution"]:
+        if step["variable"] == "xi_m":
+            step["variable"] = "xi_q"
+    return r
+
+
+def _long_path(r: dict[str, Any]) -> dict[str, Any]:
+    r = copy.deepcopy(r)
+    v = r["values"]["xi_m"]
+    k = 25_000
+    v["joint_path"] = [v["joint_path"][0]] * k
+    v["tool_xyz_qxyzw"] = [v["tool_xyz_qxyzw"][0]] * k
+    v["segments"] = [{**v["segments"][0], "start": 0, "end": k - 1}]
+    return r
+
+
+def _plan(id: str, edit: Callable[[dict[str, Any]], Any], *words: str,
+          argv: tuple[str, ...] = SIM, **kw: Any) -> Bad:
+    return Bad(id, argv, tuple(words), plan=edit, **kw)
 
 
 CASES: list[Bad] = [
@@ -284,6 +367,158 @@ CASES: list[Bad] = [
                                          "{tmp}/store"), ("nope", "grasps", "slip")),
     Bad("bench-birrt-unknown-planner", ("bench", "birrt", "--planners", "nope"), ("nope",)),
     Bad("validate-missing", ("validate", "{tmp}/nothing.yaml"), ("file not found",)),
+    # -- results stores into report -----------------------------------------------------------
+    _store("store-nan-wall-seconds", _stored(wall_seconds=float("nan")),
+           "trials.jsonl:1: wall_seconds", "finite number"),
+    _store("store-result-all-null", _stored(result={k: None for k in (
+        "planner", "problem", "ok", "seconds", "length_rad", "nodes", "iterations", "reason")}),
+        "trials.jsonl:1: result."),
+    _store("store-ok-without-result", _stored(result=None), "trials.jsonl:1",
+           "status 'ok' has a result"),
+    _store("store-unknown-status", _stored(status="great"), "trials.jsonl:1: status"),
+    _store("store-negative-index", _stored(index=-1), "trials.jsonl:1: index"),
+    _store("store-unknown-field", _stored(colour="red"), "trials.jsonl:1: colour"),
+    _store("store-unknown-schema", _stored(schema="tooluse.trial/9"), "trials.jsonl:1: schema"),
+    _store("store-negative-seconds", _stored(result_seconds=-1.0),
+           "trials.jsonl:1: result.seconds"),
+    _store("store-torn-last-line", STORED + STORED[:80], "torn last line", "1 trial in",
+           code=0),
+    _store("store-same-record-twice", STORED + STORED, "1 trial in", code=0),
+    _store("store-an-id-twice", STORED + _stored(seed=7), "trials.jsonl:2", "line 1's"),
+    _store("store-blank-line", STORED + "\n" + STORED.replace("/0000", "/0001"),
+           "2 trials in", code=0),
+    _store("store-a-line-not-an-object", "[1, 2]\n", "trials.jsonl:1", "object"),
+    _store("store-garbage-line", STORED + "{garbage\n", "trials.jsonl:2",
+           "not a whole JSON record"),
+    _store("store-line-too-long", "@big-line", "trials.jsonl:1", "16,000,000"),
+    _store("store-trials-a-fifo", "@fifo", "not a regular file"),
+    _store("store-runs-garbage", STORED, "runs.jsonl:1", "not JSON", runs_jsonl="nope\n"),
+    _store("store-runs-a-directory", STORED, "runs.jsonl", "not a regular file",
+           runs_jsonl="@dir"),
+    Bad("report-out-under-a-file", (*REPORT, "--out", "{specs}/store/trials.jsonl/report"),
+        ("--out", "not a directory"), files=(("store/trials.jsonl", STORED),)),
+    Bad("report-ompl-db-a-directory", (*REPORT, "--ompl-db", "{specs}"),
+        ("--ompl-db", "is a directory"), files=(("store/trials.jsonl", STORED),)),
+    # -- output places: checked before the work ----------------------------------------------
+    Bad("plan-out-name-too-long", ("plan", "{specs}/screw_driving.yaml", "--out",
+                                   "{tmp}/" + "p" * 300 + ".json"),
+        ("--out", "a name of 305 bytes; the file system allows 255")),
+    Bad("plan-out-legal-254-byte-name", ("plan", "{specs}/screw_driving.yaml", "--out",
+                                         "{tmp}/" + "p" * 249 + ".json"), ("solved",),
+        code=0),
+    Bad("plan-out-under-a-file", ("plan", "{specs}/screw_driving.yaml", "--out",
+                                  "{specs}/screw_driving.yaml/plan.json"),
+        ("--out", "screw_driving.yaml is not a directory")),
+    Bad("plan-out-in-proc", ("plan", "{specs}/screw_driving.yaml", "--out", "/proc/plan.json"),
+        ("--out /proc/plan.json: cannot write there", "cannot make a file in /proc")),
+    Bad("plan-out-forbidden", ("plan", "{specs}/screw_driving.yaml", "--out",
+                               "/sys/kernel/plan.json"),
+        ("--out /sys/kernel/plan.json: cannot write there", "Permission denied")),
+    Bad("plan-out-a-fifo", ("plan", "{specs}/screw_driving.yaml", "--out", "{specs}/out.fifo"),
+        ("--out", "not a regular file"), files=(("out.fifo", "@fifo"),)),
+    Bad("plan-out-empty", ("plan", "{specs}/screw_driving.yaml", "--out", ""),
+        ("--out", "expected a file path")),
+    _plan("simulate-figure-under-a-file", lambda r: r, "--figure", "is not a directory",
+          argv=(*SIM, "--figure", "{specs}/screw_driving.yaml/fig.png")),
+    _plan("simulate-trace-name-too-long", lambda r: r, "--trace", "a name of 302 bytes",
+          argv=(*SIM, "--trace", "{tmp}/" + "t" * 300 + ".j")),
+    _plan("render-out-a-file", lambda r: r, "--out", "is a file; expected a directory",
+          argv=("render", "{tmp}/plan.json", "--out", "{specs}/screw_driving.yaml")),
+    Bad("bench-all-out-a-file", ("bench", "all", "--quick", "--out",
+                                 "{specs}/screw_driving.yaml"),
+        ("--out", "is a file; expected a directory")),
+    Bad("bench-all-out-in-sys", ("bench", "all", "--quick", "--out", "/sys/kernel/store"),
+        ("--out /sys/kernel/store: cannot write there",)),
+    Bad("bench-work-out-name-too-long", ("bench", "work", "--out", "{tmp}/" + "w" * 256),
+        ("--out", "a name of 256 bytes")),
+    Bad("schema-out-a-directory", ("schema", "--out", "{specs}"), ("--out", "is a directory")),
+    Bad("tools-build-out-a-file", ("tools", "build", "--out", "{specs}/screw_driving.yaml"),
+        ("--out", "is a file; expected a directory")),
+    Bad("report-out-name-too-long", (*REPORT, "--out", "{tmp}/" + "r" * 256),
+        ("--out", "a name of 256 bytes"), files=(("store/trials.jsonl", STORED),)),
+    # -- plan files into simulate and render ------------------------------------------------
+    _plan("plan-valid-renders", lambda r: r, "wrote", argv=(*RENDER, "--frames", "2"), code=0),
+    _plan("plan-without-its-action", _edit((("values", "xi_a"), DELETE)),
+          "'xi_a' is not a path of the plan's values"),
+    _plan("plan-row-of-five", _edit(((*XI_M, "joint_path", 3), lambda row: row[:5])),
+          "values.xi_m.joint_path[3]: 5 joint values, expected 7"),
+    _plan("plan-unknown-level", _edit((("wrench_level",), "brutal")),
+          "wrench_level: 'brutal' is not a wrench level of the task"),
+    _plan("plan-step-unknown-variable", _edit((("execution", 0, "variable"), "xi_z")),
+          "execution[0].variable: 'xi_z' is not a path"),
+    _plan("plan-infinity-in-path", _edit(((*XI_M, "joint_path", 2, 1), float("inf"))),
+          "values.xi_m.joint_path[2][1]", "finite number"),
+    _plan("plan-nan-in-path", _edit(((*XI_M, "joint_path", 2, 1), float("nan"))),
+          "values.xi_m.joint_path[2][1]", "finite number"),
+    _plan("plan-overflowing-number", _edit(((*XI_M, "joint_path", 0, 0), "@raw:1e400")),
+          "values.xi_m.joint_path[0][0]", "finite number"),
+    _plan("plan-huge-number", _edit(((*XI_M, "joint_path", 1, 0), 1e300)),
+          "values.xi_m.joint_path[1][0]", "outside joint panda_joint1's limits"),
+    _plan("plan-outside-a-limit", _edit(((*XI_M, "joint_path", 5, 3), 0.5)),
+          "outside joint panda_joint4's limits"),
+    _plan("render-nan-in-grasp", _edit((("values", "G", "T_tool_ee", 0, 0), float("nan"))),
+          "values.G.T_tool_ee[0][0]", "finite number", argv=RENDER),
+    _plan("plan-scaled-grasp", _edit((("values", "G", "T_tool_ee", 0, 0), 2.0)),
+          "values.G.T_tool_ee", "not a rigid transform"),
+    _plan("plan-short-matrix-row", _edit((("values", "T", "T_world_tool", 0), [1.0, 0, 0])),
+          "values.T.T_world_tool[0]", "at least 4"),
+    _plan("plan-unknown-arm-joint", _edit((("arm_joints", 0), "panda_joint9")),
+          "are not the robot's arm joints"),
+    _plan("plan-zero-quaternion", _edit(((*XI_M, "tool_xyz_qxyzw", 0),
+                                         lambda row: row[:3] + [0.0] * 4)),
+          "values.xi_m.tool_xyz_qxyzw[0][3]", "not a unit quaternion"),
+    _plan("plan-a-tool-pose-short", _edit(((*XI_M, "tool_xyz_qxyzw"), lambda rows: rows[:-1])),
+          "tool poses, expected"),
+    _plan("plan-unsolved-simulate", _edit((("values",), {}), (("execution",), [])),
+          "the plan is not solved"),
+    _plan("plan-unsolved-render", _edit((("values",), {}), (("execution",), [])),
+          "the plan is not solved", argv=RENDER),
+    _plan("plan-recheck-failed", _edit((("recheck", "ok"), False)), "re-check failed"),
+    _plan("plan-joint-path-a-string", _edit(((*XI_M, "joint_path"), "abc")),
+          "values.xi_m.joint_path: Input should be a valid list"),
+    _plan("plan-unknown-kind", _edit((("values", "xi_a", "kind"), "walk")), "values.xi_a"),
+    _plan("plan-kind-not-the-skeletons", _edit((("values", "xi_g", "kind"), "transfer")),
+          "values.xi_g.kind: 'transfer', but the skeleton's xi_g is a transit"),
+    _plan("plan-renamed-variable", _rename_xi_m,
+          "'xi_q' is not a variable of the task's skeleton"),
+    _plan("plan-broken-segments", _edit(((*XI_M, "segments", 1, "start"), 3)),
+          "values.xi_m.segments[1]", "must tile"),
+    _plan("plan-close-without-grasp", _edit((("execution", 1, "variable"), "xi_g")),
+          "execution[1].variable: 'xi_g' is not the plan's grasp"),
+    _plan("plan-negative-opening", _edit((("execution", 1, "opening_m"), -1.0)),
+          "execution[1].opening_m"),
+    _plan("plan-too-many-waypoints", _long_path, "configurations over the paths, more than"),
+    _plan("plan-too-big", lambda r: '{"format": "tooluse.plan/2", "pad": "' + "x" * 16_100_000
+          + '"}', "more than a plan file may have"),
+    _plan("plan-changed-tool-file", lambda r: r, "the tool file tools/screwdriver.yaml has "
+          "changed since the plan was made", edits=(("tools/screwdriver.yaml", "kind: tool",
+                                                     "kind: tool  # edited"),)),
+    _plan("plan-sha-not-the-files", _edit((("inputs", 1, "sha256"), "0" * 64)),
+          "inputs[1].sha256", "has changed since the plan was made"),
+    _plan("plan-sha-not-hex", _edit((("inputs", 1, "sha256"), "xyz")),
+          "inputs[1].sha256", "should match pattern"),
+    _plan("plan-task-moved", _edit((("task_file",), "/nonexistent/screw_driving.yaml")),
+          "the plan was made from is not there"),
+    _plan("plan-missing-key", _edit((("arm_joints",), DELETE)), "arm_joints: Field required"),
+    _plan("plan-values-null", _edit((("values",), None)),
+          "values: Input should be a valid dictionary"),
+    _plan("plan-extra-key", _edit((("fooo",), 1)), "fooo", "Extra inputs are not permitted"),
+    _plan("plan-old-format", _edit((("format",), "tooluse.plan/1")),
+          "not a tooluse.plan/2 file", "'tooluse.plan/1'"),
+    _plan("plan-not-json", lambda r: '{"format": tooluse', "invalid JSON", ":1:12:"),
+    _plan("plan-empty-file", lambda r: "", "invalid JSON"),
+    _plan("plan-an-array", lambda r: "[1, 2]", "expected a JSON object, got list"),
+    _plan("plan-nested-deeply", lambda r: "[" * 100_000 + "]" * 100_000, "nested too deeply"),
+    _plan("plan-not-utf8", lambda r: b'{"format": "\xff\xfe"}', "byte 13 is not UTF-8"),
+    _plan("plan-error-as-json", _edit((("wrench_level",), "brutal")), '"error"',
+          argv=(*SIM, "--json")),
+    Bad("plan-a-fifo", ("simulate", "{specs}/plan.fifo"), ("not a regular file",),
+        files=(("plan.fifo", "@fifo"),)),
+    Bad("plan-dev-zero", ("simulate", "{specs}/zero.json"), ("not a regular file",),
+        files=(("zero.json", "@symlink:/dev/zero"),)),
+    Bad("plan-proc-mem", ("simulate", "/proc/self/mem"), ("not a regular file",)),
+    Bad("render-a-directory", ("render", "{specs}", "--out", "{tmp}/r"),
+        ("not a regular file",)),
     # -- usage errors (run through the console script: one line on stderr) -----------------
     Bad("usage-unknown-option", ("plan", "screw_driving", "--nope"),
         ("No such option: --nope", "tooluse plan --help"), console=True),

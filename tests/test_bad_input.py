@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from typer.testing import CliRunner
@@ -52,8 +54,14 @@ def _write(path: Path, content: str) -> None:
         os.mkfifo(path)
     elif content == "@symlink-loop":
         path.symlink_to(path.name)
+    elif content.startswith("@symlink:"):
+        path.symlink_to(content[9:])
     elif content == "@lol":
         path.write_text(_alias_bomb())
+    elif content == "@dir":
+        path.mkdir()
+    elif content == "@big-line":
+        path.write_text('{"pad": "' + "x" * 16_000_100 + '"}\n')
     elif content == "@big":
         path.write_text("kind: tool\n" + "# padding\n" * 200_000)
     elif content == "@open-box":
@@ -78,6 +86,36 @@ def _prepare(case: Bad, specs: Path) -> None:
         _write(specs / file, content)
 
 
+@pytest.fixture(scope="session")
+def planned(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, dict[str, Any]]:
+    """A solved screw_driving plan of a scratch copy of the specs: (that copy's folder, the
+    record)."""
+    from tooluse.engine.solve import solve_task
+
+    root = tmp_path_factory.mktemp("planned")
+    shutil.copytree(ROOT / "specs", root / "specs")
+    shutil.copytree(ROOT / "tools_stl", root / "tools_stl")
+    outcome = solve_task(root / "specs" / "screw_driving.yaml", seed=0)
+    assert outcome.record["recheck"]["ok"], outcome.record["summary"]
+    return str(root), outcome.record
+
+
+def _write_plan(case: Bad, planned: tuple[str, dict[str, Any]], specs: Path, tmp: Path) -> None:
+    """``{tmp}/plan.json``: the case's edit of the plan, its paths moved to this case's copy
+    of the specs (laid out as the planned one, so every input's hash holds)."""
+    assert case.plan is not None
+    root, record = planned
+    moved = json.loads(json.dumps(record).replace(root, str(specs.parent)))
+    made = case.plan(moved)
+    if isinstance(made, dict):
+        made = re.sub(r'"@raw:([^"]*)"', r"\1", json.dumps(made))
+    target = tmp / "plan.json"
+    if isinstance(made, bytes):
+        target.write_bytes(made)
+    else:
+        target.write_text(made)
+
+
 def _run(case: Bad, argv: list[str]) -> tuple[int, str, str]:
     if case.console:
         tooluse = Path(sys.executable).parent / "tooluse"
@@ -91,8 +129,10 @@ def _run(case: Bad, argv: list[str]) -> tuple[int, str, str]:
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_bad_input_exits_with_its_code_and_says_what_is_wrong(case: Bad, spec_copy: Path,
-                                                              tmp_path: Path) -> None:
+def test_bad_input_exits_with_its_code_and_says_what_is_wrong(
+        case: Bad, spec_copy: Path, tmp_path: Path, request: pytest.FixtureRequest) -> None:
+    if case.plan is not None:
+        _write_plan(case, request.getfixturevalue("planned"), spec_copy, tmp_path)
     _prepare(case, spec_copy)
     argv = [a.replace("{specs}", str(spec_copy)).replace("{tmp}", str(tmp_path))
             for a in case.argv]

@@ -12,9 +12,10 @@ import pytest
 from typer.testing import CliRunner
 
 from tooluse.cli import app
+from tooluse.engine.plan_read import read_plan
 from tooluse.engine.solve import solve_task
 from tooluse.geometry.se3 import invert
-from tooluse.sim.execute import read_plan, simulate_plan, simulated_hold
+from tooluse.sim.execute import simulate_plan, simulated_hold
 from tooluse.spec.resolve import load_task
 from tooluse.world.world import World
 
@@ -257,7 +258,7 @@ def test_render_gui_plays_every_frame_of_the_plan_in_pybullets_gui(knife_plan: P
 
     if shutil.which("xvfb-run") is None:
         pytest.skip("xvfb-run is not installed (Debian xvfb; .ci/run installs it)")
-    code = ("import sys; from pathlib import Path; from tooluse.sim.execute import read_plan; "
+    code = ("import sys; from pathlib import Path; from tooluse.engine.plan_read import read_plan; "
             "from tooluse.sim.render import _frames, play_in_gui; "
             "p = read_plan(Path(sys.argv[1])); "
             "print('frames', play_in_gui(p, seconds_per_frame=0.0, loops=1), len(_frames(p)[0]))")

@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from tooluse.atomic import write_atomic
-from tooluse.errors import ToolUseError
+from tooluse.errors import ToolUseError, safe_name, safe_text
 from tooluse.spec.builtin import builtin_tasks, task_file
 
 app = typer.Typer(
@@ -101,7 +101,8 @@ def user_errors(func: F) -> F:
         except ToolUseError as exc:
             if as_json:
                 print(_error_json(exc, exc.exit_code, "input", str(exc)))
-            err.print(f"[bold red]error:[/] {escape(str(exc))}", markup=True, highlight=False)
+            err.print(f"[bold red]error:[/] {escape(safe_text(str(exc)))}", markup=True,
+                      highlight=False)
             raise typer.Exit(exc.exit_code) from None
         except Exception as exc:  # the boundary: nothing else may escape
             if DEBUG["on"]:
@@ -112,7 +113,8 @@ def user_errors(func: F) -> F:
                        "the traceback)")
             if as_json:
                 print(_error_json(exc, INTERNAL_EXIT, "internal", message))
-            err.print(f"[bold red]error:[/] {escape(message)}", markup=True, highlight=False)
+            err.print(f"[bold red]error:[/] {escape(safe_text(message))}", markup=True,
+                      highlight=False)
             raise typer.Exit(INTERNAL_EXIT) from None
 
     return wrapper  # type: ignore[return-value]
@@ -130,23 +132,70 @@ def positive_finite(name: str) -> Callable[[float | None], float | None]:
     return check
 
 
-def check_output(path: Path, option: str = "--out") -> Path:
-    """Refuse, before any work, an output path that cannot be written: empty, a directory,
-    or under a file. Raises ToolUseError naming ``option``."""
-    text = str(path)
-    if not text.strip() or text.endswith(("/", "\\")):
-        raise ToolUseError(f"{option} {text!r}: expected a file path")
-    p = Path(path)
-    if p.is_dir():
-        raise ToolUseError(f"{option} {p}: is a directory; expected a file path")
-    parent = p.parent
+def _limits(p: Path) -> tuple[int, int]:
+    """The longest name and path (bytes) of the file system ``p`` would be on."""
+    for q in (p.absolute(), *p.absolute().parents):
+        try:
+            return os.pathconf(q, "PC_NAME_MAX"), os.pathconf(q, "PC_PATH_MAX")
+        except (OSError, ValueError):
+            continue
+    return 255, 4096
+
+
+def _place_problem(p: Path, want: str) -> str | None:
+    """Why nothing can be written at ``p`` (``want``: "file" or "directory"), or None: a
+    name longer than the file system allows, a path longer than it allows, something else
+    in the way, the nearest existing folder not a folder, or a file that cannot be made in
+    it (read-only, no permission: tried with a temporary file, removed at once)."""
+    import tempfile
+
+    name_max, path_max = _limits(p)
+    for part in p.parts:
+        if len(os.fsencode(part)) > name_max:
+            return (f"a name of {len(os.fsencode(part))} bytes; the file system allows "
+                    f"{name_max}")
+    if len(os.fsencode(str(p.absolute()))) >= path_max:
+        return f"a path of more than {path_max - 1} bytes"
+    if want == "file" and p.is_dir():
+        return "is a directory; expected a file path"
+    if want == "file" and p.exists() and not p.is_file():
+        return "not a regular file (a FIFO or device); expected a file path"
+    if want == "directory" and p.exists() and not p.is_dir():
+        return "is a file; expected a directory"
+    parent = p if want == "directory" else p.parent
     while not parent.exists() and parent != parent.parent:
         parent = parent.parent
     if not parent.is_dir():
-        raise ToolUseError(f"{option} {p}: cannot write there: {parent} is not a directory")
-    if not os.access(parent, os.W_OK):
-        raise ToolUseError(f"{option} {p}: cannot write there: {parent} is not writable")
-    return p
+        return f"cannot write there: {safe_name(parent)} is not a directory"
+    try:
+        fd, probe = tempfile.mkstemp(dir=parent, prefix=".tooluse-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        return f"cannot write there: cannot make a file in {safe_name(parent)} ({exc.strerror})"
+    return None
+
+
+def check_output(path: Path, option: str = "--out") -> Path:
+    """Refuse, before any work, an output file that cannot be written: empty, a directory,
+    under a file, a name or path too long, a read-only or forbidden place. Raises
+    ToolUseError naming ``option``."""
+    text = str(path)
+    if not text.strip() or text == "." or text.endswith(("/", "\\")):
+        raise ToolUseError(f"{option} {safe_name(repr(text))}: expected a file path")
+    if (why := _place_problem(Path(path), "file")) is not None:
+        raise ToolUseError(f"{option} {safe_name(path)}: {why}")
+    return Path(path)
+
+
+def check_output_dir(path: Path, option: str = "--out") -> Path:
+    """Refuse, before any work, an output directory that cannot be made or written (as
+    :func:`check_output`: a file in the way, a name too long, a read-only place)."""
+    if not str(path).strip():
+        raise ToolUseError(f"{option} {safe_name(repr(str(path)))}: expected a directory path")
+    if (why := _place_problem(Path(path), "directory")) is not None:
+        raise ToolUseError(f"{option} {safe_name(path)}: {why}")
+    return Path(path)
 
 
 def write_text(path: Path, text: str) -> None:
@@ -219,6 +268,8 @@ def run_bench(name: str, title: str, total: int, seed: int, output: Path | None,
     ``advance(description)`` once per unit of ``total``."""
     from tooluse.provenance import provenance
 
+    if output is not None:
+        check_output(output)
     with Progress(title, total) as bar:
         report = run(bar.advance)
     report = {"benchmark": name, **header, **report, "provenance": provenance(seed)}

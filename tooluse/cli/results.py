@@ -1,7 +1,10 @@
 """``tooluse bench all``, ``tooluse bench replay`` and ``tooluse report``: experiments into a
 results store, one trial replayed, the tables and figures from the store; and what the single
 benches (``tooluse bench birrt|solve|ik|follow``, :mod:`tooluse.cli.bench`) share with
-``bench all``: one store, one runner, one summary."""
+``bench all``: one store, one runner, one summary.
+
+Why one module over 400 lines: the commands that write and read a store share its options,
+its opening, its lock and its summary; split, each half would import the other's."""
 
 from __future__ import annotations
 
@@ -20,6 +23,8 @@ from tooluse.cli.common import (
     TasksOption,
     app,
     bench_app,
+    check_output,
+    check_output_dir,
     err,
     out,
     print_table,
@@ -57,6 +62,7 @@ def open_store(given: Path | None, name: str, resume: bool) -> Any:
         given, k = RUNS_DIR / f"{name}-{stamp}", 2
         while given.exists():
             given, k = RUNS_DIR / f"{name}-{stamp}-{k}", k + 1
+    check_output_dir(given, "--out")
     try:
         st = Store(given)
     except ToolUseError as exc:
@@ -355,6 +361,9 @@ def report(
     """
     from tooluse.report.build import build
 
+    check_output_dir(out_dir if out_dir is not None else store / "report")
+    if ompl_db is not None:
+        check_output(ompl_db, "--ompl-db")
     summary, analysis = build(store, out_dir, compare)
     for note in summary["store_notes"]:  # what reading passed over, said whatever the output
         err.print(f"note: {note}", markup=False)

@@ -9,7 +9,16 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 from rich.table import Table
 
-from tooluse.cli.common import JsonOption, Progress, app, out, user_errors, write_text
+from tooluse.cli.common import (
+    JsonOption,
+    Progress,
+    app,
+    check_output,
+    check_output_dir,
+    out,
+    user_errors,
+    write_text,
+)
 from tooluse.spec.findings import option_flags
 
 FLAGS = {"contact": "--contact", "wrench_scale": "--wrench-scale", "speed_rad_s": "--speed",
@@ -50,15 +59,20 @@ def simulate(
 
     Example: tooluse simulate plan.json --wrench-scale 1 --wrench-scale 4 --figure fig.png
     """
-    from tooluse.sim.execute import read_plan, simulate_plan, simulation_steps
+    from tooluse.engine.plan_read import check_against_task, read_plan
+    from tooluse.sim.execute import simulate_plan, simulation_steps
 
+    for place, option in ((trace, "--trace"), (figure, "--figure")):
+        if place is not None:
+            check_output(place, option)
     plan = read_plan(plan_file)
+    loaded = check_against_task(plan, plan_file)
     scales = wrench_scale or [1.0]
     with option_flags(FLAGS):
         total = len(scales) * simulation_steps(plan, speed, contact)
         with Progress("simulate", total) as bar:
             results = [simulate_plan(plan, wrench_scale=sc, speed_rad_s=speed, contact=contact,
-                                     progress=bar.advance) for sc in scales]
+                                     loaded=loaded, progress=bar.advance) for sc in scales]
     summaries = [{"plan": str(plan_file), "task": plan.task, **r.summary()} for r in results]
     if trace is not None:
         write_text(trace, json.dumps({"runs": [{**s, "trace": r.trace} for s, r in
@@ -127,15 +141,17 @@ def render(
 
     Example: tooluse render plan.json --out render/
     """
-    from tooluse.sim.execute import read_plan
+    from tooluse.engine.plan_read import check_against_task, read_plan
     from tooluse.sim.render import play_in_gui, render_plan
 
+    check_output_dir(out_dir)
     plan = read_plan(plan_file)
+    loaded = check_against_task(plan, plan_file)
     if gui:
         with option_flags(FLAGS):
             play_in_gui(plan)
     try:
-        result = render_plan(plan, out_dir, frames=frames)
+        result = render_plan(plan, out_dir, frames=frames, loaded=loaded)
     except OSError as exc:
         from tooluse.errors import ToolUseError
 

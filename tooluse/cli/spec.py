@@ -10,7 +10,17 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from tooluse.cli.common import JsonOption, app, err, out, tools_app, user_errors, write_text
+from tooluse.cli.common import (
+    JsonOption,
+    app,
+    check_output,
+    check_output_dir,
+    err,
+    out,
+    tools_app,
+    user_errors,
+    write_text,
+)
 from tooluse.errors import ToolUseError
 
 
@@ -75,6 +85,8 @@ def schema(
     """
     if plan and trial:
         raise ToolUseError("--plan, --trial: give only one of them")
+    if output is not None:
+        check_output(output)
     if trial:
         from tooluse.bench.trial_schema import trial_json_schema, trial_markdown
 
@@ -110,6 +122,8 @@ def tools_build(
     from tooluse.tools.build import build_all, build_meshes, compare_with
     from tooluse.tools.checks import check_printable
 
+    if not check:
+        check_output_dir(output)
     meshes = build_meshes()
     problems = {name: check_printable(m) for name, m in meshes.items()}
     bad = {k: v for k, v in problems.items() if v}

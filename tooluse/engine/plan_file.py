@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, TypeAdapter
 
 from tooluse.constraints.forces import load_model, without_reaction
 from tooluse.engine.compile import Compiled, Plan, as_jsonable
@@ -49,13 +49,14 @@ __all__ = [
 PLAN_FORMAT = "tooluse.plan/2"
 """The format tag of plan.json; changes when a field changes meaning or goes."""
 
-Matrix4 = Annotated[list[list[float]], Field(min_length=4, max_length=4,
-                                             description="4x4 homogeneous transform, rows")]
+Row4 = Annotated[list[float], Field(min_length=4, max_length=4)]
+Matrix4 = Annotated[list[Row4], Field(min_length=4, max_length=4,
+                                      description="4x4 homogeneous transform, rows")]
 PoseRow = Annotated[list[float], Field(min_length=7, max_length=7)]
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", populate_by_name=True, allow_inf_nan=False)
 
 
 class InputFile(_Model):
@@ -146,6 +147,23 @@ class OtherValue(_Model):
 
     kind: str
     value: str = Field(description="its repr")
+
+
+_VALUE_TAGS = {"grasp": "grasp", "tool_pose": "tool_pose", "action": "path",
+               "transit": "path", "transfer": "path"}
+
+
+def _value_tag(v: Any) -> str:
+    """Which model a value is read with, by its ``kind`` (another kind: :class:`OtherValue`),
+    so that an error in a path is said as the path's, not as a failed grasp."""
+    kind = v.get("kind") if isinstance(v, dict) else getattr(v, "kind", None)
+    return _VALUE_TAGS.get(kind, "other") if isinstance(kind, str) else "other"
+
+
+Value = Annotated[Annotated[GraspValue, Tag("grasp")] | Annotated[ToolPoseValue, Tag("tool_pose")]
+                  | Annotated[PathValue, Tag("path")] | Annotated[OtherValue, Tag("other")],
+                  Discriminator(_value_tag)]
+"""A variable's value, read by its kind."""
 
 
 class VerdictRecord(_Model):
@@ -278,7 +296,7 @@ class PlanFile(_Model):
     contacts_always_allowed: AllowedContacts = Field(description="body pairs (robot, "
         "robot.<link>, tool, fixture names) that may touch on every segment")
     summary: dict[str, Any] = Field(description="what `tooluse plan --json` prints")
-    values: dict[str, GraspValue | ToolPoseValue | PathValue | OtherValue] = Field(
+    values: dict[str, Value] = Field(
         description="every variable's value under its skeleton name (empty when not solved)")
     verdicts: list[VerdictRecord] = Field(description="the engine's verdicts on the final "
                                           "values")

@@ -79,6 +79,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from tooluse.atomic import temp_path
 from tooluse.bench.birrt import BirrtResult
 from tooluse.bench.record import TrialRecord
 from tooluse.bench.transit import PathRun, TransitResult
@@ -395,7 +396,8 @@ def export_ompl_db(records: list[TrialRecord], path: Path) -> dict[str, Any]:
     """Write the ``birrt`` and ``transit`` trials of ``records`` to ``path`` as an OMPL
     benchmark database (the schema in the module docstring), replacing any file there.
 
-    The database is built in ``path.tmp`` and moved over ``path`` when complete, so ``path``
+    The database is built in a temporary file beside it (:func:`~tooluse.atomic.temp_path`)
+    and moved over ``path`` when complete, so ``path``
     is the old file or the new one, never a partial one. Returns ``{"path", "experiments",
     "planners", "runs", "solved", "skipped"}``: the rows written to ``experiments``,
     ``plannerConfigs`` and ``runs``, how many runs solved, and how many transit trials were
@@ -414,7 +416,7 @@ def export_ompl_db(records: list[TrialRecord], path: Path) -> dict[str, Any]:
         raise ToolUseError(
             f"no motion-planning trials to export to OMPL: the records hold {held} "
             f"(exported: {', '.join(MOTION_EXPERIMENTS)} trials; run those benchmarks first)")
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = temp_path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp.unlink(missing_ok=True)

@@ -48,7 +48,6 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -56,7 +55,6 @@ from numpy.typing import NDArray
 
 from tooluse.constraints.stability import TORSION_PER_RADIUS
 from tooluse.engine.plan_file import PlanFile, plan_task, planned_action
-from tooluse.errors import ToolUseError
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
 from tooluse.model.action import ActionReference
 from tooluse.spec.findings import OptionError
@@ -69,7 +67,6 @@ __all__ = [
     "SimResult",
     "SimTool",
     "friction_hold_slip",
-    "read_plan",
     "simulate_plan",
     "simulated_hold",
     "simulated_holds",
@@ -107,23 +104,6 @@ ACCEL_RAD_S2 = 1.5
 Panda's limits, so the execution is close to quasi-static."""
 PROGRESS_STEPS = 240
 """Steps between two calls of :func:`simulate_plan`'s ``progress``."""
-
-
-def read_plan(path: Path) -> PlanFile:
-    """The plan file at ``path`` (tooluse.plan/2), or a ToolUseError saying what is wrong."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ToolUseError(f"{path}: cannot read the plan ({exc})") from None
-    from pydantic import ValidationError
-
-    try:
-        return PlanFile.model_validate_json(text)
-    except ValidationError as exc:
-        first = exc.errors()[0]
-        where = ".".join(str(p) for p in first["loc"]) or "(file)"
-        raise ToolUseError(f"{path}: not a tooluse.plan/2 file: {where}: {first['msg']}"
-                           ) from None
 
 
 def _pose(T: Array) -> tuple[list[float], list[float]]:

@@ -29,6 +29,7 @@ from tooluse.sim.diagrams import (
     limit_surface_figure,
 )
 from tooluse.spec.findings import OptionError
+from tooluse.spec.resolve import LoadedTask
 from tooluse.spec.scene import MeshShape
 from tooluse.world.world import World
 
@@ -95,9 +96,10 @@ def _frames(plan: PlanFile) -> tuple[list[Frame], dict[str, int]]:
 
 
 class _Scene:
-    def __init__(self, plan: PlanFile, size: tuple[int, int], gui: bool = False) -> None:
+    def __init__(self, plan: PlanFile, size: tuple[int, int], gui: bool = False,
+                 loaded: LoadedTask | None = None) -> None:
         self.plan = plan
-        self.loaded = plan_task(plan)
+        self.loaded = loaded or plan_task(plan)
         self.world = World(self.loaded, gui=gui)
         self.size = size
         w, c = self.world, self.world.client
@@ -221,18 +223,20 @@ def play_in_gui(plan: PlanFile, *, seconds_per_frame: float = 0.05, loops: int =
 
 
 def render_plan(plan: PlanFile, out_dir: Path, *, frames: int = 40,
-                size: tuple[int, int] = (480, 360)) -> RenderResult:
+                size: tuple[int, int] = (480, 360), loaded: LoadedTask | None = None
+                ) -> RenderResult:
     """Write ``keyframes.png`` (six key frames of the execution), ``plan.gif`` (``frames``
     configurations evenly spread over the execution), ``torque.png`` (the robot at the
     action's worst waypoint, each link coloured by its joint's torque ratio, green 0 to red
     1), ``grasp_set.png`` (Fig. 3.3), ``limit_surface.png`` (Fig. 4.1, the plan's action
     wrenches) and ``force_plan.png`` (the pads' forces, the part's reactions and the critical
-    load scales along the action) into ``out_dir``."""
+    load scales along the action) into ``out_dir``; ``loaded``: the plan's task, when already
+    loaded (:func:`~tooluse.engine.plan_read.check_against_task`)."""
     from PIL import Image
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    scene = _Scene(plan, size)
+    scene = _Scene(plan, size, loaded=loaded)
     try:
         seq, keys = _frames(plan)
         shots, titles = [], []

@@ -9,7 +9,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from tooluse.errors import ToolUseError
+from tooluse.errors import ToolUseError, safe_name
 
 __all__ = ["Finding", "OptionError", "SpecError", "format_field", "option_flags"]
 
@@ -37,9 +37,10 @@ class Finding:
     message: str
 
     def __str__(self) -> str:
+        file = safe_name(self.file)  # a newline or escape in a name stays on its line
         if self.line == 0:
-            return f"{self.file}: {self.message}"
-        return f"{self.file}:{self.line}:{self.column}: {self.field}: {self.message}"
+            return f"{file}: {self.message}"
+        return f"{file}:{self.line}:{self.column}: {self.field}: {self.message}"
 
 
 class SpecError(ToolUseError):
