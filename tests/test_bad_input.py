@@ -139,6 +139,8 @@ def test_bad_input_exits_with_its_code_and_says_what_is_wrong(
     code, stdout, stderr = _run(case, argv)
     text = stdout + stderr
     assert "Traceback" not in text and "internal error" not in text, text[-3000:]
+    raw = [c for c in text if (ord(c) < 0x20 and c not in "\n") or 0x202A <= ord(c) <= 0x202E]
+    assert not raw, f"control characters reach the terminal: {raw!r} in {text[-1000:]!r}"
     assert code == case.code, text[-3000:]
     for w in case.words:
         assert w in text, f"{w!r} not in: {text[-2000:]}"

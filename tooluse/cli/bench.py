@@ -20,6 +20,7 @@ from tooluse.cli.common import (
     SeedOption,
     TasksOption,
     bench_app,
+    named_task,
     run_bench,
     show,
     task_files,
@@ -38,7 +39,6 @@ from tooluse.cli.results import (
     summary_json,
 )
 from tooluse.errors import ToolUseError
-from tooluse.spec.builtin import task_file
 
 
 def _names(text: str | None, option: str) -> tuple[str, ...] | None:
@@ -90,7 +90,7 @@ def bench_ik(
         if n not in IK_SOLVERS:
             raise ToolUseError(f"--solvers: unknown IK solver {n!r}; valid: "
                                f"{', '.join(sorted(IK_SOLVERS))}")
-    sel = Selection(tasks=(task_file(task),), solvers=names, master_seed=seed,
+    sel = Selection(tasks=(named_task(task),), solvers=names, master_seed=seed,
                     trials=math.ceil(targets / CHUNK))
     _single("ik", sel, store, resume, workers, as_json, wait)
 
@@ -209,7 +209,7 @@ def bench_work(
     """
     from tooluse.bench.work import run_work_bench
 
-    task = task_file(task)
+    task = named_task(task)
     report = run_bench("work", "operations", 7, seed, output, lambda advance:
                        run_work_bench(task, configurations, seed, advance), task=str(task))
     table = Table("operation", "median (ms)", "weight (ms)", "weight / median",

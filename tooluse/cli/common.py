@@ -311,7 +311,24 @@ DEFAULT_TASK = Path(BUILTIN_TASKS[0].stem)
 """The first built-in task, by name (resolved by :func:`task_file`; shown so in ``--help``)."""
 
 
+def named_task(given: Path | str) -> Path:
+    """:func:`~tooluse.spec.builtin.task_file` of ``given``, with a note on stderr when a
+    file of the working directory stands in for the built-in task of that name."""
+    found = task_file(given)
+    say_shadow(given, found, "task")
+    return found
+
+
+def say_shadow(given: Path | str, found: Path, kind: str) -> None:
+    """Print :func:`~tooluse.spec.builtin.shadow_note`'s note, if any, on stderr."""
+    from tooluse.spec.builtin import shadow_note
+
+    note = shadow_note(given, found, kind)
+    if note is not None:
+        err.print(f"note: {safe_text(note)}", markup=False, highlight=False)
+
+
 def task_files(given: list[Path] | None) -> list[Path]:
     """The task files of ``--task`` options (paths or built-in names), else the built-in
     tasks."""
-    return [task_file(t) for t in given] if given else list(BUILTIN_TASKS)
+    return [named_task(t) for t in given] if given else list(BUILTIN_TASKS)

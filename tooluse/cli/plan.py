@@ -14,8 +14,10 @@ from tooluse.cli.common import (
     app,
     check_output,
     err,
+    named_task,
     out,
     positive_finite,
+    say_shadow,
     user_errors,
     write_text,
 )
@@ -63,12 +65,17 @@ def plan(
     Example: tooluse plan wrench_turning --robot xarm6
     """
     from tooluse.engine.solve import solve_task
-    from tooluse.spec.builtin import task_file
     from tooluse.spec.findings import option_flags
 
     check_output(output)
+    task = named_task(spec)
+    if robot is not None:
+        from tooluse.spec.resolve import robot_override
+
+        with option_flags({"robot": "--robot"}):
+            say_shadow(robot, robot_override(task, robot), "robot")
     with option_flags({"robot": "--robot", "without": "--without", "loads": "--loads"}):
-        outcome = solve_task(task_file(spec), seed=seed, engine=engine, level=level,
+        outcome = solve_task(task, seed=seed, engine=engine, level=level,
                              time_budget_s=time_budget, max_samples=max_samples,
                              without=tuple(without or ()), robot=robot, loads=loads)
     write_text(output, json.dumps(outcome.record) + "\n")

@@ -28,6 +28,7 @@ from tooluse.cli.common import (
     err,
     out,
     print_table,
+    say_shadow,
     task_files,
     user_errors,
 )
@@ -280,7 +281,7 @@ def _robot(tasks: list[Path] | None, robot: str | None) -> str | None:
     from tooluse.spec.resolve import robot_override
 
     with option_flags({"robot": "--robot"}):
-        robot_override(task_files(tasks)[0], robot)
+        say_shadow(robot, robot_override(task_files(tasks)[0], robot), "robot")
     return robot
 
 

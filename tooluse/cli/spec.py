@@ -16,6 +16,7 @@ from tooluse.cli.common import (
     check_output,
     check_output_dir,
     err,
+    named_task,
     out,
     tools_app,
     user_errors,
@@ -27,18 +28,28 @@ from tooluse.errors import ToolUseError
 @app.command()
 @user_errors
 def validate(
-    paths: Annotated[list[Path], typer.Argument(help="spec files or directories (recursive)")],
+    paths: Annotated[list[Path], typer.Argument(help="spec files or directories (recursive), "
+                                                "or names of built-in tasks")],
+    deep: Annotated[bool, typer.Option("--deep", help="also load each task's world in "
+                                       "PyBullet and run the checks tooluse plan runs before "
+                                       "it plans: the robot at its start configuration "
+                                       "touching nothing, the tool's rest pose in no other "
+                                       "fixture (about 0.5 s per task)")] = False,
     as_json: JsonOption = False,
 ) -> None:
     """Check spec files: one line per problem (file:line:column: field: message).
 
     Exit code 0 when every file is valid, 2 otherwise.
 
-    Example: tooluse validate specs/ ; tooluse validate specs/hammer_pulling.yaml --json
+    Example: tooluse validate specs/ ; tooluse validate hammer_pulling --deep --json
     """
     from tooluse.spec.validate import validate_paths
 
-    report = validate_paths(paths)
+    report = validate_paths([named_task(p) for p in paths])
+    if deep and report.files:
+        from tooluse.world.start import deep_problems
+
+        report.problems = sorted(set(report.problems) | set(deep_problems(report.files)))
     if not report.files:
         raise ToolUseError(f"no .yaml files found in {', '.join(map(str, paths))}")
     if as_json:

@@ -73,9 +73,9 @@ class Plan:
 def compile_task(loaded: LoadedTask, world: World, level: str | None = None) -> Compiled:
     """The constraint graph of ``loaded`` in ``world`` at wrench ``level`` (default: the
     task's default level), with the constraint registry."""
-    level = level or loaded.task.wrench.default
+    level = loaded.task.wrench.default if level is None else level  # '' is no level
     if level not in loaded.task.wrench.levels:
-        raise ToolUseError(f"unknown wrench level {level!r}; valid: "
+        raise ToolUseError(f"--level {level!r}: unknown wrench level; valid: "
                            f"{', '.join(loaded.task.wrench.levels)}")
     constraints = constraint_registry()
     graph = compile_graph(loaded.task)

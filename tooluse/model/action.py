@@ -51,7 +51,7 @@ class ActionReference:
                  level: str | None = None) -> None:
         self.loaded = loaded
         self.T_ee_tool = np.asarray(T_ee_tool, dtype=float)
-        self.level = level or loaded.task.wrench.default
+        self.level = loaded.task.wrench.default if level is None else level
         ts = loaded.task.tool_start
         T_tool_action = loaded.tool.action_frames[ts.action_frame].pose.matrix()
         self.T_world_start = np.asarray(T_world_tool, dtype=float) @ T_tool_action

@@ -12,7 +12,14 @@ from collections.abc import Sequence
 from typing import Annotated, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_validator,
+)
 
 from tooluse.geometry.se3 import make_pose, quat_xyzw_to_matrix, rpy_to_matrix
 from tooluse.geometry.tsr import Tsr
@@ -20,6 +27,7 @@ from tooluse.geometry.tsr import Tsr
 __all__ = [
     "TSR",
     "Identifier",
+    "MeshRef",
     "Pose",
     "StrictModel",
     "Vec3",
@@ -116,6 +124,19 @@ Identifier = Annotated[
     str,
     Field(pattern=r"^[A-Za-z_][A-Za-z0-9_\-]*$", description="a name: letters, digits, _ and -"),
 ]
+
+MESH_SUFFIXES = (".stl", ".obj")
+"""The mesh files a spec may name: what PyBullet's mesh shapes and trimesh both read."""
+
+
+def _mesh_suffix(ref: str) -> str:
+    if not ref.lower().endswith(MESH_SUFFIXES):
+        raise ValueError(f"expected an .stl or .obj file, got {ref!r}")
+    return ref
+
+
+MeshRef = Annotated[str, AfterValidator(_mesh_suffix)]
+"""A spec's mesh field: a file ending in .stl or .obj (checked at its own line)."""
 
 BOUND_ROWS = ("x", "y", "z", "roll", "pitch", "yaw")
 

@@ -13,7 +13,8 @@ from pathlib import Path
 
 from tooluse.errors import ToolUseError
 
-__all__ = ["BUILTIN_TASK_NAMES", "builtin_specs", "builtin_tasks", "did_you_mean", "task_file"]
+__all__ = ["BUILTIN_TASK_NAMES", "builtin_specs", "builtin_tasks", "did_you_mean", "shadow_note",
+           "task_file"]
 
 BUILTIN_TASK_NAMES = ("hammer_pulling", "screw_driving", "wrench_turning", "knife_cutting")
 """The built-in tasks, in the thesis's order."""
@@ -42,13 +43,35 @@ def did_you_mean(name: str, names: Iterable[str]) -> str:
     return f" (did you mean {close[0]}?)" if close else ""
 
 
+def shadow_note(given: Path | str, found: Path, kind: str = "task") -> str | None:
+    """A note when the bare name ``given`` was found as ``found``, a file of the working
+    directory or beside a task, while a built-in ``kind`` (task, robot, tool or scene) has
+    that name: which one is used, said, so a local file never stands in unnoticed."""
+    text = str(given)
+    if "/" in text or os.sep in text or text.endswith((".yaml", ".yml")):
+        return None  # a path: the user chose the file
+    sub = {"task": "", "robot": "robots", "tool": "tools", "scene": "scenes"}[kind]
+    builtin = builtin_specs() / sub / f"{text}.yaml"
+    try:
+        if not builtin.is_file() or Path(found).resolve() == builtin.resolve():
+            return None
+    except OSError:
+        return None
+    return (f"{kind} {text!r} is {found}, not the built-in {kind} of that name ({builtin}); "
+            "give a path to choose")
+
+
 def task_file(given: Path | str) -> Path:
     """The task file ``given`` names: the path itself when it exists (or has a directory
     part, for the loader to say what is wrong with it), else the built-in task of that name
     (``hammer_pulling`` or ``hammer_pulling.yaml``). A bare name that is neither is a
     ToolUseError listing the built-in tasks, with the closest one."""
     p = Path(given)
-    if p.exists() or len(p.parts) > 1 or "/" in str(given) or os.sep in str(given):
+    try:
+        there = p.exists()
+    except OSError:  # a name too long: the loader says so
+        there = True
+    if there or len(p.parts) > 1 or "/" in str(given) or os.sep in str(given):
         return p
     name = p.name.removesuffix(".yaml").removesuffix(".yml")
     if name in BUILTIN_TASK_NAMES:

@@ -93,8 +93,11 @@ def _user_loc(loc: tuple[Any, ...], src: Located) -> tuple[Any, ...]:
     """Drop pydantic's union tags (e.g. 'arc' in tool_path.arc.angle_rad, 'table' in
     gripper.opening.table.rows) from a location."""
     out: tuple[Any, ...] = ()
-    for part in loc:
-        if (*out, part) in src.positions or not _is_union_tag(part, src.data, out):
+    for i, part in enumerate(loc):
+        tag = _is_union_tag(part, src.data, out)
+        if tag and i + 1 < len(loc):  # a tag is followed by a field of its model, even one
+            continue                  # of the tag's name (a mesh shape's ``mesh``)
+        if (*out, part) in src.positions or not tag:
             out = (*out, part)
     return out
 

@@ -42,8 +42,11 @@ def check_mesh(path: Path, closed: bool) -> MeshCheck:
         st = Path(path).stat()
     except OSError as exc:
         return MeshCheck(None, f"cannot read mesh {path}: {exc.strerror or exc}")
-    if not stat.S_ISREG(st.st_mode):
-        return MeshCheck(None, f"not a mesh: {path} is not a regular file")
+    from tooluse.spec.source import file_problem
+
+    if not stat.S_ISREG(st.st_mode) or file_problem(Path(path), "a mesh") is not None:
+        return MeshCheck(None, f"not a mesh: {path} is not a regular file (a directory, FIFO, "
+                         "device or a file of /proc, /sys or /dev)")
     if st.st_size > MAX_MESH_BYTES:
         return MeshCheck(None, f"mesh too large: {path} is {st.st_size:,} bytes; at most "
                          f"{MAX_MESH_BYTES:,}")

@@ -29,10 +29,18 @@ from tooluse.spec.load import Parsed, parse_spec
 from tooluse.spec.meshes import check_mesh, mass_mismatch
 from tooluse.spec.robot import PrismaticOpening, RobotSpec
 from tooluse.spec.scene import MeshShape, SceneSpec
-from tooluse.spec.source import Located
+from tooluse.spec.source import Located, file_problem, inside
 from tooluse.spec.task import TaskSpec
 from tooluse.spec.tool import ToolSpec
-from tooluse.spec.urdf import TCP_LINK, UrdfInfo, read_urdf, resolve_urdf_path, with_tcp
+from tooluse.spec.urdf import (
+    PYBULLET_DATA_PREFIX,
+    TCP_LINK,
+    UrdfInfo,
+    pybullet_root,
+    read_urdf,
+    resolve_urdf_path,
+    with_tcp,
+)
 from tooluse.spec.vocabulary import constraint_vocabulary
 from tooluse.spec.wrench_check import wrench_problems
 
@@ -156,13 +164,15 @@ def _read_mesh(parsed: Parsed, loc: tuple[Any, ...], ref: str,
                closed: bool) -> tuple[Any, Finding | None]:
     """The mesh a spec's field ``loc`` names (``ref``, see :func:`mesh_file`) and None, or
     None and the problem: missing, unreadable, not a mesh (:func:`check_mesh`)."""
-    try:
-        path = mesh_file(parsed.source.file, ref).resolve()
-        found = path.is_file()
-    except (OSError, RuntimeError) as exc:  # a symlink loop
-        return None, parsed.source.problem(loc, f"cannot read {ref}: {exc}")
-    if not found:
-        return None, parsed.source.problem(loc, f"file not found: expected a file at {path}")
+    raw = mesh_file(parsed.source.file, ref)
+    if ref.startswith(BUILTIN_MESH_PREFIX) and not inside(raw, builtin_specs().parent /
+                                                          "tools_stl"):
+        return None, parsed.source.problem(loc, f"{ref!r} leaves the built-in meshes' folder; "
+                                           "expected tooluse:<file> of tools_stl/")
+    why = file_problem(raw, "a mesh file")
+    if why is not None:
+        return None, parsed.source.problem(loc, why)
+    path = raw.resolve()
     got = check_mesh(path, closed=closed)
     return got.mesh, (None if got.mesh is not None else parsed.source.problem(loc, got.problem))
 
@@ -173,8 +183,12 @@ def check_robot(parsed: Parsed) -> tuple[UrdfInfo | None, list[Finding]]:
     assert isinstance(robot, RobotSpec)
     src = parsed.source
     urdf_path = resolve_urdf_path(robot.urdf, src.file.parent)
-    if not urdf_path.is_file():
-        return None, [src.problem(("urdf",), f"file not found: expected a URDF at {urdf_path}")]
+    if robot.urdf.startswith(PYBULLET_DATA_PREFIX) and not inside(urdf_path, pybullet_root()):
+        return None, [src.problem(("urdf",), f"{robot.urdf!r} leaves pybullet_data's folder; "
+                                  "expected pybullet_data:<file> of that package")]
+    why = file_problem(urdf_path, "a URDF")
+    if why is not None:
+        return None, [src.problem(("urdf",), why)]
     try:
         info = read_urdf(urdf_path)
     except (OSError, ET.ParseError, ValueError) as exc:
@@ -362,6 +376,11 @@ def _load_task(parsed: Parsed, robot_file: Path | None = None
             problems.append(src.problem((kind,), f"{path} is a {sub.spec.kind} file, expected "
                                         f"kind: {kind}"))
             continue
+        named = getattr(sub.spec, "name", None)
+        if not ref.endswith((".yaml", ".yml")) and path != robot_file and named != ref:
+            problems.append(sub.source.problem(("name",), f"{named!r}, but {src.file.name} "
+                                               f"names this {kind} {ref!r} (its file "
+                                               f"{path.name}): the two must agree"))
         refs[kind] = sub
     if len(refs) < 3:
         return None, problems

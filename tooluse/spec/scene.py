@@ -7,7 +7,15 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, NonNegativeFloat, PositiveFloat, field_validator, model_validator
 
-from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, Vec3, require_distinct
+from tooluse.spec.base import (
+    IDENTITY,
+    Identifier,
+    MeshRef,
+    Pose,
+    StrictModel,
+    Vec3,
+    require_distinct,
+)
 
 __all__ = ["BoxShape", "CylinderShape", "Fixture", "MeshShape", "SceneSpec", "ToolRest"]
 
@@ -16,8 +24,9 @@ class MeshShape(StrictModel):
     """A fixture shaped by a mesh file (STL), e.g. a printed holder or part rig."""
 
     type: Literal["mesh"]
-    mesh: str = Field(description="mesh file relative to the scene file, or tooluse:<name> "
-                      "for a built-in mesh (e.g. tooluse:holder_screwdriver.stl)")
+    mesh: MeshRef = Field(description="mesh file (.stl or .obj) relative to the scene file, "
+                          "or tooluse:<name> for a built-in mesh (e.g. "
+                          "tooluse:holder_screwdriver.stl)")
     scale: PositiveFloat = Field(0.001, description="metres per mesh unit (0.001 for mm)")
     collision: Literal["exact", "convex_hull"] = Field(
         "exact", description="collision geometry: exact (the triangle mesh, concavities and "

@@ -16,7 +16,42 @@ import yaml
 
 from tooluse.spec.findings import Finding, format_field
 
-__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "Located", "read_yaml"]
+__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "Located", "file_problem", "inside",
+           "read_yaml"]
+
+SPECIAL_ROOTS = ("/proc/", "/sys/", "/dev/")
+"""Where files are the kernel's, not data (``/proc/self/mem`` is a 'regular' file of size 0
+that reads the process's memory): refused wherever a file is read."""
+
+
+def file_problem(path: Path, expected: str) -> str | None:
+    """Why ``path`` is not a file to read as ``expected`` (e.g. "a YAML file"), or None: not
+    there, unreadable (a symlink loop, a name too long), not a regular file (a directory,
+    FIFO or device, followed through symlinks), or a file of /proc, /sys or /dev."""
+    try:
+        st = Path(path).stat()
+    except FileNotFoundError:
+        return f"file not found: expected {expected} at {path}"
+    except (OSError, RuntimeError) as exc:
+        return f"cannot read {path}: {getattr(exc, 'strerror', None) or exc}"
+    try:
+        real = str(Path(path).resolve())
+    except (OSError, RuntimeError) as exc:
+        return f"cannot read {path}: {exc}"
+    if not stat.S_ISREG(st.st_mode) or real.startswith(SPECIAL_ROOTS) or \
+            real.rstrip("/") in ("/proc", "/sys", "/dev"):
+        return (f"not a regular file (a directory, FIFO, device or a file of /proc, /sys or "
+                f"/dev): {path}; expected {expected}")
+    return None
+
+
+def inside(path: Path, root: Path) -> bool:
+    """``path`` resolved lies within ``root`` resolved (a ``pybullet_data:`` or ``tooluse:``
+    name may not climb out of its package's folder with ``..``)."""
+    try:
+        return Path(path).resolve().is_relative_to(Path(root).resolve())
+    except (OSError, RuntimeError):
+        return False
 
 Loc = tuple[str | int, ...]
 
@@ -73,7 +108,7 @@ def read_yaml(path: Path) -> tuple[Located | None, list[Finding]]:
         return stop("file not found")
     except OSError as exc:  # a symlink loop, a permission, a name too long
         return stop(f"cannot read file: {exc.strerror or exc}")
-    if not stat.S_ISREG(st.st_mode):
+    if not stat.S_ISREG(st.st_mode) or file_problem(path, "") is not None:
         return stop("not a regular file (a directory, FIFO or device): expected a YAML file")
     if st.st_size > MAX_BYTES:
         return stop(f"file too large: {st.st_size:,} bytes; a spec file has at most "

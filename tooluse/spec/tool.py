@@ -4,9 +4,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, PositiveFloat, field_validator, model_validator
+from pydantic import Field, PositiveFloat, field_validator
 
-from tooluse.spec.base import IDENTITY, Identifier, Pose, StrictModel, Vec3
+from tooluse.spec.base import IDENTITY, Identifier, MeshRef, Pose, StrictModel, Vec3
 
 __all__ = ["ActionFrame", "Handle", "MassProperties", "Material", "ToolSpec"]
 
@@ -85,7 +85,7 @@ class ToolSpec(StrictModel):
     kind: Literal["tool"] = Field(description="file kind; always 'tool' here")
     name: Identifier = Field(description="the name tasks use to refer to this tool")
     description: str = Field("", description="free text")
-    mesh: str = Field(description="mesh file (STL) relative to this file, in the tool frame, "
+    mesh: MeshRef = Field(description="mesh file (STL) relative to this file, in the tool frame, "
                       "or tooluse:<name> for a built-in mesh")
     mesh_scale: PositiveFloat = Field(
         0.001, description="metres per mesh unit (0.001: the STL is in millimetres)"
@@ -100,9 +100,3 @@ class ToolSpec(StrictModel):
         None, description="friction coefficient between this tool's handle and the finger pads; "
         "overrides the gripper's when given"
     )
-
-    @model_validator(mode="after")
-    def _mesh_is_stl(self) -> ToolSpec:
-        if not self.mesh.lower().endswith((".stl", ".obj")):
-            raise ValueError(f"mesh: expected an .stl or .obj file, got '{self.mesh}'")
-        return self

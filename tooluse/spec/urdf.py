@@ -14,6 +14,7 @@ __all__ = [
     "UrdfInertial",
     "UrdfInfo",
     "UrdfJoint",
+    "pybullet_root",
     "read_urdf",
     "resolve_urdf_path",
     "with_tcp",
@@ -69,12 +70,19 @@ class UrdfInfo:
     mesh_files: tuple[Path, ...] = ()  # every mesh a visual or collision element names
 
 
-def resolve_urdf_path(ref: str, base_dir: Path) -> Path:
-    """The file a robot spec's ``urdf`` names: relative to ``base_dir`` or in pybullet_data."""
-    if ref.startswith(PYBULLET_DATA_PREFIX):
-        import pybullet_data  # a data package: gives a directory, starts no physics client
+def pybullet_root() -> Path:
+    """pybullet_data's folder (the package's URDFs and meshes)."""
+    import pybullet_data  # a data package: gives a directory, starts no physics client
 
-        return Path(pybullet_data.getDataPath()) / ref[len(PYBULLET_DATA_PREFIX):]
+    return Path(pybullet_data.getDataPath())
+
+
+def resolve_urdf_path(ref: str, base_dir: Path) -> Path:
+    """The file a robot spec's ``urdf`` names: relative to ``base_dir`` or in pybullet_data
+    (whether it stays inside that folder is the caller's check:
+    :func:`tooluse.spec.source.inside`)."""
+    if ref.startswith(PYBULLET_DATA_PREFIX):
+        return pybullet_root() / ref[len(PYBULLET_DATA_PREFIX):]
     return (base_dir / ref).resolve()
 
 

@@ -27,7 +27,11 @@ def spec_files(paths: list[Path]) -> list[Path]:
     """The YAML files named by ``paths``: files as given, directories searched recursively."""
     out: list[Path] = []
     for p in paths:
-        if p.is_dir():
+        try:
+            folder = p.is_dir()
+        except OSError:  # a name too long: read_yaml says so
+            folder = False
+        if folder:
             out += sorted(q for q in p.rglob("*") if q.suffix in (".yaml", ".yml") and q.is_file())
         else:
             out.append(p)

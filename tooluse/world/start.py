@@ -13,7 +13,7 @@ from tooluse.spec.load import parse_spec
 from tooluse.world.contacts import ROBOT
 from tooluse.world.world import REST_PENETRATION_M, World
 
-__all__ = ["start_problems"]
+__all__ = ["deep_problems", "start_problems"]
 
 
 def start_problems(world: World) -> list[Finding]:
@@ -39,6 +39,28 @@ def start_problems(world: World) -> list[Finding]:
         out.append(where(f"the robot at its start configuration collides: {pairs} "
                          f"(in the scene {loaded.scene.name!r}): change start_configuration, "
                          "the robot's base_pose or the fixtures"))
+    return out
+
+
+def deep_problems(files: list[Path]) -> list[Finding]:
+    """:func:`start_problems` of every task file among ``files`` that loads, each in a World
+    of its own (``tooluse validate --deep``: what ``tooluse plan`` checks before it plans).
+    Files that do not load are passed over: their problems are the loader's to say."""
+    from tooluse.spec.findings import SpecError
+    from tooluse.spec.resolve import load_task
+    from tooluse.spec.task import TaskSpec
+
+    out: list[Finding] = []
+    for f in files:
+        parsed, _ = parse_spec(f)
+        if parsed is None or not isinstance(parsed.spec, TaskSpec):
+            continue
+        try:
+            loaded = load_task(f)
+        except SpecError:
+            continue
+        with World(loaded) as world:
+            out += start_problems(world)
     return out
 
 
