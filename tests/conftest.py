@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -18,6 +19,20 @@ def spec_copy(tmp_path: Path) -> Path:
     shutil.copytree(SPECS, tmp_path / "specs")
     shutil.copytree(ROOT / "tools_stl", tmp_path / "tools_stl")
     return tmp_path / "specs"
+
+
+@pytest.fixture(scope="session")
+def planned(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, dict[str, Any]]:
+    """A solved screw_driving plan of a scratch copy of the specs: (that copy's folder, the
+    record)."""
+    from tooluse.engine.solve import solve_task
+
+    root = tmp_path_factory.mktemp("planned")
+    shutil.copytree(SPECS, root / "specs")
+    shutil.copytree(ROOT / "tools_stl", root / "tools_stl")
+    outcome = solve_task(root / "specs" / "screw_driving.yaml", seed=0)
+    assert outcome.record["recheck"]["ok"], outcome.record["summary"]
+    return str(root), outcome.record
 
 
 @pytest.fixture(autouse=True)

@@ -86,20 +86,6 @@ def _prepare(case: Bad, specs: Path) -> None:
         _write(specs / file, content)
 
 
-@pytest.fixture(scope="session")
-def planned(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, dict[str, Any]]:
-    """A solved screw_driving plan of a scratch copy of the specs: (that copy's folder, the
-    record)."""
-    from tooluse.engine.solve import solve_task
-
-    root = tmp_path_factory.mktemp("planned")
-    shutil.copytree(ROOT / "specs", root / "specs")
-    shutil.copytree(ROOT / "tools_stl", root / "tools_stl")
-    outcome = solve_task(root / "specs" / "screw_driving.yaml", seed=0)
-    assert outcome.record["recheck"]["ok"], outcome.record["summary"]
-    return str(root), outcome.record
-
-
 def _write_plan(case: Bad, planned: tuple[str, dict[str, Any]], specs: Path, tmp: Path) -> None:
     """``{tmp}/plan.json``: the case's edit of the plan, its paths moved to this case's copy
     of the specs (laid out as the planned one, so every input's hash holds)."""

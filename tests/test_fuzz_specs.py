@@ -9,13 +9,13 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
 
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
+from tests.fuzzing import DELETE, VALUES, clean, leaves, mutate
 from tooluse.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,37 +26,6 @@ SECONDS_PER_EXAMPLE = 30.0
 runner = CliRunner()
 
 
-def _leaves(node: Any, at: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
-    """Paths to every value of a YAML tree (mappings and lists too, not only scalars)."""
-    out = [at] if at else []
-    if isinstance(node, dict):
-        for k, v in node.items():
-            out += _leaves(v, (*at, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out += _leaves(v, (*at, i))
-    return out
-
-
-VALUES = st.one_of(
-    st.none(), st.booleans(), st.integers(-10**12, 10**12),
-    st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
-    st.sampled_from([0, -1, 1e-12, 1e12, 1e300, "", "nan", [], {}, [0.0, 0.0, 0.0],
-                     [[0.0, 0.0]] * 6, "../../../etc/passwd", "robot", "C0"]),
-    st.lists(st.floats(allow_nan=True, allow_infinity=True), max_size=7))
-DELETE = object()
-
-
-def _mutate(tree: Any, path: tuple[Any, ...], value: Any) -> None:
-    parent = tree
-    for p in path[:-1]:
-        parent = parent[p]
-    if value is DELETE:
-        del parent[path[-1]]
-    else:
-        parent[path[-1]] = value
-
-
 @settings(max_examples=40, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data())
@@ -64,9 +33,9 @@ def test_a_mutated_spec_is_valid_or_a_located_input_error_never_a_crash(data: st
                                                                         ) -> None:
     file = data.draw(st.sampled_from(FILES), label="file")
     tree = yaml.safe_load((ROOT / "specs" / file).read_text())
-    path = data.draw(st.sampled_from(_leaves(tree)), label="path")
+    path = data.draw(st.sampled_from(leaves(tree)), label="path")
     value = data.draw(st.one_of(VALUES, st.just(DELETE)), label="value")
-    _mutate(tree, path, value)
+    mutate(tree, path, value)
     with tempfile.TemporaryDirectory() as tmp:
         specs = Path(tmp) / "specs"
         shutil.copytree(ROOT / "specs", specs)
@@ -74,20 +43,12 @@ def test_a_mutated_spec_is_valid_or_a_located_input_error_never_a_crash(data: st
         (specs / file).write_text(yaml.safe_dump(tree, allow_unicode=True))
         t0 = time.perf_counter()
         res = runner.invoke(app, ["validate", str(specs)])
-        _clean(res, {0, 2})
+        clean(res, {0, 2})
         if res.exit_code == 0:  # it validates: it must plan, or fail to, cleanly
             task = file if "/" not in file else "screw_driving.yaml"  # uses the others
             robot = ["--robot", str(specs / file)] if file == "robots/xarm6.yaml" else []
             res = runner.invoke(app, ["plan", str(specs / task), "--max-samples", "3",
                                       "--time-budget", "10", *robot, "--out",
                                       str(Path(tmp) / "plan.json")])
-            _clean(res, {0, 1})
+            clean(res, {0, 1})
         assert time.perf_counter() - t0 < SECONDS_PER_EXAMPLE
-
-
-def _clean(res: Any, codes: set[int]) -> None:
-    if res.exception is not None and not isinstance(res.exception, SystemExit):
-        raise res.exception
-    text = res.output
-    assert "Traceback" not in text and "internal error" not in text, text[-2000:]
-    assert res.exit_code in codes, text[-2000:]
