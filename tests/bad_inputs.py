@@ -555,6 +555,8 @@ CASES: list[Bad] = [
     _plan("plan-negative-opening", _edit((("execution", 1, "opening_m"), -1.0)),
           "execution[1].opening_m"),
     _plan("plan-too-many-waypoints", _long_path, "configurations over the paths, more than"),
+    _plan("plan-fifteen-megabytes-of-zeros", _edit(((*XI_M, "joint_path", 0), [0] * 5_000_000)),
+          "values.xi_m.joint_path[0]: 5000000 joint values, expected 7"),
     _plan("plan-too-big", lambda r: '{"format": "tooluse.plan/2", "pad": "' + "x" * 16_100_000
           + '"}', "more than a plan file may have"),
     _plan("plan-changed-tool-file", lambda r: r, "the tool file tools/screwdriver.yaml has "
