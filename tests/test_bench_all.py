@@ -311,8 +311,9 @@ def test_report_refuses_an_output_it_cannot_write(tmp_path: Path) -> None:
     blocker = tmp_path / "a_file"
     blocker.write_text("not a directory")
     bad = runner.invoke(app, ["report", str(store), "--out", str(blocker)])
-    assert bad.exit_code == 2 and "cannot write the report there" in bad.output
+    assert bad.exit_code == 2 and "--out" in bad.output and "is a file" in bad.output
     bad = runner.invoke(app, ["report", str(store), "--out", str(tmp_path / "rep"),
                               "--ompl-db", str(blocker / "x.db")])
-    assert bad.exit_code == 2 and "cannot write the database there" in bad.output
+    assert bad.exit_code == 2 and "--ompl-db" in bad.output and "not a directory" in bad.output
+    assert not (tmp_path / "rep").exists()  # refused before any work
     assert blocker.read_text() == "not a directory"  # nothing already written is lost

@@ -23,7 +23,7 @@ from typer.testing import CliRunner
 from tests.fuzzing import DELETE, VALUES, clean, leaves, mutate
 from tooluse.cli import app
 from tooluse.engine.plan_file import PathValue
-from tooluse.engine.plan_read import PlanFileError, check_against_task, read_plan
+from tooluse.engine.plan_read import PlanFileError, check_against_task, json_offset, read_plan
 from tooluse.errors import safe_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,6 +100,25 @@ def test_a_mutated_plan_is_read_whole_or_refused_at_a_located_line(
 
 OUTCOMES = {"read": 0, "refused": 0}
 """How the plan mutants ended (for a longer run's report)."""
+@settings(max_examples=200, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data(), indent=st.sampled_from([None, 1, 4]))
+def test_a_location_points_at_its_value_in_the_text(data: st.DataObject, indent: int | None,
+                                                    planned: tuple[str, dict[str, Any]]
+                                                    ) -> None:
+    """``json_offset`` finds the value at any path of a real plan, compact or indented: the
+    JSON decoded at the offset is the value at that path."""
+    tree = planned[1]
+    path = _target(data, tree)
+    text = json.dumps(tree, indent=indent)
+    value: Any = tree
+    for part in path:
+        value = value[part]
+    offset = json_offset(text, path)
+    assert offset is not None
+    assert json.JSONDecoder().raw_decode(text, offset)[0] == value
+
+
 RECORDS = [json.loads(line) for line in (QUICK / "trials.jsonl").read_text().splitlines()]
 
 

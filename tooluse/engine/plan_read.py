@@ -65,36 +65,41 @@ _WS = re.compile(r"[ \t\n\r]*")
 _DECODER = json.JSONDecoder()
 
 
+def _ws(text: str, pos: int) -> int:
+    """The first position at or after ``pos`` that is not JSON whitespace."""
+    return _WS.match(text, pos).end()  # type: ignore[union-attr]
+
+
+def _past(text: str, pos: int) -> int:
+    """The position after the value at ``pos`` and the comma that may follow it."""
+    pos = _ws(text, _DECODER.raw_decode(text, pos)[1])
+    return _ws(text, pos + 1) if text[pos] == "," else pos
+
+
 def json_offset(text: str, loc: tuple[Any, ...]) -> int | None:
     """The character offset in ``text`` (one JSON document) of the value at ``loc`` (keys and
     list indices), or of the deepest part of it that exists; None when ``text`` does not
     parse that far. Values off the path are skipped by the C decoder, so this is fast on a
     large file."""
     try:
-        pos = _WS.match(text, 0).end()  # type: ignore[union-attr]
+        pos = _ws(text, 0)
         for part in loc:
             if text[pos] == "{" and isinstance(part, str):
-                pos = _WS.match(text, pos + 1).end()  # type: ignore[union-attr]
+                pos = _ws(text, pos + 1)
                 while text[pos] == '"':
                     key, pos = scanstring(text, pos + 1)
-                    pos = _WS.match(text, _WS.match(text, pos).end() + 1).end()  # type: ignore[union-attr]
+                    pos = _ws(text, _ws(text, pos) + 1)  # past the colon
                     if key == part:
                         break
-                    _, pos = _DECODER.raw_decode(text, pos)
-                    pos = _WS.match(text, pos).end()  # type: ignore[union-attr]
-                    if text[pos] == ",":
-                        pos = _WS.match(text, pos + 1).end()  # type: ignore[union-attr]
+                    pos = _past(text, pos)
                 else:
                     return pos
             elif text[pos] == "[" and isinstance(part, int):
-                pos = _WS.match(text, pos + 1).end()  # type: ignore[union-attr]
+                pos = _ws(text, pos + 1)
                 for _ in range(part):
                     if text[pos] == "]":
                         return pos
-                    _, pos = _DECODER.raw_decode(text, pos)
-                    pos = _WS.match(text, pos).end()  # type: ignore[union-attr]
-                    if text[pos] == ",":
-                        pos = _WS.match(text, pos + 1).end()  # type: ignore[union-attr]
+                    pos = _past(text, pos)
             else:
                 return pos
         return pos
