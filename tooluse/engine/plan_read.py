@@ -263,6 +263,7 @@ def structure_problems(plan: PlanFile, solved: bool) -> list[tuple[tuple[Any, ..
                 if nxt != k - 1 and k:
                     out.append((("values", name, "segments"), f"end at {nxt}, not at the "
                                 f"path's last configuration ({k - 1})"))
+    out += _force_plan_problems(plan, n)
     if total > MAX_WAYPOINTS:
         out.append((("values",), f"{total:,} configurations over the paths, more than a "
                     f"plan may have ({MAX_WAYPOINTS:,})"))
@@ -299,6 +300,35 @@ def structure_problems(plan: PlanFile, solved: bool) -> list[tuple[tuple[Any, ..
                        for v in plan.values.values()):
                 out.append((("values",), "a solved plan has an action path; this one has "
                             "none"))
+    return out
+
+
+def _force_plan_problems(plan: PlanFile, n: int) -> list[tuple[tuple[Any, ...], str]]:
+    """The force plan's shapes: one waypoint per configuration of the action, two pads,
+    ``n`` joint torques and limits, a bilateral component per named axis."""
+    fp = plan.force_plan
+    if fp is None:
+        return []
+    out: list[tuple[tuple[Any, ...], str]] = []
+    action = next((v for v in plan.values.values()
+                   if isinstance(v, PathValue) and v.kind == "action"), None)
+    if action is not None and len(fp.waypoints) != len(action.joint_path):
+        out.append((("force_plan", "waypoints"), f"{len(fp.waypoints)} waypoints, expected "
+                    f"{len(action.joint_path)} (one per configuration of the action)"))
+    if len(fp.torque_limits) != n:
+        out.append((("force_plan", "torque_limits"), f"{len(fp.torque_limits)} limits, "
+                    f"expected {n} (one per arm joint)"))
+    for i, w in enumerate(fp.waypoints):
+        at = ("force_plan", "waypoints", i)
+        if w.pads is not None and len(w.pads) != 2:
+            out.append(((*at, "pads"), f"{len(w.pads)} pads, expected 2"))
+        if w.joint_torques is not None and len(w.joint_torques) != n:
+            out.append(((*at, "joint_torques"), f"{len(w.joint_torques)} torques, expected {n}"))
+        if w.reactions is not None and len(w.reactions.bilateral) != len(fp.bilateral_axes):
+            out.append(((*at, "reactions", "bilateral"), f"{len(w.reactions.bilateral)} "
+                        f"components, expected {len(fp.bilateral_axes)} (bilateral_axes)"))
+        if len(out) >= 10:
+            break
     return out
 
 
