@@ -46,6 +46,18 @@ STORED = next(line for line in (Path(__file__).resolve().parents[1] / "results" 
                                "trials.jsonl").read_text().splitlines()
               if '"experiment":"birrt"' in line and '"ok":true' in line) + "\n"
 """A birrt trial of the committed store that found its path."""
+LAYERS = next(line for line in (Path(__file__).resolve().parents[1] / "results" /
+                               "trials.jsonl").read_text().splitlines()
+              if '"experiment":"layers"' in line and '"status":"ok"' in line) + "\n"
+"""A layers trial of the committed store."""
+
+
+def _layers(edit: Callable[[dict[str, Any]], None]) -> str:
+    import json
+
+    r = json.loads(LAYERS)
+    edit(r["result"])
+    return json.dumps(r) + "\n"
 
 
 def _xarm_opening(block: str) -> str:
@@ -381,6 +393,11 @@ CASES: list[Bad] = [
     _store("store-unknown-schema", _stored(schema="tooluse.trial/9"), "trials.jsonl:1: schema"),
     _store("store-negative-seconds", _stored(result_seconds=-1.0),
            "trials.jsonl:1: result.seconds"),
+    _store("store-layers-negative-count", _layers(lambda r: r["passing"]["none"].__setitem__(
+        0, -1)), "trials.jsonl:1: result.passing.none.0", "greater than or equal to 0"),
+    _store("store-layers-more-passing-than-found", _layers(
+        lambda r: r["passing"]["easy"].__setitem__(0, r["ik_solutions"][0] + 1)),
+        "trials.jsonl:1", "each at most the layer's ik_solutions"),
     _store("store-torn-last-line", STORED + STORED[:80], "torn last line", "1 trial in",
            code=0),
     _store("store-same-record-twice", STORED + STORED, "1 trial in", code=0),

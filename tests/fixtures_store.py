@@ -134,7 +134,7 @@ def fixture_records() -> list[TrialRecord]:
     recs.append(_grasp("hammer_pulling", 2, (False, False, False, False), hs, None, 3,
                        status="failed"))
 
-    lparams = {"ik_solutions_per_layer": 10, "levels": ["none", "easy", "hard"]}
+    lparams = {"pairs": 4, "ik_solutions_per_layer": 10, "levels": ["none", "easy", "hard"]}
     none = [[10, 10, 10], [9, 10, 8], [8, 10, 9]]
     hard = [[4, 2, 0], [6, 2, 1], [5, 2, 2]]
     for i in range(3):
@@ -149,10 +149,11 @@ def fixture_records() -> list[TrialRecord]:
         return {"ok": ok, "seconds": s, "length_rad": length, "reason": "" if ok else "timeout"}
 
     kinds = {"xi_g": "transit", "xi_m": "transfer"}
-    recs.append(make_record("transit", "screw_driving", 0, params={"runs": 2}, result={
+    tparams = {"assignments": 2, "runs": 2}
+    recs.append(make_record("transit", "screw_driving", 0, params=tparams, result={
         "paths": {"xi_g": [run(True, 0.1, 2.0), run(True, 0.3, 3.0)],
                   "xi_m": [run(True, 1.0, 5.0)]}, "kinds": kinds}))
-    recs.append(make_record("transit", "screw_driving", 1, params={"runs": 2}, result={
+    recs.append(make_record("transit", "screw_driving", 1, params=tparams, result={
         "paths": {"xi_g": [run(False, 10.0, None), run(True, 0.2, 4.0)],
                   "xi_m": [run(True, 3.0, 7.0)]}, "kinds": kinds}))
 

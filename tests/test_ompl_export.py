@@ -32,6 +32,10 @@ TIME_LIMIT = 60.0
 INVALID_START, TIMEOUT, EXACT_SOLUTION, CRASH = 1, 4, 6, 7
 
 
+TPARAMS = {"assignments": 1, "runs": 3}
+"""A transit trial's params."""
+
+
 def _record(experiment: str, task: str, variant: str, index: int, status: str,
             result: dict[str, Any], params: dict[str, Any], wall: float = 1.0,
             reason: str = "") -> TrialRecord:
@@ -91,15 +95,16 @@ def _records() -> list[TrialRecord]:
     }
     recs.append(_record("transit", "knife_cutting", "", 0, "ok",
                         {"paths": paths, "kinds": {"xi_t": "transit", "xi_m": "transfer"}},
-                        {"runs": 3}, wall=4.0))
+                        TPARAMS, wall=4.0))
     # a transit trial that found no feasible assignment planned no path: not a planner run
-    recs.append(_record("transit", "knife_cutting", "", 1, "failed", {}, {"runs": 3},
+    recs.append(_record("transit", "knife_cutting", "", 1, "failed", {}, TPARAMS,
                         reason="no feasible assignment for this seed: C2 failed"))
     # other experiments are not motion planning and are left out
     recs.append(_record("ik", "knife_cutting", "tracik", 0, "ok",
                         {"solver": "tracik", "targets": 10, "solved": 9, "seconds": [0.1] * 9,
                          "total_seconds": 1.0, "distinct": [1] * 9,
-                         "max_position_error_m": 0.0, "max_orientation_error_rad": 0.0}, {}))
+                         "max_position_error_m": 0.0, "max_orientation_error_rad": 0.0},
+                        {"solver": "tracik", "targets": 10}))
     return recs
 
 
@@ -320,9 +325,9 @@ def test_from_a_store(tmp_path: Path) -> None:
 
 def test_transit_trial_cut_short_is_one_unsolved_run_per_path(tmp_path: Path) -> None:
     recs = [r for r in _records() if r.experiment == "transit"]
-    recs.append(_record("transit", "knife_cutting", "", 2, "timeout", {}, {"runs": 3},
+    recs.append(_record("transit", "knife_cutting", "", 2, "timeout", {}, TPARAMS,
                         wall=TIME_LIMIT))
-    recs.append(_record("transit", "screw_driving", "", 0, "error", {}, {"runs": 3},
+    recs.append(_record("transit", "screw_driving", "", 0, "error", {}, TPARAMS,
                         wall=0.2, reason="ValueError: bad"))
     summary = export_ompl_db(recs, tmp_path / "benchmark.db")
     assert summary["runs"] == 6 + 2 + 1

@@ -35,7 +35,7 @@ from tooluse.bench.experiment import (
     Sized,
     TrialFailed,
 )
-from tooluse.bench.record import Result, TrialSpec, trial_seed
+from tooluse.bench.record import Params, Result, TrialSpec, trial_seed
 from tooluse.constraints.motion import grasp_configuration, segment_space
 from tooluse.engine.compile import compile_task
 from tooluse.engine.connect import leg
@@ -274,6 +274,14 @@ def available_planners() -> list[str]:
     return out
 
 
+class BirrtParams(Params):
+    """A birrt trial's parameters: the planner, the problem's index and the run."""
+
+    planner: str = Field(min_length=1)
+    problem_index: int = Field(ge=0)
+    run: int = Field(ge=0)
+
+
 class BirrtResult(Result):
     """One planner run on one problem: found or not, the time of the whole query (s:
     planning, shortcutting and the certification), the returned path's length (rad of joint
@@ -285,9 +293,9 @@ class BirrtResult(Result):
     problem: str = Field(description="'<task>/transit', '<task>/transfer' or '<task>/return'")
     ok: bool
     seconds: float = Field(ge=0)
-    length_rad: float | None
-    nodes: int | None
-    iterations: int | None
+    length_rad: float | None = Field(ge=0)
+    nodes: int | None = Field(ge=0)
+    iterations: int | None = Field(ge=0)
     reason: str
 
 
@@ -307,6 +315,7 @@ class BirrtExperiment(Experiment):
     description = ("BiRRT (ours and pybullet-planning when installed) on each task's transit, "
                    "transfer and return problems: success, time, length")
     Result = BirrtResult
+    Params = BirrtParams
     time_limit_s = 120.0
     size = Sized(full=10, quick=1)
 

@@ -21,12 +21,21 @@ from pathlib import Path
 from typing import Any
 
 from tooluse.bench.experiment import Draft, Experiment, Selection
-from tooluse.bench.record import Result, TrialSpec, task_label, trial_id, trial_seed
+from tooluse.bench.record import (
+    PARAMS_MODELS,
+    RESULT_MODELS,
+    Result,
+    TrialSpec,
+    task_label,
+    trial_id,
+    trial_seed,
+)
 from tooluse.errors import ToolUseError
 from tooluse.spec.builtin import BUILTIN_TASK_NAMES, builtin_specs
 
 __all__ = ["CATALOGUE", "ENTRY_POINT_GROUP", "Entry", "entries", "expand", "experiment",
-           "experiments", "portable", "resolve_names", "result_models"]
+           "experiments", "portable", "record_context", "resolve_names",
+           "result_models"]
 
 ENTRY_POINT_GROUP = "tooluse.experiments"
 
@@ -112,6 +121,14 @@ def experiment(name: str) -> Experiment:
 def result_models() -> dict[str, type[Result]]:
     """Experiment name -> its ``Result`` model (the validation context of a store's lines)."""
     return {name: exp.Result for name, exp in experiments().items()}
+
+
+def record_context(strict: bool = False) -> dict[str, Any]:
+    """The validation context of a store's lines: each experiment's ``Result`` and
+    ``Params`` models; ``strict``: no coercion (``"yes"`` is not a bool)."""
+    exps = experiments()
+    return {RESULT_MODELS: {n: e.Result for n, e in exps.items()},
+            PARAMS_MODELS: {n: e.Params for n, e in exps.items()}, "strict": strict}
 
 
 def resolve_names(names: list[str] | None) -> list[str]:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
-from tooluse.bench.record import Result, TrialSpec
+from tooluse.bench.record import AnyParams, Params, Result, TrialSpec
 from tooluse.engine.compile import Compiled, compile_task
 from tooluse.spec import builtin
 from tooluse.spec.resolve import LoadedTask, load_task
@@ -139,6 +139,8 @@ class Experiment:
     name: ClassVar[str]
     description: ClassVar[str]
     Result: ClassVar[type[Result]]
+    Params: ClassVar[type[Params]] = AnyParams
+    """The model of a trial's ``params`` (by default any keys, unchecked)."""
     time_limit_s: ClassVar[float] = 120.0
     size: ClassVar[Sized] = Sized(full=10, quick=1)
     aliases: ClassVar[tuple[str, ...]] = ()

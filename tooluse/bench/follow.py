@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, NonNegativeInt
 
 from tooluse.bench.experiment import (
     Context,
@@ -60,9 +60,9 @@ class FollowResult(Result):
 
     ok: bool
     seconds: float = Field(ge=0)
-    frechet_m: float | None
+    frechet_m: float | None = Field(ge=0)
     tolerance_m: float = Field(gt=0)
-    kept_per_layer: list[int]
+    kept_per_layer: list[NonNegativeInt]
     reason: str
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from pydantic import Field
 
 from tooluse.bench.experiment import Context, Draft, Experiment, Outcome, Selection, Sized
-from tooluse.bench.record import Result, TrialSpec
+from tooluse.bench.record import Params, Result, TrialSpec
 from tooluse.constraints.base import evaluate
 from tooluse.constraints.forces import LOAD_MODELS, grasp_scales, torque_scales, without_reaction
 from tooluse.constraints.stability import MODELS
@@ -99,6 +99,16 @@ class Scales(Result):
     All: float = Field(ge=0)
 
 
+class GraspsParams(Params):
+    """A grasps trial's parameters: grasps drawn, tool poses tried per grasp (absent in
+    stores made before it was a parameter: the experiment's default) and the reference
+    level."""
+
+    n_grasps: int = Field(ge=1)
+    n_tool_poses: int | None = Field(None, ge=1)
+    reference_level: str
+
+
 class GraspsResult(Result):
     """One grasp G: which constraints it satisfies (C1 and C2 for any of up to
     ``n_tool_poses`` tool poses, thesis §6.1) at the reference level, the times and the
@@ -128,6 +138,7 @@ class GraspsExperiment(Experiment):
                    "multiple of the work wrench each holds (C0, C2, both; statics and the "
                    "thesis's loads)")
     Result = GraspsResult
+    Params = GraspsParams
     time_limit_s = 120.0
     size = Sized(full=500, quick=3)
     aliases = ("timing", "binding", "scales")

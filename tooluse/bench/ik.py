@@ -16,10 +16,10 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, NonNegativeFloat, NonNegativeInt, model_validator
 
 from tooluse.bench.experiment import Context, Draft, Experiment, Outcome, Selection, Sized
-from tooluse.bench.record import Result, TrialSpec, trial_seed
+from tooluse.bench.record import Params, Result, TrialSpec, trial_seed
 from tooluse.world.ik import make_ik_solver
 from tooluse.world.ik.base import ORIENTATION_TOL_RAD, POSITION_TOL_M, pose_error
 from tooluse.world.world import World
@@ -35,6 +35,13 @@ MAX_SOLUTIONS = 8
 """Solutions asked for when counting distinct solutions (the analytic Panda IK has up to 8)."""
 
 
+class IKParams(Params):
+    """An ik trial's parameters: the solver and the targets of its chunk."""
+
+    solver: str = Field(min_length=1)
+    targets: int = Field(ge=1)
+
+
 class IKResult(Result):
     """One chunk of targets by one solver: targets solved (a returned solution inside the
     limits and within tolerance by FK, checked here), the solve time of each solved target
@@ -44,11 +51,20 @@ class IKResult(Result):
     solver: str = Field(description="the solver as asked for (the trial's variant)")
     targets: int = Field(ge=1)
     solved: int = Field(ge=0)
-    seconds: list[float] = Field(description="solve time of each solved target")
+    seconds: list[NonNegativeFloat] = Field(description="solve time of each solved target")
     total_seconds: float = Field(ge=0)
-    distinct: list[int]
+    distinct: list[NonNegativeInt]
     max_position_error_m: float = Field(ge=0)
     max_orientation_error_rad: float = Field(ge=0)
+
+    @model_validator(mode="after")
+    def _counts(self) -> IKResult:
+        """At most the targets solved; one time per solved target."""
+        if self.solved > self.targets or len(self.seconds) != self.solved:
+            raise ValueError(f"solved {self.solved} of {self.targets} targets with "
+                             f"{len(self.seconds)} times: expected solved <= targets and a "
+                             "time per solved target")
+        return self
 
 
 def ik_targets(world: World, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -102,6 +118,7 @@ class IKExperiment(Experiment):
     name = "ik"
     description = "IK solvers on random reachable targets: success, time per solved target"
     Result = IKResult
+    Params = IKParams
     time_limit_s = 300.0
     size = Sized(full=10, quick=1)
 

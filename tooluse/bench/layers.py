@@ -14,7 +14,7 @@ at every level (:meth:`WaypointTable.under`).
 from __future__ import annotations
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, NonNegativeInt, model_validator
 
 from tooluse.bench.experiment import (
     Context,
@@ -26,7 +26,7 @@ from tooluse.bench.experiment import (
     TrialFailed,
 )
 from tooluse.bench.follow import feasible_pair
-from tooluse.bench.record import Result, TrialSpec
+from tooluse.bench.record import Params, Result, TrialSpec
 from tooluse.constraints.table import WaypointTable
 from tooluse.errors import ToolUseError
 from tooluse.model.action import ActionReference
@@ -36,6 +36,14 @@ from tooluse.spec.resolve import load_task
 __all__ = ["EXPERIMENT", "LayersExperiment", "LayersResult"]
 
 
+class LayersParams(Params):
+    """A layers trial's parameters: (G, T) pairs, IK solutions per layer, the levels."""
+
+    pairs: int = Field(ge=1)
+    ik_solutions_per_layer: int = Field(ge=1)
+    levels: list[str] = Field(min_length=1)
+
+
 class LayersResult(Result):
     """One (G, T) pair: the IK solutions found per layer (waypoint), and per wrench level how
     many of them pass the torque check."""
@@ -43,11 +51,27 @@ class LayersResult(Result):
     grasp: str = Field(description="the grasp family's name")
     tool_pose_index: int = Field(ge=0, description="the tool pose's index among those drawn")
     waypoints: int = Field(ge=0)
-    ik_solutions: list[int] = Field(description="IK solutions found per layer, up to "
+    ik_solutions: list[NonNegativeInt] = Field(description="IK solutions found per layer, up to "
                                     "ik_solutions_per_layer")
     levels: list[str]
-    passing: dict[str, list[int]] = Field(description="level -> solutions per layer passing "
-                                          "the torque check")
+    passing: dict[str, list[NonNegativeInt]] = Field(
+        description="level -> solutions per layer passing the torque check")
+
+    @model_validator(mode="after")
+    def _counts_agree(self) -> LayersResult:
+        """A layer per waypoint; no more solutions pass at a level than were found; a count
+        for every level."""
+        n = len(self.ik_solutions)
+        if n != self.waypoints:
+            raise ValueError(f"ik_solutions has {n} layers for {self.waypoints} waypoints")
+        if sorted(self.passing) != sorted(self.levels):
+            raise ValueError(f"passing is given for {sorted(self.passing)}, the levels are "
+                             f"{self.levels}")
+        for level, row in self.passing.items():
+            if len(row) != n or any(p > k for p, k in zip(row, self.ik_solutions, strict=True)):
+                raise ValueError(f"passing[{level!r}]: expected {n} counts, each at most the "
+                                 "layer's ik_solutions")
+        return self
 
 
 class LayersExperiment(Experiment):
@@ -55,6 +79,7 @@ class LayersExperiment(Experiment):
     description = ("Table 6.3: per task, (G, T) pairs with feasible IK; IK solutions per layer "
                    "passing the torque check at each wrench level")
     Result = LayersResult
+    Params = LayersParams
     time_limit_s = 120.0
     size = Sized(full=10, quick=1)
 

@@ -30,14 +30,28 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
-__all__ = ["RESULT_MODELS", "SCHEMA", "STATUSES", "Result", "TrialRecord", "TrialSpec",
-           "task_label", "trial_id", "trial_seed"]
+__all__ = [
+    "PARAMS_MODELS",
+    "RESULT_MODELS",
+    "SCHEMA",
+    "STATUSES",
+    "AnyParams",
+    "Params",
+    "Result",
+    "TrialRecord",
+    "TrialSpec",
+    "task_label",
+    "trial_id",
+    "trial_seed",
+]
 
 SCHEMA = "tooluse.trial/2"
 STATUSES = ("ok", "failed", "error", "timeout")
 Status = Literal["ok", "failed", "error", "timeout"]
 RESULT_MODELS = "result_models"
 """The key of the validation context that maps an experiment name to its ``Result`` model."""
+PARAMS_MODELS = "params_models"
+"""The key of the validation context that maps an experiment name to its ``Params`` model."""
 
 
 class Result(BaseModel):
@@ -45,6 +59,20 @@ class Result(BaseModel):
     (an unmeasured number is null), frozen."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Params(BaseModel):
+    """The base of every experiment's trial parameters (``params``): no unknown field, no NaN
+    or infinity, frozen. A record keeps its params as a dict; the model checks them."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class AnyParams(Params):
+    """The params of an experiment that declares no model (an extension's): any keys,
+    finite numbers."""
+
+    model_config = ConfigDict(extra="allow", frozen=True, allow_inf_nan=False)
 
 
 def task_label(task: str, robot: str) -> str:
@@ -146,6 +174,16 @@ class TrialRecord(BaseModel):
         models = (info.context or {}).get(RESULT_MODELS)
         if models is not None and value not in models:
             raise ValueError(f"unknown experiment {value!r}; known: {', '.join(models)}")
+        return value
+
+    @field_validator("params", mode="after")
+    @classmethod
+    def _params(cls, value: dict[str, Any], info: ValidationInfo) -> dict[str, Any]:
+        """The params checked by their experiment's model (when the context gives it)."""
+        models = (info.context or {}).get(PARAMS_MODELS)
+        model = models.get(info.data.get("experiment")) if models is not None else None
+        if model is not None:
+            model.model_validate(value, strict=bool((info.context or {}).get("strict")))
         return value
 
     @field_validator("result", mode="after")

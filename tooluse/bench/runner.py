@@ -34,9 +34,9 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from tooluse.bench.catalogue import experiment, result_models
+from tooluse.bench.catalogue import experiment, record_context
 from tooluse.bench.experiment import Context, TrialFailed
-from tooluse.bench.record import RESULT_MODELS, Result, TrialRecord, TrialSpec
+from tooluse.bench.record import Result, TrialRecord, TrialSpec
 from tooluse.bench.store import Store
 from tooluse.engine.plan_file import spec_hash
 from tooluse.errors import ToolUseError
@@ -147,7 +147,7 @@ def execute(spec: TrialSpec, run: RunInfo, ctx: Context | None = None) -> TrialR
 
 def read_line(line: str) -> TrialRecord:
     """A record from a worker's line (its result validated against its model)."""
-    return TrialRecord.model_validate_json(line, context={RESULT_MODELS: result_models()})
+    return TrialRecord.model_validate_json(line, context=record_context())
 
 
 def _work(spec_json: str, run: RunInfo) -> str:

@@ -21,7 +21,7 @@ models and nothing else.
 from __future__ import annotations
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, NonNegativeFloat
 
 from tooluse.bench.experiment import (
     Context,
@@ -32,7 +32,7 @@ from tooluse.bench.experiment import (
     Sized,
     TrialFailed,
 )
-from tooluse.bench.record import Result, TrialSpec
+from tooluse.bench.record import Params, Result, TrialSpec
 from tooluse.constraints.forces import grasp_scales, without_reaction
 from tooluse.constraints.stability import MODELS, model_values, pad_width
 from tooluse.constraints.table import WaypointTable
@@ -58,11 +58,19 @@ class Hold(Result):
     hand in friction contact (mm, degrees) and whether that is a slip (past ``slip_mm`` or
     ``slip_deg`` of the trial's params)."""
 
-    values: dict[str, float]
+    values: dict[str, NonNegativeFloat]
     predicted_stable: dict[str, bool]
     slip_mm: float = Field(ge=0)
     slip_deg: float = Field(ge=0)
     slipped: bool
+
+
+class SlipParams(Params):
+    """A slip trial's parameters: the grasp models compared and the slip thresholds."""
+
+    models: list[str] = Field(min_length=1)
+    slip_mm: float = Field(gt=0)
+    slip_deg: float = Field(gt=0)
 
 
 class SlipResult(Result):
@@ -84,6 +92,7 @@ class SlipExperiment(Experiment):
                    "grasps held under each wrench level; each model's stable/slips verdict "
                    "against whether the tool slipped in the pads (the confusion tables)")
     Result = SlipResult
+    Params = SlipParams
     time_limit_s = 120.0
     size = Sized(full=25, quick=1)
 

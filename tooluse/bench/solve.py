@@ -15,7 +15,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from tooluse.bench.experiment import Context, Draft, Experiment, Outcome, Selection, Sized
-from tooluse.bench.record import Result, TrialSpec
+from tooluse.bench.record import Params, Result, TrialSpec
 from tooluse.engine.solve import solve_task
 
 __all__ = ["CATEGORIES", "EXPERIMENT", "SolveExperiment", "SolveResult", "StageFigures"]
@@ -29,6 +29,12 @@ class StageFigures(Result):
     sampling: float = Field(ge=0)
     action: float = Field(ge=0)
     paths: float = Field(ge=0)
+
+
+class SolveParams(Params):
+    """A solve trial's parameters: the engine (with its options)."""
+
+    engine: str = Field(min_length=1)
 
 
 class SolveResult(Result):
@@ -59,6 +65,7 @@ class SolveExperiment(Experiment):
     description = ("Fig. 6.7: per task and engine, plans from their own seeds; time to a "
                    "re-checked plan split by stage, with the count of each stage's draws")
     Result = SolveResult
+    Params = SolveParams
     time_limit_s = 300.0
     size = Sized(full=25, quick=1)
 

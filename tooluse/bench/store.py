@@ -20,8 +20,8 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from tooluse.bench.catalogue import result_models
-from tooluse.bench.record import RESULT_MODELS, TrialRecord
+from tooluse.bench.catalogue import record_context
+from tooluse.bench.record import TrialRecord
 from tooluse.errors import ToolUseError
 
 __all__ = ["MAX_LINE_BYTES", "RUNS_FILE", "TRIALS_FILE", "Store"]
@@ -153,7 +153,7 @@ class Store:
         file, the line and the field of each (up to ten); so is an id written twice with
         different records (times aside). The same record twice (a second writer's) is read
         once and said in :attr:`notes`."""
-        context = {RESULT_MODELS: result_models(), "strict": True}
+        context = record_context(strict=True)
         seen: dict[str, tuple[int, TrialRecord]] = {}
         out: list[TrialRecord] = []
         bad: list[str] = []

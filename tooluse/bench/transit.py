@@ -24,7 +24,7 @@ from tooluse.bench.experiment import (
     Sized,
     TrialFailed,
 )
-from tooluse.bench.record import Result, TrialSpec
+from tooluse.bench.record import Params, Result, TrialSpec
 from tooluse.engine.connect import plan_path
 from tooluse.engine.solve import solve_task
 from tooluse.planners.space import path_length
@@ -38,8 +38,15 @@ class PathRun(Result):
 
     ok: bool
     seconds: float = Field(ge=0)
-    length_rad: float | None
+    length_rad: float | None = Field(ge=0)
     reason: str
+
+
+class TransitParams(Params):
+    """A transit trial's parameters: assignments drawn and runs per path."""
+
+    assignments: int = Field(ge=1)
+    runs: int = Field(ge=1)
 
 
 class TransitResult(Result):
@@ -54,6 +61,7 @@ class TransitExperiment(Experiment):
     description = ("§6.3: per task, feasible assignments of G, T and xi_a; each "
                    "collision-free path planned again several times: success, time, length")
     Result = TransitResult
+    Params = TransitParams
     time_limit_s = 300.0
     size = Sized(full=10, quick=1)
 

@@ -1,7 +1,8 @@
 """The JSON Schema of a results store's line (``tooluse.trial/2``) and its Markdown reference
 (``docs/trial-format.md``), from :class:`~tooluse.bench.record.TrialRecord` and every
-experiment's ``Result`` model of the catalogue: ``result`` is the model of the record's
-``experiment`` (an ``if``/``then`` per experiment), or null."""
+experiment's ``Result`` and ``Params`` models of the catalogue: ``result`` is the model of the
+record's ``experiment`` (an ``if``/``then`` per experiment), or null; ``params`` its
+``Params``."""
 
 from __future__ import annotations
 
@@ -20,12 +21,15 @@ def trial_json_schema() -> dict[str, Any]:
     defs: dict[str, Any] = schema.setdefault("$defs", {})
     cases = []
     for name, exp in experiments().items():
-        s = exp.Result.model_json_schema(ref_template="#/$defs/{model}")
-        defs.update(s.pop("$defs", {}))
-        defs[exp.Result.__name__] = s
+        for model in (exp.Result, exp.Params):
+            s = model.model_json_schema(ref_template="#/$defs/{model}")
+            defs.update(s.pop("$defs", {}))
+            defs[model.__name__] = s
         cases.append({"if": {"properties": {"experiment": {"const": name}}},
-                      "then": {"properties": {"result": {"anyOf": [
-                          {"$ref": f"#/$defs/{exp.Result.__name__}"}, {"type": "null"}]}}}})
+                      "then": {"properties": {
+                          "result": {"anyOf": [{"$ref": f"#/$defs/{exp.Result.__name__}"},
+                                               {"type": "null"}]},
+                          "params": {"$ref": f"#/$defs/{exp.Params.__name__}"}}}})
     schema["properties"]["result"] = {
         "description": "the experiment's Result (null: none); see the experiment's model"}
     schema["properties"]["experiment"]["enum"] = list(experiments())
@@ -55,13 +59,13 @@ def trial_markdown() -> str:
         "measured nothing). Times in s, lengths in rad of joint space, distances in m. Records",
         "of `tooluse.trial/1` (untyped results) read as this schema: an empty result is null.",
         "",
-        "| experiment | result model | what one trial is |",
-        "|---|---|---|",
-        *(f"| `{n}` | `{e.Result.__name__}` | {' '.join(e.description.split())} |"
-          for n, e in exps.items()),
+        "| experiment | result model | params model | what one trial is |",
+        "|---|---|---|---|",
+        *(f"| `{n}` | `{e.Result.__name__}` | `{e.Params.__name__}` | "
+          f"{' '.join(e.description.split())} |" for n, e in exps.items()),
         "",
     ]
-    results = [e.Result.__name__ for e in exps.values()]
+    results = [m.__name__ for e in exps.values() for m in (e.Result, e.Params)]
     order = ["TrialRecord", *results, *sorted(n for n in defs if n not in {"TrialRecord",
                                                                           *results})]
     return "\n".join(lines + model_tables(defs, order))

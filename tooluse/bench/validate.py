@@ -25,8 +25,10 @@ tool (the part is not a mechanism there), so the plans are made with the thesis'
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
-from pydantic import Field
+from pydantic import Field, NonNegativeFloat, model_validator
 
 from tooluse.bench.experiment import (
     Context,
@@ -38,7 +40,7 @@ from tooluse.bench.experiment import (
     TrialFailed,
 )
 from tooluse.bench.grasps import scaled_levels
-from tooluse.bench.record import Result, TrialSpec
+from tooluse.bench.record import Params, Result, TrialSpec
 from tooluse.constraints.forces import without_reaction
 from tooluse.engine.plan_file import PlanFile, planned_action
 from tooluse.engine.solve import solve_task
@@ -80,9 +82,30 @@ class TorqueError(Result):
     waypoints: int = Field(ge=0)
     predicted_over_limit: list[list[float]]
     held_over_limit: list[list[float]]
-    max_error_over_limit: list[float]
+    max_error_over_limit: list[NonNegativeFloat]
     max_predicted_ratio: float = Field(ge=0)
     arm_gravity_in_prediction: bool
+
+    @model_validator(mode="after")
+    def _shapes(self) -> TorqueError:
+        """Waypoints × joints, the same for the prediction and the holds."""
+        n = len(self.max_error_over_limit)
+        for name in ("predicted_over_limit", "held_over_limit"):
+            rows = getattr(self, name)
+            if len(rows) != self.waypoints or any(len(r) != n for r in rows):
+                raise ValueError(f"{name}: expected {self.waypoints} rows of {n} joints")
+        return self
+
+
+class ValidateParams(Params):
+    """A validate trial's parameters: the engine, the variant, the load scale, the
+    constraints removed and how the hand holds the tool."""
+
+    engine: str = Field(min_length=1)
+    variant: str = Field(min_length=1)
+    load_scale: float = Field(ge=0)
+    removed: list[str]
+    contact: Literal["fixed", "friction"]
 
 
 class ValidateResult(Result):
@@ -101,14 +124,28 @@ class ValidateResult(Result):
     max_slip_deg: float = Field(ge=0)
     completed: bool
     fault_path: str | None = Field(description="the path the fault happened on")
-    fault_joint: int | None = Field(description="the joint that saturated, 0-based (the "
+    fault_joint: int | None = Field(ge=0, description="the joint that saturated, 0-based (the "
                                     "tables show it 1-based)")
-    max_torque_ratio: list[float]
-    planned_peak_torque_ratio: list[float] | None = Field(description="per joint, as planned")
+    max_torque_ratio: list[NonNegativeFloat]
+    planned_peak_torque_ratio: list[NonNegativeFloat] | None = Field(
+        description="per joint, as planned")
     max_tracking_error_rad: float = Field(ge=0)
     sim_seconds: float = Field(ge=0)
     simulate_wall_seconds: float = Field(ge=0)
     torque_error: TorqueError | None = None
+
+    @model_validator(mode="after")
+    def _joints(self) -> ValidateResult:
+        """One ratio per joint wherever joints are counted; a fault on one of them."""
+        n = len(self.max_torque_ratio)
+        if self.planned_peak_torque_ratio is not None and \
+                len(self.planned_peak_torque_ratio) != n:
+            raise ValueError(f"planned_peak_torque_ratio: expected {n} joints")
+        if self.fault_joint is not None and self.fault_joint >= n:
+            raise ValueError(f"fault_joint {self.fault_joint}: the arm has {n} joints")
+        if self.torque_error is not None and len(self.torque_error.max_error_over_limit) != n:
+            raise ValueError(f"torque_error: expected {n} joints")
+        return self
 
 
 class ValidateExperiment(Experiment):
@@ -118,6 +155,7 @@ class ValidateExperiment(Experiment):
                    "on and off (Fig. 4.2), and C2's predicted torques at the action's "
                    "waypoints against quasi-static holds")
     Result = ValidateResult
+    Params = ValidateParams
     time_limit_s = 300.0
     size = Sized(full=25, quick=1)
 

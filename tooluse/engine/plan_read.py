@@ -18,6 +18,9 @@ The checks, in order (:func:`read_plan`):
 A location is ``file:line:column: field: what is wrong`` with the field as a path into the
 JSON (``values.xi_a.joint_path[3][2]``); plan.json is one line, so the column is the byte
 (character) offset of the value plus one.
+
+Why one module over 400 lines: the checks are one sequence over one file's text, each said at
+a location in that text; split, the text and its locator would be handed between modules.
 """
 
 from __future__ import annotations
