@@ -220,7 +220,8 @@ def test_a_friction_grasp_holds_inside_the_limit_surface_and_slips_far_outside(
     With only its weight, or a torsion about the pad normal at half eq. 4.1's bound
     (k mu N' = 0.6 r mu 2N = 0.42 N·m), it stays within 0.1 mm and 0.5 degrees; at ten times
     the bound it turns out of the grasp."""
-    from tooluse.sim.execute import SLIP_DEG, SLIP_MM, friction_hold_slip
+    from tooluse.sim.execute import friction_hold_slip
+    from tooluse.sim.result import SLIP_DEG, SLIP_MM
 
     plan = json.loads(knife_plan.read_text())
     loaded = load_task(KNIFE)

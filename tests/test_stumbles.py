@@ -103,13 +103,14 @@ def test_a_failed_plan_names_what_failed_and_where(engine: str, level: str, says
 
 def test_simulate_says_nothing_of_a_grasp_constraint_in_friction_mode() -> None:
     from tooluse.cli.sim import _verdict
-    from tooluse.sim.execute import SimResult
+    from tooluse.sim.result import SimResult
 
     def result(contact: str, slip_mm: float) -> SimResult:
         return SimResult(completed=True, torque_fault=False, fault_time=None, fault_joint=None,
                          fault_path=None, max_torque_ratio=[0.5], slip=slip_mm > 2.0,
                          max_slip_mm=slip_mm, max_slip_deg=0.1, max_tracking_error_rad=1e-4,
-                         sim_seconds=30.0, wall_seconds=35.0, wrench_scale=1.0, contact=contact)
+                         sim_seconds=30.0, wall_seconds=35.0, wrench_scale=1.0, contact=contact,
+                         engine="pybullet")
 
     fixed = _verdict(result("fixed", 0.01))
     assert fixed.startswith("✓") and "grasp constraint error ≤ 0.01 mm" in fixed

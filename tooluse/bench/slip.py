@@ -38,7 +38,8 @@ from tooluse.constraints.stability import MODELS, model_values, pad_width
 from tooluse.constraints.table import WaypointTable
 from tooluse.model.action import ActionReference
 from tooluse.model.samplers import sample_grasp, sample_tool_start
-from tooluse.sim.execute import SLIP_DEG, SLIP_MM, friction_hold_slip
+from tooluse.sim.execute import friction_hold_slip
+from tooluse.sim.result import SLIP_DEG, SLIP_MM
 
 __all__ = ["EXPERIMENT", "MAX_DRAWS", "Hold", "SlipExperiment", "SlipResult"]
 

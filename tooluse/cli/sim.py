@@ -1,4 +1,4 @@
-"""``tooluse simulate``: execute a plan in PyBullet's dynamics."""
+"""``tooluse simulate``: execute a plan in PyBullet's or MuJoCo's dynamics; ``tooluse render``."""
 
 from __future__ import annotations
 
@@ -22,11 +22,11 @@ from tooluse.cli.common import (
 from tooluse.spec.findings import option_flags
 
 FLAGS = {"contact": "--contact", "wrench_scale": "--wrench-scale", "speed_rad_s": "--speed",
-         "gui": "--gui"}
+         "gui": "--gui", "engine": "--engine"}
 """The flag of each core parameter whose bad value a command may be told of."""
 
 if TYPE_CHECKING:
-    from tooluse.sim.execute import SimResult
+    from tooluse.sim.result import SimResult
 
 
 @app.command()
@@ -41,7 +41,12 @@ def simulate(
         help="peak speed of the fastest joint, rad/s")] = 0.5,
     contact: Annotated[str, typer.Option(
         help="how the hand holds the tool: fixed (a fixed constraint) or friction (the pads "
-        "squeeze the handle with the grip force and hold it by friction; slower)")] = "fixed",
+        "squeeze the handle with the grip force and hold it by friction; slower; PyBullet "
+        "only)")] = "fixed",
+    engine: Annotated[str, typer.Option(
+        help="the simulator: pybullet, or mujoco (a second simulator with its own URDF "
+        "compiler, dynamics and solver, sharing no code with PyBullet's execution but the "
+        "timing law and the load; the fixed grasp)")] = "pybullet",
     trace: Annotated[Path | None, typer.Option(
         help="write the traces (time, joint positions, the reference positions at the same "
         "instant, torques, torque ratios, wrench, slip) and the verdict of every run to this "
@@ -51,16 +56,19 @@ def simulate(
         "per run, with the fault marked, to this PNG file")] = None,
     as_json: JsonOption = False,
 ) -> None:
-    """Execute a plan in PyBullet's dynamics: the arm's position motors, capped at the joint
-    torque limits, track each path; the tool held at the plan's grasp; the task wrench applied
-    at the action frame during the action. A torque fault is a joint whose motor saturates at
-    its limit; the robot stops there. Exit code 0 when the plan executes cleanly, 1 on a
-    fault, 2 for bad input.
+    """Execute a plan in PyBullet's dynamics (or MuJoCo's, --engine mujoco): the arm's motors,
+    capped at the joint torque limits, track each path; the tool held at the plan's grasp;
+    the task wrench applied at the action frame during the action. A torque fault is a joint
+    whose motor saturates at its limit; the robot stops there. Exit code 0 when the plan
+    executes cleanly, 1 on a fault, 2 for bad input.
 
     Example: tooluse simulate plan.json --wrench-scale 1 --wrench-scale 4 --figure fig.png
+
+    Example: tooluse simulate plan.json --engine mujoco --json
     """
     from tooluse.engine.plan_read import check_against_task, read_plan
-    from tooluse.sim.execute import simulate_plan, simulation_steps
+    from tooluse.sim.engines import simulator
+    from tooluse.sim.execute import simulation_steps
 
     for place, option in ((trace, "--trace"), (figure, "--figure")):
         if place is not None:
@@ -69,6 +77,7 @@ def simulate(
     loaded = check_against_task(plan, plan_file)
     scales = wrench_scale or [1.0]
     with option_flags(FLAGS):
+        simulate_plan = simulator(engine)
         total = len(scales) * simulation_steps(plan, speed, contact)
         with Progress("simulate", total) as bar:
             results = [simulate_plan(plan, wrench_scale=sc, speed_rad_s=speed, contact=contact,
@@ -90,7 +99,8 @@ def simulate(
         raise typer.Exit(0 if ok else 1)
     for result in results:
         table = Table("joint", "peak |τ| / τ_lim", title=f"{plan.task}: peak torque ratio per "
-                      f"joint over the execution (wrench × {result.wrench_scale:g})")
+                      f"joint over the execution in {result.engine} (wrench × "
+                      f"{result.wrench_scale:g})")
         for k, (name, r) in enumerate(zip(plan.arm_joints, result.max_torque_ratio,
                                           strict=True)):
             mark = " ← fault" if result.fault_joint == k else ""
@@ -105,7 +115,7 @@ def simulate(
 
 def _verdict(r: SimResult) -> str:
     """One line: the fault, the slip, or a clean execution with its figures."""
-    from tooluse.sim.execute import SLIP_DEG, SLIP_MM
+    from tooluse.sim.result import SLIP_DEG, SLIP_MM
 
     wall = f"({r.wall_seconds:.1f} s wall)"
     in_hand = f"{r.max_slip_mm:.2f} mm, {r.max_slip_deg:.2f}° in the hand"
@@ -116,7 +126,8 @@ def _verdict(r: SimResult) -> str:
         return (f"✗ the tool slipped: it moved up to {in_hand} (more than {SLIP_MM:g} mm or "
                 f"{SLIP_DEG:g}°) {wall}")
     held = (f"the tool moved ≤ {in_hand} (friction contact)" if r.contact == "friction" else
-            f"grasp constraint error ≤ {r.max_slip_mm:.2f} mm")
+            f"grasp constraint error ≤ {r.max_slip_mm:.2f} mm" if r.engine == "pybullet" else
+            "the tool a rigid body of the hand")
     return (f"✓ executed cleanly: {r.sim_seconds:.1f} s simulated, tracking error ≤ "
             f"{r.max_tracking_error_rad * 1e3:.2f} mrad, {held} {wall}")
 

@@ -43,28 +43,28 @@ it steps.
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tooluse.constraints.stability import TORSION_PER_RADIUS
-from tooluse.engine.plan_file import PlanFile, plan_task, planned_action
+from tooluse.engine.plan_file import PlanFile, plan_task
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
 from tooluse.model.action import ActionReference
+from tooluse.sim.loads import part_load
+from tooluse.sim.result import ExecutionLog, SimResult
+from tooluse.sim.steps import TimedRunner, run_execution
+from tooluse.sim.timing import RAMP_S, SETTLE_S, timed
 from tooluse.spec.findings import OptionError
 from tooluse.spec.resolve import LoadedTask
 from tooluse.world.world import World
 
 __all__ = [
     "DT",
-    "FAULT_RATIO",
-    "SimResult",
     "SimTool",
     "friction_hold_slip",
     "simulate_plan",
@@ -77,18 +77,9 @@ Array = NDArray[np.float64]
 
 DT = 1.0 / 240.0
 """Simulation step, s (PyBullet's default)."""
-FAULT_RATIO = 0.999
-"""A joint whose applied torque reaches this fraction of its limit is saturated: its motor
-cannot give what the motion asks (a torque fault)."""
-SLIP_MM, SLIP_DEG = 2.0, 2.0
-"""Grasp slip: the tool's pose in the hand more than this far from the grasp (position mm,
-angle degrees)."""
 POSITION_GAIN, VELOCITY_GAIN = 0.3, 1.0
 """PyBullet position-motor gains (its ``positionGain``, ``velocityGain``): stiff enough that
 the tracking error of a quasi-static path stays under a milliradian on the built-in tasks."""
-RAMP_S = 0.5
-"""Time over which the task wrench rises from 0 to its full value at the start of the
-action, s."""
 FRICTION_STEPS_PER_DT, FRICTION_SOLVER_ITERATIONS = 4, 200
 """Friction contact: steps of DT / 4 (960 Hz) and 200 solver iterations, with which the
 tool held by the pads stays within 0.01 mm and 0.06 degrees over 10 s with no load."""
@@ -97,11 +88,6 @@ SQUEEZE_M = 0.01
 (their position motors then push with the gripper's grip force), m."""
 COUPLE_ARM_M = 0.05
 """Half the distance between the two forces that apply a moment as a couple, m."""
-SETTLE_S = 0.3
-"""Time held still at the start, after each gripper change and at the end, s."""
-ACCEL_RAD_S2 = 1.5
-"""Peak joint acceleration, rad/s^2: the inertial torques it asks stay a few per cent of the
-Panda's limits, so the execution is close to quasi-static."""
 PROGRESS_STEPS = 240
 """Steps between two calls of :func:`simulate_plan`'s ``progress``."""
 
@@ -182,109 +168,7 @@ class SimTool:
         c.changeConstraint(self.constraint, maxForce=1e5)
 
 
-@dataclass
-class SimResult:
-    """What the execution measured; traces sampled every ``record_every`` steps."""
-
-    completed: bool
-    torque_fault: bool
-    fault_time: float | None
-    fault_joint: int | None
-    fault_path: str | None
-    max_torque_ratio: list[float]
-    slip: bool
-    max_slip_mm: float
-    max_slip_deg: float
-    max_tracking_error_rad: float
-    sim_seconds: float
-    wall_seconds: float
-    wrench_scale: float
-    contact: str
-    trace: dict[str, list[Any]] = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        return self.completed and not self.torque_fault and not self.slip
-
-    def summary(self) -> dict[str, Any]:
-        """Everything but the traces (what ``simulate --json`` prints)."""
-        d = {k: v for k, v in self.__dict__.items() if k != "trace"}
-        d["ok"] = self.ok
-        return d
-
-
-CORNER_COS = math.cos(math.radians(3.0))
-"""Where a path turns by more than 3 degrees (in joint space) at a waypoint, it stops there;
-through straighter waypoints (a straight motion's many short edges) it flows at speed."""
-
-
-def _trapezoid(L: float, v: float, a: float) -> tuple[float, Any]:
-    """Duration and ``s(t) -> (s, sdot)`` of a rest-to-rest trapezoidal profile over ``L``."""
-    if v * v / a >= L:  # triangular
-        tp = math.sqrt(L / a)
-        T = 2 * tp
-
-        def tri(t: float) -> tuple[float, float]:
-            if t < tp:
-                return 0.5 * a * t * t, a * t
-            r = max(T - t, 0.0)
-            return L - 0.5 * a * r * r, a * r
-
-        return T, tri
-    ta = v / a
-    T = L / v + ta
-
-    def trap(t: float) -> tuple[float, float]:
-        if t < ta:
-            return 0.5 * a * t * t, a * t
-        if t < T - ta:
-            return 0.5 * a * ta * ta + v * (t - ta), v
-        r = max(T - t, 0.0)
-        return L - 0.5 * a * r * r, a * r
-
-    return T, trap
-
-
-def _timed(Q: Array, speed: float) -> tuple[float, Any]:
-    """Duration (s) and ``at(t) -> (q, qd)`` of polyline ``Q`` (k, n): the path parameter
-    (max-norm arc length, rad) follows a trapezoidal profile between stops (the ends, and
-    waypoints where the path turns: ``CORNER_COS``), at most ``speed`` and ``ACCEL_RAD_S2``,
-    so every joint stays within them."""
-    if len(Q) < 2:
-        return 0.0, lambda t: (Q[-1], np.zeros(Q.shape[1]))
-    D = np.diff(Q, axis=0)
-    seg = np.max(np.abs(D), axis=1)
-    keep = seg > 1e-12
-    Q = np.vstack([Q[0], Q[1:][keep]])
-    D, seg = D[keep], seg[keep]
-    if not len(seg):
-        return 0.0, lambda t: (Q[-1], np.zeros(Q.shape[1]))
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    u = D / np.linalg.norm(D, axis=1)[:, None]
-    turns = np.flatnonzero(np.einsum("ij,ij->i", u[:-1], u[1:]) < CORNER_COS) + 1
-    stops = [0, *turns.tolist(), len(seg)]
-    sections = []  # (t_start, s_start, duration, profile)
-    t = 0.0
-    for a, b in itertools.pairwise(stops):
-        T, prof = _trapezoid(float(cum[b] - cum[a]), speed, ACCEL_RAD_S2)
-        sections.append((t, float(cum[a]), T, prof))
-        t += T
-    total = t
-    starts = np.array([x[0] for x in sections])
-
-    def at(t: float) -> tuple[Array, Array]:
-        if t >= total:
-            return Q[-1], np.zeros(Q.shape[1])
-        t0, s0, _, prof = sections[int(np.searchsorted(starts, t, side="right")) - 1]
-        sl, sd = prof(t - t0)
-        x = s0 + sl
-        k = int(np.clip(np.searchsorted(cum, x, side="right") - 1, 0, len(seg) - 1))
-        return Q[k] + (x - cum[k]) / seg[k] * D[k], sd * D[k] / seg[k]
-
-    return total, at
-
-
-class _Runner:
+class _Runner(TimedRunner):
     def __init__(self, world: World, plan: PlanFile | None, wrench_scale: float, speed: float,
                  record_every: int, contact: str = "fixed") -> None:
         self.w, self.plan = world, plan
@@ -307,10 +191,6 @@ class _Runner:
         self.qd_cmd = np.zeros(len(self.arm))
         self.q_ref: Array | None = None  # where the timing law puts the arm after the step
         self.finger_targets = list(world.finger_positions)
-        self.max_ratio = np.zeros(len(self.arm))
-        self.max_track = 0.0
-        self.max_slip = (0.0, 0.0)
-        self.fault: tuple[float, int, str] | None = None
         self.path_name: str | None = None
         self.action: ActionReference | None = None
         self.T_tool_action = self.loaded.tool.action_frames[
@@ -319,12 +199,10 @@ class _Runner:
         self.extra: tuple[Array, Array] | None = None
         self.action_t0 = 0.0
         self.release_t0: float | None = None
-        self.trace: dict[str, list[Any]] = {k: [] for k in (
-            "t", "path", "q", "q_ref", "tau", "torque_ratio", "wrench_world", "slip_mm",
-            "slip_deg")}
         self.contact = contact
         self.dt = DT / FRICTION_STEPS_PER_DT if contact == "friction" else DT
-        self.every = record_every * round(DT / self.dt)  # the same trace rate
+        self.log = ExecutionLog(self.limits, record_every * round(DT / self.dt))  # the same
+        # trace rate at either step
         self.tool = SimTool(world, world.T_world_tool_rest, collide=contact == "friction")
         self.settled: Array | None = None  # friction: the tool in the hand once it settled
         self.grip_force = float(self.loaded.robot.gripper.max_grip_force_n)
@@ -381,11 +259,8 @@ class _Runner:
             self._apply(wrench, point)
         elif self.action is not None:
             T_action = self.tool.pose() @ self.T_tool_action
-            ramp = min(1.0, (self.t - self.action_t0) / RAMP_S)
-            if self.release_t0 is not None:  # the load comes off before the tool does
-                ramp = max(0.0, 1.0 - (self.t - self.release_t0) / RAMP_S)
             wrench, point = self._load(T_action)
-            wrench = ramp * self.scale * wrench
+            wrench = self.ramp() * self.scale * wrench
             self._apply(wrench, point)
         c.stepSimulation()
         self.t += self.dt
@@ -395,13 +270,7 @@ class _Runner:
         states = c.getJointStates(w.robot_id, self.arm)
         q = np.array([s[0] for s in states])
         tau = np.array([s[3] for s in states])
-        ratio = np.abs(tau) / self.limits
-        self.max_ratio = np.maximum(self.max_ratio, ratio)
         q_ref = self.q_cmd if self.q_ref is None else self.q_ref
-        self.max_track = max(self.max_track, float(np.max(np.abs(q - q_ref))))
-        faulted = self.fault is None and bool(np.any(ratio >= FAULT_RATIO))
-        if faulted:
-            self.fault = (self.t, int(np.argmax(ratio)), self.path_name or "")
         slip = (0.0, 0.0)
         if self.held is not None:
             ref = self.settled if self.settled is not None else self.held
@@ -409,37 +278,15 @@ class _Runner:
             ang = math.degrees(math.acos(float(np.clip((np.trace(E[:3, :3]) - 1) / 2,
                                                        -1.0, 1.0))))
             slip = (float(np.linalg.norm(E[:3, 3])) * 1e3, ang)
-            self.max_slip = (max(self.max_slip[0], slip[0]), max(self.max_slip[1], slip[1]))
-        if self.steps % self.every == 0 or faulted:
-            tr = self.trace
-            tr["t"].append(round(self.t, 6))
-            tr["path"].append(self.path_name)
-            tr["q"].append(q.tolist())
-            tr["q_ref"].append(q_ref.tolist())
-            tr["tau"].append(tau.tolist())
-            tr["torque_ratio"].append(ratio.tolist())
-            tr["wrench_world"].append(wrench.tolist())
-            tr["slip_mm"].append(slip[0])
-            tr["slip_deg"].append(slip[1])
+        self.log.observe(self.steps, self.t, self.path_name, q, q_ref, tau, wrench, slip)
+
+    @property
+    def fault(self) -> tuple[float, int, str] | None:
+        return self.log.fault
 
     def _load(self, T_action: Array) -> tuple[Array, Array]:
-        """What the part exerts on the tool now (``[f, m]``, world axes) and where (world):
-        the level's work times its profile factor at the action's nearest waypoint, at the
-        action frame; for a plan by statics, the part's whole wrench the force plan relies
-        on there (work and reactions: ``-(weight + hand)``), at the hand (the part is not
-        simulated as a mechanism: it supplies what the plan says it does)."""
         assert self.action is not None
-        i = int(np.argmin(np.linalg.norm(self.action.actions[:, :3, 3] - T_action[:3, 3],
-                                         axis=1)))
-        fp = self.plan.force_plan if self.plan is not None else None
-        if fp is not None and fp.load_model == "statics" and \
-                fp.waypoints[i].hand_wrench is not None:
-            row = fp.waypoints[i]
-            T_ee = self.w.fk(self.q_cmd)
-            part = -(np.asarray(row.weight) + np.asarray(row.hand_wrench))
-            R = T_ee[:3, :3]
-            return np.concatenate([R @ part[:3], R @ part[3:]]), T_ee[:3, 3]
-        return self.action.task_wrench(T_action) * self.action.profile[i], T_action[:3, 3]
+        return part_load(self.plan, self.action, T_action, self.w.fk(self.q_cmd))
 
     def _apply(self, wrench: Array, point: Array) -> None:
         """Apply ``wrench`` ([f, m], world axes) at ``point`` (world) to the hand, which holds
@@ -462,36 +309,6 @@ class _Runner:
         f = np.cross(m, a) / (2.0 * COUPLE_ARM_M**2)  # 2 a x f = m
         c.applyExternalForce(body, link, f.tolist(), (point + a).tolist(), c.WORLD_FRAME)
         c.applyExternalForce(body, link, (-f).tolist(), (point - a).tolist(), c.WORLD_FRAME)
-
-    def hold(self, seconds: float) -> None:
-        self.qd_cmd = np.zeros(len(self.arm))
-        for _ in range(round(seconds / self.dt)):
-            self.step()
-
-    def run_path(self, name: str, Q: Array, kind: str) -> None:
-        self.path_name = name
-        if kind == "action":
-            assert self.plan is not None
-            self.action = planned_action(self.plan, self.loaded).action
-            self.action_t0 = self.t
-        duration, at = _timed(Q, self.speed)
-        for k in range(math.ceil(duration / self.dt)):
-            # PyBullet's position motor takes the target for now and the target velocity for
-            # the step: it ends the step near q_cmd + dt qd_cmd, where the timing law is then
-            self.q_cmd, self.qd_cmd = at(k * self.dt)
-            self.q_ref = at((k + 1) * self.dt)[0]
-            self.step()
-            if self.fault is not None:  # a torque fault stops the robot (as the Panda's
-                break  # reflex does): the trace ends at the fault
-        else:
-            self.q_cmd, self.qd_cmd = Q[-1], np.zeros(Q.shape[1])
-            self.q_ref = None
-            if self.action is not None:  # at the end of the action the wrench ramps off
-                self.release_t0 = self.t
-                self.hold(RAMP_S)
-        self.action = None
-        self.release_t0 = None
-        self.q_ref = None
 
     def close_gripper(self, grasp: str, opening: float | None) -> None:
         assert self.plan is not None
@@ -518,7 +335,7 @@ class _Runner:
             self.settled = None
             self.hold(SETTLE_S)
             self.settled = invert(self.ee_pose()) @ self.tool.pose()
-            self.max_slip = (0.0, 0.0)
+            self.log.max_slip = (0.0, 0.0)
             return
         self.finger_targets = self.w.finger_values(width)
         self.tool.grasp(T_ee_tool)
@@ -579,7 +396,7 @@ def friction_hold_slip(loaded: LoadedTask, q: Array, T_ee_tool: Array, point_too
             r.extra = (p, w * min(1.0, (k + 1) * r.dt / RAMP_S))
             r.qd_cmd = np.zeros(len(r.arm))
             r.step()
-        return r.max_slip
+        return r.log.max_slip
 
 
 def simulated_hold(loaded: LoadedTask, q: Array, T_ee_tool: Array, point_tool: Array,
@@ -599,7 +416,7 @@ def simulation_steps(plan: PlanFile, speed_rad_s: float = 0.5, contact: str = "f
             n += settle
             continue
         v = plan.values[step.variable or ""]
-        duration, _ = _timed(np.asarray(v.joint_path, dtype=float), speed_rad_s)  # type: ignore[union-attr]
+        duration, _ = timed(np.asarray(v.joint_path, dtype=float), speed_rad_s)  # type: ignore[union-attr]
         n += math.ceil(duration / dt) + (ramp if v.kind == "action" else 0)
     return n
 
@@ -628,32 +445,6 @@ def simulate_plan(plan: PlanFile, *, wrench_scale: float = 1.0, speed_rad_s: flo
         r = _Runner(world, plan, wrench_scale, speed_rad_s, max(1, record_every), contact)
         r.progress = progress
         r.setup()
-        r.hold(SETTLE_S)
-        completed = True
-        for step in plan.execution:
-            if step.step == "path":
-                assert step.variable is not None
-                v = plan.values[step.variable]
-                r.run_path(step.variable, np.asarray(v.joint_path, dtype=float),  # type: ignore[union-attr]
-                           v.kind)
-            elif step.step == "close_gripper":
-                assert step.variable is not None
-                r.close_gripper(step.variable, step.opening_m)
-            else:
-                r.open_gripper()
-            if r.fault is not None:
-                completed = False
-                break
-        if completed:
-            r.hold(SETTLE_S)
-        fault = r.fault
-        return SimResult(
-            completed=completed and fault is None, torque_fault=fault is not None,
-            fault_time=fault[0] if fault else None, fault_joint=fault[1] if fault else None,
-            fault_path=fault[2] if fault else None,
-            max_torque_ratio=r.max_ratio.round(4).tolist(),
-            slip=contact != "fixed" and (r.max_slip[0] > SLIP_MM or r.max_slip[1] > SLIP_DEG),
-            max_slip_mm=r.max_slip[0], max_slip_deg=r.max_slip[1],
-            max_tracking_error_rad=r.max_track, sim_seconds=r.t,
-            wall_seconds=time.perf_counter() - t0, wrench_scale=wrench_scale, contact=contact,
-            trace=r.trace)
+        completed = run_execution(plan, r)
+        return r.log.result(completed, r.t, time.perf_counter() - t0, wrench_scale, contact,
+                            "pybullet")

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from tooluse.atomic import save_figure
-from tooluse.sim.execute import SimResult
+from tooluse.sim.result import SimResult
 
 __all__ = ["trace_figure"]
 

@@ -88,6 +88,18 @@ class LoadedTask:
         return TCP_LINK if self.robot.end_effector_offset is not None \
             else self.robot.end_effector_link
 
+    def finger_values(self, opening: float) -> list[float]:
+        """The finger joint values (order of the gripper's ``finger_joints``) that put the
+        pads ``opening`` m apart: the gripper's opening map, inside the URDF joint limits."""
+        grip = self.robot.gripper
+        out = []
+        for name, v in zip(grip.finger_joints, grip.joint_values(opening), strict=True):
+            j = self.urdf.joints[name]
+            lo = j.lower if j.lower is not None else v
+            hi = j.upper if j.upper is not None else v
+            out.append(float(np.clip(v, lo, hi)))
+        return out
+
     def friction_coefficient(self) -> float:
         """The pad-to-handle friction coefficient: the tool's, else the gripper's."""
         mu = self.tool.finger_friction

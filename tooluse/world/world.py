@@ -180,14 +180,7 @@ class World:
     def finger_values(self, opening: float) -> list[float]:
         """The finger joint values (order of the gripper's ``finger_joints``) that put the pads
         ``opening`` m apart: the gripper's opening map, inside the URDF joint limits."""
-        grip = self.loaded.robot.gripper
-        out = []
-        for name, v in zip(grip.finger_joints, grip.joint_values(opening), strict=True):
-            j = self.loaded.urdf.joints[name]
-            lo = j.lower if j.lower is not None else v
-            hi = j.upper if j.upper is not None else v
-            out.append(float(np.clip(v, lo, hi)))
-        return out
+        return self.loaded.finger_values(opening)
 
     # -- configuration ----------------------------------------------------------------------
 

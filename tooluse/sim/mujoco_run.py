@@ -1,0 +1,170 @@
+"""Executing a plan, or holding a configuration, in MuJoCo (:class:`~tooluse.sim.mujoco_world.
+MjWorld`): the same timing law (:mod:`tooluse.sim.timing`), steps (:mod:`tooluse.sim.steps`),
+load (:mod:`tooluse.sim.loads`) and result (:class:`~tooluse.sim.result.SimResult`) as the
+PyBullet execution, in another simulator's dynamics and solver.
+
+The tool is a body of the hand (``contact="fixed"``): it cannot move in it, so ``slip`` is never
+set and ``max_slip_mm``, ``max_slip_deg`` are 0. Each step of PyBullet's 1/240 s is
+four of MuJoCo's; the trace samples the same instants. The task wrench is applied to the tool
+body, which carries it to the arm as the rigid-body statics do. Units: s, rad,
+N·m, N; poses 4x4 in the world frame.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tooluse.engine.plan_file import PlanFile, plan_task, planned_action
+from tooluse.geometry.se3 import invert
+from tooluse.model.action import ActionReference
+from tooluse.sim.loads import part_load
+from tooluse.sim.mujoco_world import MJ_DT, MjWorld
+from tooluse.sim.result import ExecutionLog, SimResult
+from tooluse.sim.steps import TimedRunner, run_execution
+from tooluse.sim.timing import SETTLE_S
+from tooluse.spec.findings import OptionError
+from tooluse.spec.resolve import LoadedTask
+from tooluse.world.poses import grip_width
+
+__all__ = ["STEPS_PER_TRACE", "mujoco_holds", "simulate_plan_mujoco"]
+
+Array = NDArray[np.float64]
+
+STEPS_PER_TRACE = 4
+"""MuJoCo steps per PyBullet step (1/240 s): ``record_every`` counts PyBullet steps."""
+PROGRESS_STEPS = 240 * STEPS_PER_TRACE
+"""Steps between two calls of ``progress`` (one simulated second, reported as PyBullet's 240
+steps: :func:`~tooluse.sim.execute.simulation_steps` counts the total in those)."""
+
+
+class _MjRunner(TimedRunner):
+    """One execution's state on an :class:`MjWorld` (the :class:`~tooluse.sim.steps.Runner`
+    of MuJoCo)."""
+
+    def __init__(self, mj: MjWorld, plan: PlanFile | None, wrench_scale: float, speed: float,
+                 record_every: int) -> None:
+        self.mj, self.plan = mj, plan
+        self.loaded: LoadedTask = mj.loaded
+        robot = self.loaded.robot
+        self.scale, self.speed = wrench_scale, speed
+        self.dt = MJ_DT
+        self.t = 0.0
+        self.steps = 0
+        self.q_cmd = np.asarray(robot.start_configuration, dtype=float)
+        self.qd_cmd = np.zeros(len(self.q_cmd))
+        self.q_ref: Array | None = None
+        self.fingers = self.loaded.finger_values(robot.gripper.max_opening_m)
+        self.path_name: str | None = None
+        self.action: ActionReference | None = None
+        self.T_tool_action = self.loaded.tool.action_frames[
+            self.loaded.task.tool_start.action_frame].pose.matrix()
+        self.held: Array | None = None
+        self.extra: tuple[Array, Array] | None = None
+        self.action_t0 = 0.0
+        self.release_t0: float | None = None
+        self.log = ExecutionLog(mj.limits, max(1, record_every) * STEPS_PER_TRACE)
+        self.progress: Callable[[str, int], None] | None = None
+        mj.set_arm(self.q_cmd, self.fingers)
+
+    def step(self) -> None:
+        mj = self.mj
+        wrench = np.zeros(6)
+        point: Array | None = None
+        if self.extra is not None:  # a constant wrench at a point of the tool (a hold)
+            point_tool, wrench = self.extra
+            point = (mj.tool_pose() @ np.append(point_tool, 1.0))[:3]
+        elif self.action is not None:
+            T_action = mj.tool_pose() @ self.T_tool_action
+            wrench, point = part_load(self.plan, self.action, T_action, mj.ee_pose())
+            wrench = self.ramp() * self.scale * wrench
+        tau = mj.step(mj.pd_torques(self.q_cmd, self.qd_cmd), self.fingers,
+                      wrench if point is not None else None, point)
+        self.t += MJ_DT
+        self.steps += 1
+        if self.progress is not None and self.steps % PROGRESS_STEPS == 0:
+            self.progress(self.path_name or "", PROGRESS_STEPS // STEPS_PER_TRACE)
+        q_ref = self.q_cmd if self.q_ref is None else self.q_ref
+        # the tool is a body of the hand: it cannot move in it
+        self.log.observe(self.steps, self.t, self.path_name, mj.arm_q(), q_ref, tau, wrench,
+                         (0.0, 0.0))
+
+    @property
+    def fault(self) -> tuple[float, int, str] | None:
+        return self.log.fault
+
+    def close_gripper(self, grasp: str, opening: float | None) -> None:
+        assert self.plan is not None
+        g = self.plan.values[grasp]
+        self.close_grasp(invert(np.asarray(g.T_tool_ee, dtype=float)), opening)  # type: ignore[union-attr]
+
+    def close_grasp(self, T_ee_tool: Array, opening: float | None) -> None:
+        """Take the tool at ``T_ee_tool`` (the grasp the model was built with), the pads at
+        the handle's width."""
+        T_ee_tool = np.asarray(T_ee_tool, dtype=float)
+        if not np.allclose(T_ee_tool, self.mj.T_ee_tool, atol=1e-9):
+            raise ValueError("close_grasp: not the grasp this MuJoCo model was built for")
+        handle = self.loaded.tool.handle
+        width = opening if opening is not None else grip_width(
+            handle.pose.matrix(), handle.size_m, T_ee_tool)
+        self.mj.hold_tool(True)
+        self.held = T_ee_tool
+        self.fingers = self.loaded.finger_values(width)
+        self.hold(SETTLE_S)
+
+    def open_gripper(self) -> None:
+        self.mj.hold_tool(False)
+        self.held = None
+        self.fingers = self.loaded.finger_values(self.loaded.robot.gripper.max_opening_m)
+        self.hold(SETTLE_S)
+
+
+def simulate_plan_mujoco(plan: PlanFile, *, wrench_scale: float = 1.0,
+                         speed_rad_s: float = 0.5, record_every: int = 4,
+                         contact: str = "fixed", loaded: LoadedTask | None = None,
+                         progress: Callable[[str, int], None] | None = None) -> SimResult:
+    """Execute ``plan`` in MuJoCo (module doc), as :func:`~tooluse.sim.execute.simulate_plan`
+    does in PyBullet, the same arguments and result; only ``contact="fixed"``."""
+    if contact != "fixed":
+        raise OptionError("contact", contact, "MuJoCo executes a plan with the fixed grasp "
+                          "(fixed); friction contact is PyBullet's (--engine pybullet)")
+    if not (math.isfinite(wrench_scale) and wrench_scale >= 0):
+        raise OptionError("wrench_scale", wrench_scale, "expected a finite number >= 0")
+    if not (math.isfinite(speed_rad_s) and 0 < speed_rad_s <= 5):
+        raise OptionError("speed_rad_s", speed_rad_s, "expected a number in (0, 5] rad/s")
+    loaded = loaded or plan_task(plan)
+    t0 = time.perf_counter()
+    T_ee_tool = planned_action(plan, loaded).T_ee_tool
+    r = _MjRunner(MjWorld(loaded, T_ee_tool), plan, wrench_scale, speed_rad_s, record_every)
+    r.progress = progress
+    completed = run_execution(plan, r)
+    return r.log.result(completed, r.t, time.perf_counter() - t0, wrench_scale, contact,
+                        "mujoco")
+
+
+def mujoco_holds(loaded: LoadedTask, Q: Array, T_ee_tool: Array, points_tool: Array,
+                 wrenches_world: Array, seconds: float = 0.5) -> Array:
+    """The arm's motor torques (k, n) N·m after ``seconds`` of holding each configuration of
+    ``Q`` (k, n) still in MuJoCo, the tool welded at ``T_ee_tool``, under constant
+    ``wrenches_world`` (k, 6) ([f, m], world axes) at ``points_tool`` ((k, 3) or (3,), tool
+    frame, m): MuJoCo's answer to the rigid-body statics (as
+    :func:`~tooluse.sim.execute.simulated_holds` is PyBullet's)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    W = np.atleast_2d(np.asarray(wrenches_world, dtype=float))
+    P = np.broadcast_to(np.asarray(points_tool, dtype=float), (len(Q), 3))
+    T_ee_tool = np.asarray(T_ee_tool, dtype=float)
+    mj = MjWorld(loaded, T_ee_tool)
+    r = _MjRunner(mj, None, 1.0, 0.5, 1)
+    mj.hold_tool(True)
+    out = np.zeros_like(Q)
+    for i, (q, w, p) in enumerate(zip(Q, W, P, strict=True)):
+        r.q_cmd = q.copy()
+        mj.set_arm(q, r.fingers)
+        r.extra = (np.asarray(p, dtype=float), np.asarray(w, dtype=float))
+        r.hold(seconds)
+        out[i] = mj.data.actuator_force[mj.arm_act]
+    return out
