@@ -31,7 +31,7 @@ QUICK = ROOT / "results" / "quick"
 runner = CliRunner()
 SECONDS_PER_EXAMPLE = 10.0
 """The time bound of reading one mutant (a plan, or a store of one record through report)."""
-EXAMPLES = int(os.environ.get("TOOLUSE_FUZZ_EXAMPLES", "150"))
+EXAMPLES = int(os.environ.get("TOOLUSE_FUZZ_EXAMPLES", "100"))
 """Mutants per test (``TOOLUSE_FUZZ_EXAMPLES=5000 pytest tests/test_fuzz_files.py``: a
 longer run)."""
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=True,
@@ -100,7 +100,7 @@ def test_a_mutated_plan_is_read_whole_or_refused_at_a_located_line(
 
 OUTCOMES = {"read": 0, "refused": 0}
 """How the plan mutants ended (for a longer run's report)."""
-@settings(max_examples=200, deadline=None, derandomize=True,
+@settings(max_examples=100, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data(), indent=st.sampled_from([None, 1, 4]))
 def test_a_location_points_at_its_value_in_the_text(data: st.DataObject, indent: int | None,

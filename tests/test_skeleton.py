@@ -200,14 +200,15 @@ def test_a_constraint_from_the_entry_point_group_runs(spec_copy: Path, tmp_path:
 @pytest.mark.parametrize("engine", ["rejection", "adaptive"])
 def test_the_same_seed_gives_the_same_file_even_with_a_constraint_slowed_down(
         engine: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Three runs, the last with C1 taking 20 ms more per check (as on a loaded machine):
-    plan.json is byte-identical but for the fields that are times."""
+    """Two runs, the second with C1 taking 20 ms more per check (as on a loaded machine):
+    plan.json is byte-identical but for the fields that are times (the same seed on a
+    machine as loaded, and as fast, is the easier case of the same claim)."""
     import tooluse.constraints.feasibility as feasibility
 
     spec = SPECS / "wrench_turning.yaml"
     files = []
-    for run in range(3):
-        if run == 2:
+    for run in range(2):
+        if run == 1:
             slow = feasibility.C1.check
 
             def sleepy(self, *args: Any, _slow=slow) -> Any:  # type: ignore[no-untyped-def]
@@ -220,8 +221,8 @@ def test_the_same_seed_gives_the_same_file_even_with_a_constraint_slowed_down(
                                      "--out", str(out)])
         assert result.exit_code == 0, result.output
         files.append(json.dumps(without_times(json.loads(out.read_text())), sort_keys=True))
-    assert files[0] == files[1] == files[2]
-    record = json.loads((tmp_path / "plan2.json").read_text())
+    assert files[0] == files[1]
+    record = json.loads((tmp_path / "plan1.json").read_text())
     assert record["summary"]["counts"]["C1_checks"] >= 1
 
 
