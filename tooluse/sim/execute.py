@@ -54,9 +54,8 @@ from numpy.typing import NDArray
 from tooluse.constraints.stability import TORSION_PER_RADIUS
 from tooluse.engine.plan_file import PlanFile, plan_task
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
-from tooluse.model.action import ActionReference
 from tooluse.sim.loads import part_load
-from tooluse.sim.result import ExecutionLog, SimResult
+from tooluse.sim.result import SimResult
 from tooluse.sim.steps import TimedRunner, run_execution
 from tooluse.sim.timing import RAMP_S, SETTLE_S, timed
 from tooluse.spec.findings import OptionError
@@ -171,42 +170,26 @@ class SimTool:
 class _Runner(TimedRunner):
     def __init__(self, world: World, plan: PlanFile | None, wrench_scale: float, speed: float,
                  record_every: int, contact: str = "fixed") -> None:
-        self.w, self.plan = world, plan
-        self.c = world.client
-        self.loaded: LoadedTask = world.loaded
-        if contact == "friction" and self.loaded.robot.gripper.opening.kind != "prismatic":
+        self.w, self.c = world, world.client
+        robot = world.loaded.robot
+        if contact == "friction" and robot.gripper.opening.kind != "prismatic":
             raise OptionError(
-                "contact", contact, f"robot {self.loaded.robot.name!r}: friction contact needs "
+                "contact", contact, f"robot {robot.name!r}: friction contact needs "
                 f"prismatic fingers (its gripper's opening is a "
-                f"{self.loaded.robot.gripper.opening.kind} of linked joints, which PyBullet "
+                f"{robot.gripper.opening.kind} of linked joints, which PyBullet "
                 "does not couple, so no joint force is the grip force); it executes with "
                 "the fixed grasp only (fixed)")
-        self.scale, self.speed = wrench_scale, speed
         self.arm = list(world.arm_indices)
         self.fingers = list(world.finger_indices)
         self.limits = np.asarray(world.torque_limits, dtype=float)
-        self.t = 0.0
-        self.steps = 0
-        self.q_cmd = np.asarray(self.loaded.robot.start_configuration, dtype=float)
-        self.qd_cmd = np.zeros(len(self.arm))
-        self.q_ref: Array | None = None  # where the timing law puts the arm after the step
+        dt = DT / FRICTION_STEPS_PER_DT if contact == "friction" else DT
+        super().__init__(world.loaded, plan, wrench_scale, speed, dt, self.limits,
+                         record_every * round(DT / dt))  # the same trace rate at either step
         self.finger_targets = list(world.finger_positions)
-        self.path_name: str | None = None
-        self.action: ActionReference | None = None
-        self.T_tool_action = self.loaded.tool.action_frames[
-            self.loaded.task.tool_start.action_frame].pose.matrix()
-        self.held: Array | None = None
-        self.extra: tuple[Array, Array] | None = None
-        self.action_t0 = 0.0
-        self.release_t0: float | None = None
         self.contact = contact
-        self.dt = DT / FRICTION_STEPS_PER_DT if contact == "friction" else DT
-        self.log = ExecutionLog(self.limits, record_every * round(DT / self.dt))  # the same
-        # trace rate at either step
         self.tool = SimTool(world, world.T_world_tool_rest, collide=contact == "friction")
         self.settled: Array | None = None  # friction: the tool in the hand once it settled
         self.grip_force = float(self.loaded.robot.gripper.max_grip_force_n)
-        self.progress: Callable[[str, int], None] | None = None
 
     def setup(self) -> None:
         c, w = self.c, self.w
@@ -279,10 +262,6 @@ class _Runner(TimedRunner):
                                                        -1.0, 1.0))))
             slip = (float(np.linalg.norm(E[:3, 3])) * 1e3, ang)
         self.log.observe(self.steps, self.t, self.path_name, q, q_ref, tau, wrench, slip)
-
-    @property
-    def fault(self) -> tuple[float, int, str] | None:
-        return self.log.fault
 
     def _load(self, T_action: Array) -> tuple[Array, Array]:
         assert self.action is not None

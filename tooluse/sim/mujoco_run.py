@@ -21,10 +21,9 @@ from numpy.typing import NDArray
 
 from tooluse.engine.plan_file import PlanFile, plan_task, planned_action
 from tooluse.geometry.se3 import invert
-from tooluse.model.action import ActionReference
 from tooluse.sim.loads import part_load
 from tooluse.sim.mujoco_world import MJ_DT, MjWorld
-from tooluse.sim.result import ExecutionLog, SimResult
+from tooluse.sim.result import SimResult
 from tooluse.sim.steps import TimedRunner, run_execution
 from tooluse.sim.timing import SETTLE_S
 from tooluse.spec.findings import OptionError
@@ -48,27 +47,10 @@ class _MjRunner(TimedRunner):
 
     def __init__(self, mj: MjWorld, plan: PlanFile | None, wrench_scale: float, speed: float,
                  record_every: int) -> None:
-        self.mj, self.plan = mj, plan
-        self.loaded: LoadedTask = mj.loaded
-        robot = self.loaded.robot
-        self.scale, self.speed = wrench_scale, speed
-        self.dt = MJ_DT
-        self.t = 0.0
-        self.steps = 0
-        self.q_cmd = np.asarray(robot.start_configuration, dtype=float)
-        self.qd_cmd = np.zeros(len(self.q_cmd))
-        self.q_ref: Array | None = None
-        self.fingers = self.loaded.finger_values(robot.gripper.max_opening_m)
-        self.path_name: str | None = None
-        self.action: ActionReference | None = None
-        self.T_tool_action = self.loaded.tool.action_frames[
-            self.loaded.task.tool_start.action_frame].pose.matrix()
-        self.held: Array | None = None
-        self.extra: tuple[Array, Array] | None = None
-        self.action_t0 = 0.0
-        self.release_t0: float | None = None
-        self.log = ExecutionLog(mj.limits, max(1, record_every) * STEPS_PER_TRACE)
-        self.progress: Callable[[str, int], None] | None = None
+        self.mj = mj
+        super().__init__(mj.loaded, plan, wrench_scale, speed, MJ_DT, mj.limits,
+                         max(1, record_every) * STEPS_PER_TRACE)
+        self.fingers = self.loaded.finger_values(self.loaded.robot.gripper.max_opening_m)
         mj.set_arm(self.q_cmd, self.fingers)
 
     def step(self) -> None:
@@ -92,10 +74,6 @@ class _MjRunner(TimedRunner):
         # the tool is a body of the hand: it cannot move in it
         self.log.observe(self.steps, self.t, self.path_name, mj.arm_q(), q_ref, tau, wrench,
                          (0.0, 0.0))
-
-    @property
-    def fault(self) -> tuple[float, int, str] | None:
-        return self.log.fault
 
     def close_gripper(self, grasp: str, opening: float | None) -> None:
         assert self.plan is not None

@@ -4,12 +4,16 @@ gripper change of ``plan.execution`` in order, settle; a torque fault stops it."
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
 
 from tooluse.engine.plan_file import PathValue, PlanFile, planned_action
+from tooluse.model.action import ActionReference
+from tooluse.sim.result import ExecutionLog
 from tooluse.sim.timing import RAMP_S, SETTLE_S, timed
+from tooluse.spec.resolve import LoadedTask
 
 __all__ = ["Runner", "TimedRunner", "run_execution"]
 
@@ -49,28 +53,38 @@ def run_execution(plan: PlanFile, r: Runner) -> bool:
 
 
 class TimedRunner:
-    """What a simulator's runner shares: holding still, and running a path by the timing law,
-    the action's load ramping on at its start and off after its end. A subclass gives ``dt``
-    (s), ``step()``, ``speed`` (rad/s), ``plan``, ``loaded`` and a ``fault``."""
+    """What a simulator's runner shares: its state (the commanded and reference motion, the
+    action's timing, a constant wrench for a hold, the :class:`ExecutionLog`), holding still,
+    and running a path by the timing law, the action's load ramping on at its start and off
+    after its end. A subclass gives ``step()``, which advances ``dt`` (s) and calls
+    ``log.observe``."""
 
-    dt: float
-    speed: float
-    plan: PlanFile | None
-    q_cmd: np.ndarray
-    qd_cmd: np.ndarray
-    q_ref: np.ndarray | None = None
-    path_name: str | None = None
-    action: object | None = None
-    action_t0: float = 0.0
-    release_t0: float | None = None
-    t: float = 0.0
+    def __init__(self, loaded: LoadedTask, plan: PlanFile | None, wrench_scale: float,
+                 speed: float, dt: float, limits: np.ndarray, every: int) -> None:
+        self.loaded, self.plan = loaded, plan
+        self.scale, self.speed, self.dt = wrench_scale, speed, dt
+        self.t = 0.0
+        self.steps = 0
+        self.q_cmd = np.asarray(loaded.robot.start_configuration, dtype=float)
+        self.qd_cmd = np.zeros(len(self.q_cmd))
+        self.q_ref: np.ndarray | None = None  # where the timing law is after the step
+        self.path_name: str | None = None
+        self.action: ActionReference | None = None
+        self.T_tool_action = loaded.tool.action_frames[
+            loaded.task.tool_start.action_frame].pose.matrix()
+        self.held: np.ndarray | None = None  # the grasp T_ee_tool while the tool is held
+        self.extra: tuple[np.ndarray, np.ndarray] | None = None  # a hold's (point, wrench)
+        self.action_t0 = 0.0
+        self.release_t0: float | None = None
+        self.log = ExecutionLog(limits, every)
+        self.progress: Callable[[str, int], None] | None = None
 
     def step(self) -> None:  # pragma: no cover - each simulator's own
         raise NotImplementedError
 
     @property
-    def fault(self) -> tuple[float, int, str] | None:  # pragma: no cover
-        raise NotImplementedError
+    def fault(self) -> tuple[float, int, str] | None:
+        return self.log.fault
 
     def ramp(self) -> float:
         """The action's load factor now: up over ``RAMP_S`` from the action's start, down
@@ -88,7 +102,7 @@ class TimedRunner:
         self.path_name = name
         if kind == "action":
             assert self.plan is not None
-            self.action = planned_action(self.plan, self.loaded).action  # type: ignore[attr-defined]
+            self.action = planned_action(self.plan, self.loaded).action
             self.action_t0 = self.t
         duration, at = timed(Q, self.speed)
         for k in range(math.ceil(duration / self.dt)):
