@@ -37,6 +37,7 @@ __all__ = [
     "PLAN_FORMAT",
     "PlanFile",
     "PlannedAction",
+    "file_sha256",
     "input_files",
     "plan_json_schema",
     "plan_markdown",
@@ -322,7 +323,8 @@ def input_files(loaded: LoadedTask) -> list[tuple[str, Path]]:
     return out
 
 
-def _sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of the file at ``path`` (hex)."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
@@ -330,7 +332,7 @@ def spec_hash(loaded: LoadedTask) -> str:
     """SHA-256 over the SHA-256 of every input file (:func:`input_files`), in order."""
     h = hashlib.sha256()
     for _, path in input_files(loaded):
-        h.update(_sha256(path).encode())
+        h.update(file_sha256(path).encode())
     return h.hexdigest()
 
 
@@ -428,7 +430,7 @@ def plan_record(compiled: Compiled, plan: Plan, summary: dict[str, Any],
         "task": loaded.task.name, "task_file": str(loaded.task_file),
         "robot_file": str(loaded.robot_file) if loaded.robot_replaced else None,
         "spec_sha256": spec_hash(loaded),
-        "inputs": [{"role": role, "path": spec_path_text(p, base), "sha256": _sha256(p)}
+        "inputs": [{"role": role, "path": spec_path_text(p, base), "sha256": file_sha256(p)}
                    for role, p in input_files(loaded)],
         "wrench_level": problem.level,
         "load_model": load_model(loaded),

@@ -42,6 +42,7 @@ from tooluse.engine.plan_file import (
     PathValue,
     PlanFile,
     ToolPoseValue,
+    file_sha256,
     input_files,
 )
 from tooluse.errors import ToolUseError, safe_name
@@ -345,8 +346,6 @@ def check_against_task(plan: PlanFile, path: Path) -> Any:
     """The task of ``plan`` loaded (:func:`~tooluse.engine.plan_file.plan_task`), after the
     checks against it (module doc, check 5); a :class:`PlanFileError` naming the first
     changed input file, or every other disagreement, one located line each."""
-    import hashlib
-
     from tooluse.engine.plan_file import plan_task
 
     text = Path(path).read_text(encoding="utf-8")
@@ -355,7 +354,7 @@ def check_against_task(plan: PlanFile, path: Path) -> Any:
     for i, inp in enumerate(plan.inputs):
         f = _input_path(inp.path, base)
         try:
-            digest = hashlib.sha256(f.read_bytes()).hexdigest() if f.is_file() else None
+            digest = file_sha256(f) if f.is_file() else None
         except OSError:
             digest = None
         if digest is None:
