@@ -55,6 +55,7 @@ def test_trial_seeds_are_fixed_by_master_seed_experiment_task_variant_and_index(
     assert 0 <= a < 2**63
 
 
+@pytest.mark.xdist_group("knife_quick")  # one worker computes the session's quick run
 def test_quick_run_writes_full_records_for_every_experiment(knife_quick) -> None:
     store, summary = knife_quick
     assert {"wall_seconds", "trials", "failed_trials", "experiments"} <= set(summary)

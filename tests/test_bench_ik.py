@@ -40,8 +40,9 @@ def test_bench_ik_reports_every_solver_from_its_store(tmp_path: Path) -> None:
     text = runner.invoke(app, ["bench", "ik", "--task", str(SPECS / "wrench_turning.yaml"),
                                "--targets", "150", "--solvers", "fast,dls", "--seed", "7",
                                "--out", str(store), "--resume"])
-    assert text.exit_code == 0 and "(0 run now, 4 already there)" in text.output
-    assert "IK bench" in text.output and "less solve time per solved target" in text.output
+    words = " ".join(text.output.split())  # rich wraps at the terminal's width, the path varies
+    assert text.exit_code == 0 and "(0 run now, 4 already there)" in words
+    assert "IK bench" in words and "less solve time per solved target" in words
 
 
 def test_bench_ik_rejects_an_unknown_solver_with_the_valid_names() -> None:

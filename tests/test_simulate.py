@@ -149,6 +149,7 @@ def test_simulate_command_exit_codes_json_and_figure(knife_plan: Path, tmp_path:
     assert res.exit_code == 2 and "--speed 7.0: expected a number in (0, 5] rad/s" in res.output
 
 
+@pytest.mark.xdist_group("knife_quick")  # one worker computes the session's quick run
 def test_validate_trials_show_the_torque_model_and_the_ablations(knife_quick,
                                                                   tmp_path: Path) -> None:
     """The `validate` experiment on knife_cutting. At 4 x hard: the plan made with the torque

@@ -95,6 +95,7 @@ class Execution(Result):
     dynamics: str
     torque_fault: bool
     fault_joint: int | None = Field(ge=0)
+    fault_path: str | None = Field(None, description="the path the fault happened on")
     slip: bool
     max_slip_mm: float = Field(ge=0)
     max_slip_deg: float = Field(ge=0)
@@ -161,7 +162,11 @@ class ValidateResult(Result):
                                     "tables show it 1-based)")
     max_torque_ratio: list[NonNegativeFloat]
     planned_peak_torque_ratio: list[NonNegativeFloat] | None = Field(
-        description="per joint, as planned")
+        description="per joint, as planned: the static torques at the action's waypoints")
+    checked_peak_torque_ratio: list[NonNegativeFloat] | None = Field(
+        None, description="per joint, what the action's torque check bounds: the static "
+        "torques plus the dynamic margin at the waypoints and the segments' midpoints (None "
+        "without the check)")
     max_tracking_error_rad: float = Field(ge=0)
     sim_seconds: float = Field(ge=0)
     simulate_wall_seconds: float = Field(ge=0)
@@ -174,9 +179,10 @@ class ValidateResult(Result):
     def _joints(self) -> ValidateResult:
         """One ratio per joint wherever joints are counted; a fault on one of them."""
         n = len(self.max_torque_ratio)
-        if self.planned_peak_torque_ratio is not None and \
-                len(self.planned_peak_torque_ratio) != n:
-            raise ValueError(f"planned_peak_torque_ratio: expected {n} joints")
+        for name in ("planned_peak_torque_ratio", "checked_peak_torque_ratio"):
+            per_joint = getattr(self, name)
+            if per_joint is not None and len(per_joint) != n:
+                raise ValueError(f"{name}: expected {n} joints")
         if self.fault_joint is not None and self.fault_joint >= n:
             raise ValueError(f"fault_joint {self.fault_joint}: the arm has {n} joints")
         if self.torque_error is not None and len(self.torque_error.max_error_over_limit) != n:
@@ -247,6 +253,9 @@ class ValidateExperiment(Experiment):
             fault_path=sim.fault_path, fault_joint=sim.fault_joint,
             max_torque_ratio=list(sim.max_torque_ratio),
             planned_peak_torque_ratio=outcome.summary.get("peak_torque_ratio"),
+            checked_peak_torque_ratio=next(
+                (x.detail.get("peak_ratio_per_joint") for _, x in outcome.plan.verdicts
+                 if x.constraint == "torque" and x.ok), None),
             max_tracking_error_rad=sim.max_tracking_error_rad, sim_seconds=sim.sim_seconds,
             simulate_wall_seconds=sim.wall_seconds,
             torque_error=self._holds(world.loaded, plan) if spec.variant == "torque_on"
@@ -296,7 +305,7 @@ def identified_dynamics(loaded: LoadedTask) -> LoadedTask | None:
 
 def _execution(engine: str, dynamics: str, sim: SimResult) -> Execution:
     return Execution(engine=engine, dynamics=dynamics, torque_fault=sim.torque_fault,
-                     fault_joint=sim.fault_joint, slip=sim.slip,
+                     fault_joint=sim.fault_joint, fault_path=sim.fault_path, slip=sim.slip,
                      max_slip_mm=round(sim.max_slip_mm, 4),
                      max_slip_deg=round(sim.max_slip_deg, 4), completed=sim.completed,
                      unstable=sim.unstable, max_torque_ratio=list(sim.max_torque_ratio),

@@ -19,6 +19,7 @@ from tooluse.cli.common import (
     user_errors,
     write_text,
 )
+from tooluse.model.timing import SPEED_RAD_S
 from tooluse.spec.findings import option_flags
 
 FLAGS = {"contact": "--contact", "wrench_scale": "--wrench-scale", "speed_rad_s": "--speed",
@@ -38,7 +39,7 @@ def simulate(
         "tool's action frame along the action (repeat to run the plan once per value, e.g. "
         "1 and 10: thesis Fig. 6.5's reference load and deeper cut)")] = None,
     speed: Annotated[float, typer.Option(
-        help="peak speed of the fastest joint, rad/s")] = 0.5,
+        help="peak speed of the fastest joint, rad/s")] = SPEED_RAD_S,
     contact: Annotated[str, typer.Option(
         help="how the hand holds the tool: fixed (a fixed constraint) or friction (the pads "
         "squeeze the handle with the grip force and hold it by friction; slower)")] = "fixed",

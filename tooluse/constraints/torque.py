@@ -5,7 +5,8 @@ of the execution's accelerations along the path kept in reserve (the task's
 ``dynamic_margin``, on unless false: :func:`~tooluse.constraints.forces.inertial_margin`), then
 also at each segment's midpoint (:func:`~tooluse.constraints.forces.edge_torque_ratios`) and
 within :data:`~tooluse.model.timing.SATURATION_RATIO` of the limits, where the simulators call
-a motor saturated;
+a motor saturated, less :data:`~tooluse.model.timing.MODEL_RESERVE` for what the model leaves
+out;
 the search's vertex filter, which sees one configuration and not its path, checks the static
 torques alone, a necessary condition. With a reaction
 (statics), one distribution of the load between the part, the pads (inside their cones) and the arm
@@ -28,7 +29,7 @@ from tooluse.constraints.verdict import Verdict
 from tooluse.model.action import action_reference
 from tooluse.model.assignment import Assignment
 from tooluse.model.problem import Problem
-from tooluse.model.timing import SATURATION_RATIO
+from tooluse.model.timing import MODEL_RESERVE, SATURATION_RATIO
 
 __all__ = ["Torque"]
 
@@ -54,7 +55,7 @@ class Torque(Builtin):
         if dynamic:  # and each segment's midpoint, with the segment's acceleration
             ratios = np.vstack([ratios, edge_torque_ratios(problem, grasp, action, path.q,
                                                            cones)])
-        bound = SATURATION_RATIO if dynamic else 1.0
+        bound = SATURATION_RATIO - MODEL_RESERVE if dynamic else 1.0
         peak = ratios.max(axis=0)
         i, j = np.unravel_index(int(np.argmax(ratios)), ratios.shape)
         where = f"waypoint {i}" if i < m else f"between waypoints {i - m} and {i - m + 1}"
@@ -68,7 +69,8 @@ class Torque(Builtin):
             name = problem.loaded.robot.arm_joints[j]
             return Verdict(self.name, False, f"{variable}: joint {j + 1} ({name}) at "
                            f"{ratios[i, j]:.3f} x its limit at {where}"
-                           + (f" (the bound: {bound:g}, where a motor saturates)"
+                           + (f" (the bound: {bound:g}, where a motor saturates less "
+                              "the model's reserve)"
                               if dynamic else ""), detail)
         return Verdict(self.name, True, "", detail)
 

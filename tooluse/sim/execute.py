@@ -54,7 +54,7 @@ from numpy.typing import NDArray
 from tooluse.constraints.stability import TORSION_PER_RADIUS
 from tooluse.engine.plan_file import PlanFile, plan_task
 from tooluse.geometry.se3 import invert, matrix_to_quat_xyzw, quat_xyzw_to_matrix
-from tooluse.model.timing import RAMP_S, SETTLE_S, timed
+from tooluse.model.timing import RAMP_S, SETTLE_S, SPEED_RAD_S, timed
 from tooluse.sim.loads import part_load
 from tooluse.sim.result import ExecutionLog, SimResult, hand_slip
 from tooluse.sim.steps import TimedRunner, run_execution
@@ -421,7 +421,8 @@ def simulated_hold(loaded: LoadedTask, q: Array, T_ee_tool: Array, point_tool: A
                            np.asarray(wrench_world)[None], seconds)[0]
 
 
-def simulation_steps(plan: PlanFile, speed_rad_s: float = 0.5, contact: str = "fixed") -> int:
+def simulation_steps(plan: PlanFile, speed_rad_s: float = SPEED_RAD_S,
+                     contact: str = "fixed") -> int:
     """The steps :func:`simulate_plan` takes to execute ``plan`` without a fault."""
     dt = DT / FRICTION_STEPS_PER_DT if contact == "friction" else DT
     settle, ramp = round(SETTLE_S / dt), round(RAMP_S / dt)
@@ -436,7 +437,7 @@ def simulation_steps(plan: PlanFile, speed_rad_s: float = 0.5, contact: str = "f
     return n
 
 
-def simulate_plan(plan: PlanFile, *, wrench_scale: float = 1.0, speed_rad_s: float = 0.5,
+def simulate_plan(plan: PlanFile, *, wrench_scale: float = 1.0, speed_rad_s: float = SPEED_RAD_S,
                   record_every: int = 4, contact: str = "fixed",
                   loaded: LoadedTask | None = None,
                   progress: Callable[[str, int], None] | None = None) -> SimResult:

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from tooluse.engine.plan_file import PlanFile, plan_task, planned_action
 from tooluse.geometry.se3 import invert
-from tooluse.model.timing import RAMP_S, SETTLE_S
+from tooluse.model.timing import RAMP_S, SETTLE_S, SPEED_RAD_S
 from tooluse.sim.loads import part_load
 from tooluse.sim.mujoco_world import MJ_DT, MjWorld
 from tooluse.sim.result import ExecutionLog, SimResult, hand_slip
@@ -132,7 +132,7 @@ class _MjRunner(TimedRunner):
 
 
 def simulate_plan_mujoco(plan: PlanFile, *, wrench_scale: float = 1.0,
-                         speed_rad_s: float = 0.5, record_every: int = 4,
+                         speed_rad_s: float = SPEED_RAD_S, record_every: int = 4,
                          contact: str = "fixed", loaded: LoadedTask | None = None,
                          progress: Callable[[str, int], None] | None = None) -> SimResult:
     """Execute ``plan`` in MuJoCo (module doc), as :func:`~tooluse.sim.execute.simulate_plan`
