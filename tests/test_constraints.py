@@ -584,10 +584,11 @@ def test_c3_reachable_and_not() -> None:
 
 def test_the_torque_check_keeps_the_inertial_torques_in_reserve(knife) -> None:
     """With ``dynamic_margin`` (the default) the action's torque ratio is the static one plus
-    ``|M(q_i) qdd| / lim`` for the timing law's peak accelerations on the segments either
-    side of q_i (``qdd = a D / max|D|``), the larger of the two, per joint."""
+    ``|M(q_i) qdd + C(q_i, qd) qd| / lim`` over the timing law's motions on the segments
+    either side of q_i (``d = D / max|D|``: starting or stopping, ``(a d, 0)``, and at the
+    cruise speed, ``(±a d, v d)``), the largest, per joint: worked by hand here."""
     from tooluse.constraints.forces import inertial_margin, torque_ratios
-    from tooluse.model.timing import ACCEL_RAD_S2
+    from tooluse.model.timing import ACCEL_RAD_S2, SPEED_RAD_S
 
     loaded, world, compiled = knife
     problem = compiled.problem
@@ -596,29 +597,36 @@ def test_the_torque_check_keeps_the_inertial_torques_in_reserve(knife) -> None:
     a = _pair(compiled, sample_grasp(loaded, rng), sample_tool_start(loaded, rng))
     action = action_reference(problem, a)
     q0 = np.asarray(loaded.robot.start_configuration)
-    Q = q0 + np.cumsum(rng.normal(0, 0.02, size=(6, 7)), axis=0)
+    Q = q0 + np.cumsum(rng.normal(0, 0.02, size=(6, 7)), axis=0)  # turns > 3°: stops
     wp = np.arange(6) % len(action)
     margin = inertial_margin(problem, a.grasp, Q)
     static = torque_ratios(problem, a.grasp, action, Q, wp, cones=False)
     dyn = torque_ratios(problem, a.grasp, action, Q, wp, cones=False, margin=margin)
     lim = np.asarray(world.torque_limits)
     np.testing.assert_allclose(dyn - static, margin / lim)
+    acc_only = np.zeros_like(margin)
     with world.holding(a.grasp.T_ee_tool):
-        M = world.mass_matrix(Q)
-    for i in range(6):  # by hand: the segments before and after waypoint i
-        sides = [Q[j + 1] - Q[j] for j in (i - 1, i) if 0 <= j < 5]
-        want = np.max([np.abs(M[i] @ (d / np.abs(d).max())) * ACCEL_RAD_S2 for d in sides],
-                      axis=0)
-        np.testing.assert_allclose(margin[i], want, rtol=1e-12)
+        for i in range(6):  # by hand: the segments before and after waypoint i
+            M = world.mass_matrix(Q[i])
+            cands = []
+            for d in [Q[j + 1] - Q[j] for j in (i - 1, i) if 0 <= j < 5]:
+                d = d / np.abs(d).max()
+                h = world.velocity_torques(Q[i], SPEED_RAD_S * d)
+                cands += [M @ d * ACCEL_RAD_S2, M @ d * ACCEL_RAD_S2 + h,
+                          -M @ d * ACCEL_RAD_S2 + h]
+                acc_only[i] = np.maximum(acc_only[i], np.abs(M @ d * ACCEL_RAD_S2))
+            np.testing.assert_allclose(margin[i], np.abs(cands).max(axis=0), rtol=1e-9)
     assert np.all(margin[:, 4:] > 0.01)  # the wrist's inertia at 1.5 rad/s^2: > 0.01 N·m
+    assert np.any(margin > acc_only * 1.01)  # the velocity products count somewhere
 
 
 def test_the_torque_check_samples_each_segments_midpoint_under_both_ends_loads(knife) -> None:
     """Between two waypoints the check evaluates the segment's midpoint: the static torques
-    under either end's wrench and action point, the larger, plus the inertial torques of the
-    segment's own acceleration (``a D / max|D|``)."""
-    from tooluse.constraints.forces import edge_torque_ratios, torque_ratios
-    from tooluse.model.timing import ACCEL_RAD_S2
+    under either end's wrench, applied at the action frame where the midpoint puts it (as the
+    execution applies it), the larger, plus the inertial torques of the segment's own motion
+    (``(a d, 0)``, ``(±a d, v d)``)."""
+    from tooluse.constraints.forces import edge_torque_ratios
+    from tooluse.model.timing import ACCEL_RAD_S2, SPEED_RAD_S
 
     loaded, world, compiled = knife
     problem = compiled.problem
@@ -632,8 +640,38 @@ def test_the_torque_check_samples_each_segments_midpoint_under_both_ends_loads(k
     lim = np.asarray(world.torque_limits)
     for k in range(4):
         mid, d = 0.5 * (Q[k] + Q[k + 1]), Q[k + 1] - Q[k]
+        d = d / np.abs(d).max()
         with world.holding(a.grasp.T_ee_tool):
-            inertial = np.abs(world.mass_matrix(mid) @ (d / np.abs(d).max() * ACCEL_RAD_S2))
-        static = [torque_ratios(problem, a.grasp, action, mid[None], np.array([i]),
-                                cones=False)[0] for i in (k, k + 1)]
+            M, h = world.mass_matrix(mid), world.velocity_torques(mid, SPEED_RAD_S * d)
+            inertial = np.abs([M @ d * ACCEL_RAD_S2, M @ d * ACCEL_RAD_S2 + h,
+                               -M @ d * ACCEL_RAD_S2 + h]).max(axis=0)
+            T_action = world.fk(mid) @ action.T_ee_action
+            static = [np.abs(world.static_torques(
+                mid, T_action[:3, 3], action.task_wrench(T_action) * action.profile[i],
+                arm_gravity=problem.params.include_arm_gravity)) / lim for i in (k, k + 1)]
         np.testing.assert_allclose(edges[k], np.maximum(*static) + inertial / lim, rtol=1e-9)
+
+
+def test_with_the_dynamic_margin_the_engine_checks_each_action_it_draws(planned) -> None:
+    """The path follower's torque filter sees one configuration (the static torques), a
+    necessary condition only once the margin and the midpoints count: the engine checks the
+    drawn action (and draws another when it fails) instead of recording ``torque`` as
+    enforced; without the margin the filter is the whole check and the engine trusts it."""
+    from tooluse.constraints.base import enforced_by_planner
+    from tooluse.constraints.torque import Torque
+
+    _, record = planned
+    engine = next(v for v in record["verdicts"] if v["constraint"] == "torque")
+    assert engine["ok"] and "enforced_while_planning" not in engine["detail"]
+    assert engine["detail"]["max_ratio"] <= 0.999 - 0.03  # SATURATION_RATIO - MODEL_RESERVE
+    assert record["summary"]["counts"]["torque_checks"] >= 1
+
+    class Params:
+        dynamic_margin = False
+
+    class Problem:
+        params = Params()
+
+    assert enforced_by_planner(Torque(), Problem())  # type: ignore[arg-type]
+    Params.dynamic_margin = True
+    assert not enforced_by_planner(Torque(), Problem())  # type: ignore[arg-type]

@@ -4,6 +4,8 @@ accelerations the torque check keeps in reserve bound the ones it asks."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -12,7 +14,8 @@ from tooluse.model.timing import (
     CORNER_COS,
     SPEED_RAD_S,
     blend_deviation,
-    peak_accelerations,
+    peak_motions,
+    segment_motions,
     timed,
 )
 
@@ -70,7 +73,7 @@ def test_the_motion_leaves_the_polyline_by_at_most_the_blend_deviation() -> None
     far = 0.0
     for x in q[:: 20]:
         best = np.inf
-        for a, b in zip(Q[:-1], Q[1:], strict=True):
+        for a, b in itertools.pairwise(Q):
             ab = b - a
             lam = np.clip((x - a) @ ab / (ab @ ab), 0, 1)
             best = min(best, np.abs(x - a - lam * ab).max())
@@ -94,13 +97,16 @@ def test_a_turn_over_three_degrees_stops_the_motion_there() -> None:
 @pytest.mark.parametrize("seed", range(4))
 def test_the_reserved_accelerations_bound_every_inertial_torque_the_law_asks(seed: int) -> None:
     """For any inertia M, each joint's |M qdd| along the timed motion (finite differences)
-    is at most the largest over the six accelerations ``peak_accelerations`` gives at the
-    nearest waypoint: the bound the torque check's margin uses."""
+    is at most the largest over the six accelerations ``peak_motions`` gives at the nearest
+    waypoint (the bound the torque check's margin uses), and no joint moves faster than the
+    velocities it pairs with them."""
     rng = np.random.default_rng(seed)
     Q = _gentle(rng, m=8, step=0.01 if seed % 2 else 0.03, turn_deg=1.0 + seed * 0.5)
-    acc = peak_accelerations(Q)
-    assert acc.shape == (len(Q), 6, Q.shape[1])
-    t, q, qd = _sampled(Q)
+    acc, vel = peak_motions(Q)
+    assert acc.shape == vel.shape == (len(Q), 6, Q.shape[1])
+    assert np.allclose(np.abs(vel[1:-1, 2:]).max(axis=2), SPEED_RAD_S)  # cruising, either side
+    assert np.all(vel[:, :2] == 0)  # starting or stopping
+    _t, q, qd = _sampled(Q)
     qdd = np.diff(qd, axis=0) / DT
     mid = 0.5 * (q[1:] + q[:-1])
     near = np.abs(mid[:, None, :] - Q[None]).max(axis=2).argmin(axis=1)
@@ -114,6 +120,17 @@ def test_the_reserved_accelerations_bound_every_inertial_torque_the_law_asks(see
 
 def test_a_duplicate_waypoint_gets_the_accelerations_of_the_one_it_repeats() -> None:
     Q = np.array([[0.0, 0.0], [0.1, 0.001], [0.1, 0.001], [0.2, 0.0]])
-    acc = peak_accelerations(Q)
+    acc, vel = peak_motions(Q)
     np.testing.assert_array_equal(acc[2], acc[1])
-    assert np.abs(acc[1, 2:]).max() > 0  # the middle flows: its turning acceleration is there
+    np.testing.assert_array_equal(vel[2], vel[1])
+    turn = acc[1, 2] - acc[1, 0]  # the middle flows: its turning acceleration is there
+    assert np.abs(turn).max() > 0 and np.allclose(acc[1, 3] + acc[1, 0], turn)
+
+
+def test_a_segments_motions_are_its_own_direction_at_the_limits() -> None:
+    Q = np.array([[0.0, 0.0, 0.0], [0.2, -0.1, 0.05], [0.2, -0.1, 0.05]])
+    acc, vel = segment_motions(Q)
+    d = np.array([1.0, -0.5, 0.25])
+    np.testing.assert_allclose(acc[0], [ACCEL_RAD_S2 * d, ACCEL_RAD_S2 * d, -ACCEL_RAD_S2 * d])
+    np.testing.assert_allclose(vel[0], [0 * d, SPEED_RAD_S * d, SPEED_RAD_S * d])
+    assert np.all(acc[1] == 0) and np.all(vel[1] == 0)  # a segment of no length

@@ -394,6 +394,44 @@ def test_mass_matrix_agrees_with_pybullet_from_the_urdf_inertias(world: World) -
         c.disconnect()
 
 
+def test_velocity_torques_agree_with_pybullets_inverse_dynamics(world: World) -> None:
+    """``C(q, qd) qd`` against PyBullet's ``calculateInverseDynamics`` of the same URDF at
+    zero acceleration less its value at rest (gravity), fingers still; and zero at rest,
+    quadratic in the speed."""
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
+
+    from tooluse.world.loading import robot_urdf
+
+    c = BulletClient(connection_mode=pybullet.DIRECT)
+    try:
+        rid = c.loadURDF(str(robot_urdf(world.loaded)), useFixedBase=True,
+                         flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        movable = [j for j in range(c.getNumJoints(rid))
+                   if c.getJointInfo(rid, j)[2] != c.JOINT_FIXED]
+        names = [c.getJointInfo(rid, j)[1].decode() for j in movable]
+        arm = [names.index(n) for n in world.loaded.robot.arm_joints]
+        fingers = dict(zip(world.loaded.robot.gripper.finger_joints, world.finger_positions,
+                           strict=True))
+        rng = np.random.default_rng(8)
+        for _ in range(8):
+            q, qd = _random_q(world, rng), rng.uniform(-1.0, 1.0, 7)
+            full, vel = [fingers.get(n, 0.0) for n in names], [0.0] * len(names)
+            for k, i in enumerate(arm):
+                full[i], vel[i] = float(q[k]), float(qd[k])
+            zero = [0.0] * len(names)
+            moving = np.array(c.calculateInverseDynamics(rid, full, vel, zero))[arm]
+            still = np.array(c.calculateInverseDynamics(rid, full, zero, zero))[arm]
+            h = world.kinematics.velocity_torques(q, qd)
+            np.testing.assert_allclose(h, moving - still, atol=1e-6 * np.abs(moving).max())
+            np.testing.assert_allclose(world.kinematics.velocity_torques(q, 2 * qd), 4 * h,
+                                       rtol=1e-6, atol=1e-9)
+            assert np.abs(h).max() > 1e-3  # not trivially zero at 1 rad/s
+        np.testing.assert_allclose(world.kinematics.velocity_torques(q, np.zeros(7)), 0.0)
+    finally:
+        c.disconnect()
+
+
 def test_mass_matrix_with_the_tool_adds_its_kinetic_energy(world: World) -> None:
     """Holding the tool adds ``m Jv^T Jv + Jw^T I Jw`` at its COM (its inertia in the hand's
     axes)."""

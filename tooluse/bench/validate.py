@@ -254,8 +254,8 @@ class ValidateExperiment(Experiment):
             max_torque_ratio=list(sim.max_torque_ratio),
             planned_peak_torque_ratio=outcome.summary.get("peak_torque_ratio"),
             checked_peak_torque_ratio=next(
-                (x.detail.get("peak_ratio_per_joint") for _, x in outcome.plan.verdicts
-                 if x.constraint == "torque" and x.ok), None),
+                (x.detail.get("peak_ratio_per_joint") for _, x in outcome.recheck.verdicts
+                 if x.constraint == "torque" and x.ok), None),  # the re-check computes it
             max_tracking_error_rad=sim.max_tracking_error_rad, sim_seconds=sim.sim_seconds,
             simulate_wall_seconds=sim.wall_seconds,
             torque_error=self._holds(world.loaded, plan) if spec.variant == "torque_on"

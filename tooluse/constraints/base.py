@@ -85,6 +85,15 @@ class Builtin:
         raise NotImplementedError
 
 
+def enforced_by_planner(constraint: Constraint, problem: Problem) -> bool:
+    """Whether the planner of the variable ``constraint`` guards enforces it whole in
+    ``problem`` (its ``planned``, unless the constraint's ``enforced_by_planner(problem)``
+    says that in this problem the planner's filters are only a necessary condition, so the
+    engine must check the value it draws)."""
+    own = getattr(constraint, "enforced_by_planner", None)
+    return bool(constraint.planned) and (own is None or bool(own(problem)))
+
+
 def read_names(constraint: Constraint, problem: Problem, variable: str) -> tuple[str, ...]:
     """The variables ``constraint`` reads when it guards ``variable``, by name."""
     graph = problem.graph

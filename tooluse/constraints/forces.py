@@ -32,7 +32,7 @@ from tooluse.constraints.wrenches import grasp_wrenches, pad_width
 from tooluse.errors import ToolUseError
 from tooluse.model.action import ActionReference
 from tooluse.model.problem import Problem
-from tooluse.model.timing import peak_accelerations
+from tooluse.model.timing import peak_motions, segment_motions
 from tooluse.model.values import Grasp
 from tooluse.spec.reaction import reaction_columns
 from tooluse.spec.resolve import LoadedTask
@@ -214,41 +214,61 @@ def torque_ratios(problem: Problem, grasp: Grasp, action: ActionReference, Q: Ar
 
 
 def inertial_margin(problem: Problem, grasp: Grasp, Q: Array,
-                    accelerations: Array | None = None) -> Array:
+                    motions: tuple[Array, Array] | None = None) -> Array:
     """The inertial torques (m, n) N·m the execution's timing law may ask at each
     configuration of the joint path ``Q`` (m, n), the tool held at ``grasp``: per joint the
-    largest ``|M(q_i) qdd|`` over ``accelerations`` (m, s, n) rad/s², by default the
-    timing law's on the segments either side of ``q_i``
-    (:func:`~tooluse.model.timing.peak_accelerations`: ``qdd = ±a D / max|D|`` at
-    :data:`~tooluse.model.timing.ACCEL_RAD_S2`), ``M`` the arm's inertia with the tool
-    (:meth:`World.mass_matrix`, the URDF's inertial parameters). Velocity-product (Coriolis,
-    centrifugal) torques are not in it: at the execution's 0.5 rad/s they are small beside it
-    (the ``validate`` experiment measures the peaks)."""
+    largest ``|M(q_i) qdd + C(q_i, qd) qd|`` over ``motions``, pairs of accelerations and
+    velocities ((m, s, n) rad/s² and rad/s, the same instant), by default the timing law's
+    (:func:`~tooluse.model.timing.peak_motions`: starting, stopping and cruising along the
+    segments either side of ``q_i`` at :data:`~tooluse.model.timing.ACCEL_RAD_S2` and
+    :data:`~tooluse.model.timing.SPEED_RAD_S`, and a blend's turn); ``M`` the arm's inertia
+    with the tool (:meth:`World.mass_matrix`, the URDF's inertial parameters) and ``C qd`` its
+    velocity products (:meth:`World.velocity_torques`). Both matter: in one screw plan at
+    4 x hard (s0/validate/screw_driving/torque_on/0017, replayed at bf2a02e) both simulators
+    held joint 6 at 0.859 of its limit at zero acceleration where the static torque was
+    0.843: the velocity products, 0.016, make up the rest to 1e-4."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    acc = peak_accelerations(Q) if accelerations is None else np.asarray(accelerations)
+    acc, vel = peak_motions(Q) if motions is None else (np.asarray(motions[0]),
+                                                        np.asarray(motions[1]))
     w = problem.world
     with w.holding(grasp.T_ee_tool):
         M = w.mass_matrix(Q)  # (m, n, n)
-    return np.abs(np.einsum("kij,ksj->ksi", M, acc)).max(axis=1)
+        h = w.velocity_torques(Q, vel)  # (m, s, n)
+    return np.abs(np.einsum("kij,ksj->ksi", M, acc) + h).max(axis=1)
 
 
 def edge_torque_ratios(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array,
                        cones: bool) -> Array:
     """The torque ratios (m - 1, n) at the midpoint of each straight joint segment of the
-    action path ``Q`` (m, n), with the inertial torques of that segment's acceleration
-    (:func:`inertial_margin`): the larger under the loads of the segment's two waypoints
-    (its wrench and action point at either end). The static torques along a straight joint
+    action path ``Q`` (m, n), with the inertial torques of that segment's motion
+    (:func:`inertial_margin` of :func:`~tooluse.model.timing.segment_motions`): the larger
+    under the loads of the segment's two waypoints, each applied where the execution applies
+    it (:func:`tooluse.sim.loads.part_load`): that waypoint's wrench (its profile factor) at
+    the action frame where the midpoint puts it. The static torques along a straight joint
     motion need not be largest at its ends (a fault between two waypoints that both pass was
     measured in ``validate``); the midpoint is one more sample, the farthest from both, not a
-    bound."""
+    bound. With a reaction (statics) the midpoint takes the waypoint's load as it is."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     if len(Q) < 2:
         return np.zeros((0, Q.shape[1]))
     mid = 0.5 * (Q[:-1] + Q[1:])
-    margin = inertial_margin(problem, grasp, mid, peak_accelerations(Q)[1:, :1])
+    margin = inertial_margin(problem, grasp, mid, segment_motions(Q))
     k = np.arange(len(mid))
-    return np.maximum(torque_ratios(problem, grasp, action, mid, k, cones, margin),
-                      torque_ratios(problem, grasp, action, mid, k + 1, cones, margin))
+    if statics(problem):
+        return np.maximum(torque_ratios(problem, grasp, action, mid, k, True, margin),
+                          torque_ratios(problem, grasp, action, mid, k + 1, True, margin))
+    w = problem.world
+    with w.holding(grasp.T_ee_tool):
+        T_action = w.fk(mid) @ action.T_ee_action  # (m - 1, 4, 4)
+    work = np.broadcast_to(action.task_wrench(T_action), (len(mid), 6))
+    lim = np.asarray(w.torque_limits, dtype=float)
+    ratios = [problem.torque_ratios(grasp, mid, T_action[:, :3, 3],
+                                    work * action.profile[end][:, None]) for end in (k, k + 1)]
+    out = np.maximum(*ratios) + margin / lim
+    if cones:  # C0's grasp model at either end's reference, as at the waypoints
+        ok = _grasp_holds(problem, action, k) & _grasp_holds(problem, action, k + 1)
+        out = np.where(ok[:, None], out, np.inf)
+    return out
 
 
 def torque_scales(problem: Problem, grasp: Grasp, action: ActionReference, Q: Array,

@@ -74,6 +74,13 @@ class Torque(Builtin):
                               if dynamic else ""), detail)
         return Verdict(self.name, True, "", detail)
 
+    @staticmethod
+    def enforced_by_planner(problem: Problem) -> bool:
+        """The path follower keeps only configurations within the static limits (the vertex
+        filter); with the dynamic margin that is a necessary condition only (the margin and
+        the midpoints depend on the path), so the engine checks the drawn action."""
+        return not problem.params.dynamic_margin
+
     def vertex_filter(self, problem: Problem, assignment: Assignment,
                       variable: str) -> VertexFilter:
         """``"torque"`` when configuration ``q`` at waypoint ``i`` exceeds a limit."""

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tooluse.constraints.base import enforced, evaluate, read_names
+from tooluse.constraints.base import enforced, enforced_by_planner, evaluate, read_names
 from tooluse.constraints.table import ik_table
 from tooluse.constraints.verdict import Verdict
 from tooluse.engine.action import Drawn, blocked_waypoint, follow_action
@@ -81,7 +81,8 @@ class Search:
                 reads = frozenset(read_names(c, self.problem, node.name))
                 point = max(self.graph.position(n) for n in reads | {node.name})
                 self.checks.append(Check(node.name, name, reads, bool(c.plans),
-                                         bool(c.planned), point, len(self.checks)))
+                                         enforced_by_planner(c, self.problem), point,
+                                         len(self.checks)))
         self.action_index = self.graph.position(self.graph.the("action").name)
         self.learn: Callable[[Check, Verdict], None] | None = None
         """Called with every verdict computed (not those found in the memo)."""

@@ -14,7 +14,7 @@ faster than ``ds/dt``) and its curvature is ``d2q/ds2 = (d_i - d_{i-1}) / (2 w_i
 half-width ``w_i = v^2 max|d_i - d_{i-1}| / (2 a)`` makes the turning acceleration
 ``(ds/dt)^2 d2q/ds2`` at most ``a`` in every joint at the cruise speed ``v``, unless half
 of either adjacent segment is shorter (then the blend is that wide and its turning
-acceleration larger: :func:`peak_accelerations` counts it). The blend leaves the polyline by
+acceleration larger: :func:`peak_motions` counts it). The blend leaves the polyline by
 at most ``w_i max|d_i - d_{i-1}| / 4`` rad at ``Q_i`` (:func:`blend_deviation`): a few
 1e-5 rad at the default speed. Before the blends (issue 23) the velocity turned within one
 step at such waypoints and the motors' feedback spiked there (validate measured joint 6 at
@@ -32,7 +32,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["ACCEL_RAD_S2", "CORNER_COS", "MODEL_RESERVE", "RAMP_S", "SATURATION_RATIO",
-           "SETTLE_S", "SPEED_RAD_S", "blend_deviation", "peak_accelerations", "timed", "trapezoid"]
+           "SETTLE_S", "SPEED_RAD_S", "blend_deviation", "peak_motions", "segment_motions", "timed",
+           "trapezoid"]
 
 Array = NDArray[np.float64]
 
@@ -51,11 +52,17 @@ SATURATION_RATIO = 0.999
 """A joint whose torque reaches this fraction of its limit is saturated: the simulators' torque
 fault (:data:`tooluse.sim.result.FAULT_RATIO` is this), and the bound of the torque check
 with its dynamic margin, so that a plan it passes does not fault by definition."""
-MODEL_RESERVE = 0.0
+MODEL_RESERVE = 0.03
 """The fraction of each torque limit the torque check with its dynamic margin holds back for
-what its model leaves out (the motors' feedback on the tracking error, velocity-product
-torques, the inertia between the sampled configurations): the check's bound is
-``SATURATION_RATIO - MODEL_RESERVE``."""
+what its model leaves out (the motors' feedback on the tracking error, the torques between
+the sampled configurations, inertias other than the URDF's): the check's bound is
+``SATURATION_RATIO - MODEL_RESERVE``. Sized from a measurement: validate's ``torque_on``
+plans of screw_driving, wrench_turning and knife_cutting (55 plans, made at 4 x hard by the
+check with velocity products and blends, reserve 0) executed in both simulators with the
+URDF's and Gaz et al.'s inertias: the execution's peak less the check's bound, at the joint
+the check puts nearest its limit, was at most +0.021 with the URDF's inertias (the wrench's
+median +0.016) and +0.028 with the identified ones. The report's ``validate_engines`` table
+("Over the check") shows it for the plans in the store."""
 CORNER_COS = math.cos(math.radians(3.0))
 """Where a path turns by more than 3 degrees (in joint space) at a waypoint, it stops there;
 through straighter waypoints (a straight motion's many short edges) it flows at speed, on a
@@ -139,37 +146,64 @@ def blend_deviation(Q: Array, speed: float = SPEED_RAD_S) -> float:
     return float(np.max(p.w[i] * np.max(np.abs(p.d[i] - p.d[i - 1]), axis=1) / 4))
 
 
-def peak_accelerations(Q: Array, accel: float = ACCEL_RAD_S2,
-                       speed: float = SPEED_RAD_S) -> Array:
-    """The joint accelerations (rad/s^2) the timing law may ask at each configuration of
-    polyline ``Q`` (m, n), shape (m, 6, n), the sign of each the caller's to take both of:
-    ``a d_{i-1}``, ``a d_i`` (the path parameter speeding up or slowing down along the
-    segment before and after; zero where there is none), and at a flowed waypoint
-    ``±a d_{i-1} + c_i``, ``±a d_i + c_i`` with ``c_i = v^2 d2q/ds2`` the blend's turning
-    acceleration at the cruise speed ``v = speed`` (zero at stops). Along a blend the
-    acceleration is ``t(lam) sddot + c_i sdot^2 / v^2`` with the tangent ``t`` linear in
-    ``lam`` between ``d_{i-1}`` and ``d_i``, ``|sddot| <= a`` and ``sdot <= v``: each joint's
-    ``|(M qdd)_j|`` is convex in each of ``lam`` and (``sddot``, ``sdot^2``), so its largest
-    value is at one of these six (``M`` taken at the waypoint)."""
+def peak_motions(Q: Array, accel: float = ACCEL_RAD_S2,
+                 speed: float = SPEED_RAD_S) -> tuple[Array, Array]:
+    """The joint accelerations (rad/s^2) and velocities (rad/s) the timing law may ask
+    together at each configuration of polyline ``Q`` (m, n): two arrays (m, 6, n), pair ``k``
+    of each the same instant (the inertial torque ``M qdd + C(q, qd) qd`` keeps its size when
+    both flip only where the velocity is zero: ``(-a d, 0)`` is ``(a d, 0)`` in size, and
+    the pairs in motion are listed with either sign of ``qdd``):
+
+    - ``(a d_{i-1}, 0)``, ``(a d_i, 0)``: the path parameter starting or stopping along the
+      segment before or after (zero where there is none);
+    - ``(±a d_{i-1} + c_i, v d_{i-1})``, ``(±a d_i + c_i, v d_i)``: at the cruise speed
+      ``v = speed`` while speeding up or slowing down, with ``c_i = v^2 d2q/ds2`` the
+      blend's turning acceleration at a flowed waypoint (zero at stops).
+
+    Along a blend the acceleration is ``t(lam) sddot + c_i sdot^2 / v^2``, the velocity
+    ``t(lam) sdot``, with the tangent ``t`` linear in ``lam`` between ``d_{i-1}`` and
+    ``d_i``, ``|sddot| <= a`` and ``sdot <= v``; the torque is linear in (``sddot``,
+    ``sdot^2``), so each joint's largest ``|M qdd + C qd|`` over that box is at its corners,
+    listed here for ``lam`` = 0 and 1 (``M qdd`` is also convex in ``lam``, so for it these are
+    a bound; the velocity product, quadratic in ``t``, is taken at the blend's ends, which
+    differ by less than 3 degrees)."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    out = np.zeros((len(Q), 6, Q.shape[1]))
+    acc_out, vel_out = np.zeros((2, len(Q), 6, Q.shape[1]))
     p = _polyline(Q, speed, accel)
     if not len(p.seg):
-        return out
-    acc = np.zeros((len(p.Q), 6, Q.shape[1]))
+        return acc_out, vel_out
+    acc, vel = np.zeros((2, len(p.Q), 6, Q.shape[1]))
     acc[1:, 0] = accel * p.d
     acc[:-1, 1] = accel * p.d
+    c = np.zeros((len(p.Q), Q.shape[1]))
     i = np.flatnonzero(p.w > 0)
-    c = speed * speed * (p.d[i] - p.d[i - 1]) / (2 * p.w[i, None])
-    acc[i, 2] = acc[i, 0] + c
-    acc[i, 3] = -acc[i, 0] + c
-    acc[i, 4] = acc[i, 1] + c
-    acc[i, 5] = -acc[i, 1] + c
-    out[p.kept] = acc
+    c[i] = speed * speed * (p.d[i] - p.d[i - 1]) / (2 * p.w[i, None])
+    acc[:, 2], acc[:, 3] = acc[:, 0] + c, -acc[:, 0] + c
+    acc[:, 4], acc[:, 5] = acc[:, 1] + c, -acc[:, 1] + c
+    vel[1:, 2] = vel[1:, 3] = speed * p.d
+    vel[:-1, 4] = vel[:-1, 5] = speed * p.d
+    acc[0, 2:4] = 0.0  # no segment before the first waypoint, none after the last
+    acc[-1, 4:6] = 0.0
     # a dropped duplicate waypoint is where the kept one before it is
     fill = np.maximum.accumulate(np.where(np.isin(np.arange(len(Q)), p.kept),
                                           np.arange(len(Q)), 0))
-    return out[fill]
+    acc_out[p.kept], vel_out[p.kept] = acc, vel
+    return acc_out[fill], vel_out[fill]
+
+
+def segment_motions(Q: Array, accel: float = ACCEL_RAD_S2,
+                    speed: float = SPEED_RAD_S) -> tuple[Array, Array]:
+    """The accelerations and velocities the timing law may ask together inside each
+    straight segment of polyline ``Q`` (m, n), away from the blends: two arrays
+    (m - 1, 3, n), the pairs ``(a d, 0)``, ``(a d, v d)``, ``(-a d, v d)`` with ``d`` the
+    segment's direction over its max-norm (zero for a segment of no length)."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    D = np.diff(Q, axis=0)
+    seg = np.max(np.abs(D), axis=1, keepdims=True) if len(D) else np.zeros((0, 1))
+    d = np.divide(D, seg, out=np.zeros_like(D), where=seg > 1e-12)
+    acc = np.stack([accel * d, accel * d, -accel * d], axis=1)
+    vel = np.stack([np.zeros_like(d), speed * d, speed * d], axis=1)
+    return acc, vel
 
 
 def timed(Q: Array, speed: float) -> tuple[float, Any]:

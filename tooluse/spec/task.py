@@ -250,10 +250,14 @@ class PlannerParams(StrictModel):
     include_arm_gravity: bool = Field(True, description="C2 adds the arm's own gravity g(q) "
                                       "to J^T w (false: the thesis's J^T w alone)")
     dynamic_margin: bool = Field(True, description="the action's torque constraint keeps in "
-                                 "reserve the inertial torques of the execution's "
-                                 "accelerations, sum_k |M_jk(q)| a_max with a_max the timing "
-                                 "law's 1.5 rad/s^2 (false: the static torques alone, as the "
-                                 "thesis)")
+                                 "reserve the torques the execution's motion adds, "
+                                 "|M(q) qdd + C(q, qd) qd| over the timing law's accelerations "
+                                 "and velocities, also at each segment's midpoint, within the "
+                                 "simulators' saturation ratio of the limits less a reserve "
+                                 "for the model's error (tooluse.model.timing: "
+                                 "SATURATION_RATIO, MODEL_RESERVE); the engine then "
+                                 "checks each action it draws (false: the static torques "
+                                 "at the waypoints within the limits, as the thesis)")
     max_samples: PositiveInt = Field(500, le=1_000_000,
                                      description="largest number of (G, T) samples per plan")
     time_budget_s: PositiveFloat = Field(60.0, le=86_400.0,

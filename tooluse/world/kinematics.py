@@ -466,6 +466,29 @@ class KinematicModel:
             np.einsum("nbki,nbij,nblj->nkl", Jw, I_world, Jw)
         return M[0] if single else M
 
+    def velocity_torques(self, q: ArrayLike, qd: ArrayLike, payloads: Sequence[Payload] = (),
+                         eps: float = 1e-6) -> Array:
+        """The velocity-product (Coriolis and centrifugal) torques ``C(q, qd) qd`` (N·m) of
+        the arm moving at ``qd`` (rad/s) through ``q``: ``q`` (n,) with ``qd`` (n,) or
+        (s, n), or ``q`` (N, n) with ``qd`` (N, n) or (N, s, n) (several velocities at each
+        configuration); the result has ``qd``'s shape. ``h_i = sum_jk (dM_ij/dq_k -
+        1/2 dM_jk/dq_i) qd_j qd_k`` (Lagrange's equations), the derivatives of
+        :meth:`mass_matrix` by central differences of ``eps`` rad (error of order
+        ``eps^2``), once per configuration. What the motors add to hold a path at speed,
+        besides ``M qdd`` and the static torques (PyBullet's ``calculateInverseDynamics`` at
+        zero acceleration less gravity: tested against it)."""
+        q2, _ = self._batch(q)
+        qd = np.asarray(qd, dtype=float)
+        N, n = q2.shape
+        qd3 = qd.reshape(N, -1, n)  # (N, s, n)
+        steps = np.eye(n) * eps
+        shifted = np.concatenate([q2[:, None] + steps, q2[:, None] - steps], axis=1)
+        M = self.mass_matrix(shifted.reshape(-1, n), payloads).reshape(N, 2, n, n, n)
+        dM = (M[:, 0] - M[:, 1]) / (2 * eps)  # (N, k, i, j): dM_ij / dq_k
+        h = np.einsum("nkij,nsj,nsk->nsi", dM, qd3, qd3) - \
+            0.5 * np.einsum("nijk,nsj,nsk->nsi", dM, qd3, qd3)
+        return h.reshape(qd.shape)
+
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
         """True where every joint is inside [lower - tol, upper + tol]: bool or (N,) bools."""
         q = np.asarray(q, dtype=float)

@@ -369,6 +369,12 @@ class World:
         identified ones where it gives them)."""
         return self.kinematics.mass_matrix(q, self.payloads())
 
+    def velocity_torques(self, q: ArrayLike, qd: ArrayLike) -> Array:
+        """The velocity-product torques ``C(q, qd) qd`` (N·m) with the tool when held,
+        (n,) or (N, n): :meth:`KinematicModel.velocity_torques` on :meth:`mass_matrix`'s
+        bodies."""
+        return self.kinematics.velocity_torques(q, qd, self.payloads())
+
     # -- collisions ---------------------------------------------------------------------------
 
     def contacts(self, q: ArrayLike | None = None, allowed: Iterable[tuple[str, str]] = (),

@@ -59,7 +59,9 @@ class EngineRow:
     inertias): per execution ``engine/dynamics`` the faults and slips; how many plans had the
     same fault and slip verdicts in MuJoCo as in PyBullet; per plan and joint the ratio of
     peak |τ| / τ_lim between the simulators and between the identified and the URDF's
-    inertias (median, min, max)."""
+    inertias (median, min, max); ``over_check``: per execution, over the plans made with the
+    torque check, the peak |τ| / τ_lim less the check's bound at the joint the check puts
+    nearest its limit (median, max: how much of the model's error the bound must hold)."""
 
     task: str
     variant: str
@@ -69,6 +71,7 @@ class EngineRow:
     slips: dict[str, Rate]
     agree: Rate
     peak_ratio: dict[str, tuple[float, float, float]]
+    over_check: dict[str, tuple[float, float]]
 
 
 @dataclass(frozen=True)
@@ -121,8 +124,17 @@ def _engine_row(task: str, variant: str, recs: list[TrialRecord]) -> EngineRow |
              for a, b in zip(x[num][2], x[den][2], strict=True) if b >= RATIO_FLOOR]
         if r:
             peak[label] = (float(np.median(r)), min(r), max(r))
+    over: dict[str, list[float]] = {}
+    for r in recs:
+        checked = r.result.checked_peak_torque_ratio if r.status == "ok" else None
+        if checked is None or not r.result.executions:
+            continue
+        j = int(np.argmax(checked))
+        for k, x in _executions(r.result).items():
+            over.setdefault(k, []).append(x[2][j] - checked[j])
     return EngineRow(task=task, variant=variant, contact=contact, plans=len(run),
-                     faults=faults, slips=slips, agree=agree, peak_ratio=peak)
+                     faults=faults, slips=slips, agree=agree, peak_ratio=peak,
+                     over_check={k: (float(np.median(v)), max(v)) for k, v in over.items()})
 
 
 def _row(task: str, variant: str, recs: list[TrialRecord]) -> ValidateRow:
@@ -221,8 +233,10 @@ class ValidateView(View):
         for e in engines:
             ratio = "; ".join(f"{label} {m:.2f} ({lo:.2f}–{hi:.2f})"
                               for label, (m, lo, hi) in e.peak_ratio.items()) or DASH
+            over = "; ".join(f"{k} {m:+.3f} ({hi:+.3f})"
+                             for k, (m, hi) in e.over_check.items()) or DASH
             rows.append([e.task, e.variant, e.contact, str(e.plans), rates(e.faults),
-                         rates(e.slips), fmt_rate(e.agree, ci=False), ratio])
+                         rates(e.slips), fmt_rate(e.agree, ci=False), ratio, over])
             raw.append({"task": e.task, "variant": e.variant, "contact": e.contact,
                         "plans": e.plans,
                         **{k: v for name, r in e.faults.items()
@@ -232,7 +246,9 @@ class ValidateView(View):
                         **rate_raw("verdicts_agree", e.agree),
                         **{f"peak_ratio {label} {stat}": val
                            for label, vals in e.peak_ratio.items()
-                           for stat, val in zip(("median", "min", "max"), vals, strict=True)}})
+                           for stat, val in zip(("median", "min", "max"), vals, strict=True)},
+                        **{f"over_check {k} {stat}": val for k, vals in e.over_check.items()
+                           for stat, val in zip(("median", "max"), vals, strict=True)}})
         notes = ["The validate plans executed again: in MuJoCo (its own contact solver, "
                  "integrator and URDF compiler; the same timing law, controller gains and "
                  "torque limits) with the same grasp in execution, and, with the fixed grasp, "
@@ -242,11 +258,17 @@ class ValidateView(View):
                  "plans with the same torque-fault and slip verdicts in MuJoCo as in PyBullet "
                  "(URDF inertias). Peak ratio: per plan and joint, the peak |τ| / τ_lim of one "
                  "execution over the other's, over the joints whose peak in the second is at "
-                 f"least {RATIO_FLOOR:g} of the limit; median (min–max)."]
+                 f"least {RATIO_FLOOR:g} of the limit; median (min–max). Over the check: "
+                 "for the plans made with the torque check, the execution's peak |τ| / τ_lim "
+                 "less the check's own bound (the static torques and the dynamic margin at the "
+                 "waypoints and the segments' midpoints) at the joint the check puts nearest "
+                 "its limit; median (max). The check's bound is the saturation ratio less "
+                 "MODEL_RESERVE, which must hold the largest of these."]
         return Table("validate_engines", "The same plans in two simulators and with "
                      "identified inertias", ["Task", "Variant", "Grasp in execution", "Plans",
                                              "Torque faults", "Slips", "Verdicts agree",
-                                             "Peak torque ratio"], rows, notes, raw)
+                                             "Peak torque ratio", "Over the check"], rows,
+                     notes, raw)
 
     def quantities(self, agg: ValidateAggregate) -> dict[tuple[str, str], Quantity]:
         q: dict[tuple[str, str], Quantity] = {}
