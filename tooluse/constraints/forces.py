@@ -255,8 +255,8 @@ def edge_torque_ratios(problem: Problem, grasp: Grasp, action: ActionReference, 
     margin = inertial_margin(problem, grasp, mid, segment_motions(Q))
     k = np.arange(len(mid))
     if statics(problem):
-        return np.maximum(torque_ratios(problem, grasp, action, mid, k, True, margin),
-                          torque_ratios(problem, grasp, action, mid, k + 1, True, margin))
+        return np.maximum(torque_ratios(problem, grasp, action, mid, k, cones, margin),
+                          torque_ratios(problem, grasp, action, mid, k + 1, cones, margin))
     w = problem.world
     with w.holding(grasp.T_ee_tool):
         T_action = w.fk(mid) @ action.T_ee_action  # (m - 1, 4, 4)

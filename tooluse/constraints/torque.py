@@ -1,14 +1,15 @@
 """``torque``: at every waypoint configuration of the action path the joint torques are within
 their limits (thesis §4.3-4.4), under the waypoint's task wrench and gravity on the arm (unless
 the task's ``include_arm_gravity`` is false) and on the held tool, with the inertial torques
-of the execution's accelerations along the path kept in reserve (the task's
+of the execution's motion along the path (``M qdd + C qd``) kept in reserve (the task's
 ``dynamic_margin``, on unless false: :func:`~tooluse.constraints.forces.inertial_margin`), then
 also at each segment's midpoint (:func:`~tooluse.constraints.forces.edge_torque_ratios`) and
 within :data:`~tooluse.model.timing.SATURATION_RATIO` of the limits, where the simulators call
 a motor saturated, less :data:`~tooluse.model.timing.MODEL_RESERVE` for what the model leaves
 out;
-the search's vertex filter, which sees one configuration and not its path, checks the static
-torques alone, a necessary condition. With a reaction
+the path follower's vertex filter, which sees one configuration and not its path, checks the
+static torques alone, a necessary condition, so with the margin the engine checks each action
+it draws (:meth:`Torque.enforced_by_planner`). With a reaction
 (statics), one distribution of the load between the part, the pads (inside their cones) and the arm
 (within its limits) must exist: :func:`~tooluse.constraints.forces.torque_ratios` with the
 cones; with ``reaction: none`` the thesis's check,
