@@ -362,74 +362,71 @@ def test_outside_the_world_the_tool_is_held_only_through_holding() -> None:
     assert offenders == []
 
 
-def test_mass_matrix_agrees_with_pybullet_from_the_urdf_inertias(world: World) -> None:
-    """``M(q)``'s arm block against PyBullet's ``calculateMassMatrix`` of the same URDF read
-    with its inertias (``URDF_USE_INERTIA_FROM_FILE``), fingers held at their positions."""
+@pytest.fixture
+def pybullet_arm(world: World) -> Iterator[tuple[object, int, list[int], object]]:
+    """The task's robot in a PyBullet client of its own, read with the URDF's inertias
+    (``URDF_USE_INERTIA_FROM_FILE``): (client, body, the arm's indices among the movable
+    joints, ``full(q, fill)``: a value per movable joint, the arm's from ``q``, the fingers'
+    positions or ``fill``)."""
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
     from tooluse.world.loading import robot_urdf
 
     c = BulletClient(connection_mode=pybullet.DIRECT)
+    rid = c.loadURDF(str(robot_urdf(world.loaded)), useFixedBase=True,
+                     flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+    movable = [j for j in range(c.getNumJoints(rid))
+               if c.getJointInfo(rid, j)[2] != c.JOINT_FIXED]
+    names = [c.getJointInfo(rid, j)[1].decode() for j in movable]
+    arm = [names.index(n) for n in world.loaded.robot.arm_joints]
+    fingers = dict(zip(world.loaded.robot.gripper.finger_joints, world.finger_positions,
+                       strict=True))
+
+    def full(q: np.ndarray, fill: float | None = None) -> list[float]:
+        out = [fingers.get(n, 0.0) if fill is None else fill for n in names]
+        for k, i in enumerate(arm):
+            out[i] = float(q[k])
+        return out
+
     try:
-        rid = c.loadURDF(str(robot_urdf(world.loaded)), useFixedBase=True,
-                         flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        movable = [j for j in range(c.getNumJoints(rid))
-                   if c.getJointInfo(rid, j)[2] != c.JOINT_FIXED]
-        names = [c.getJointInfo(rid, j)[1].decode() for j in movable]
-        arm = [names.index(n) for n in world.loaded.robot.arm_joints]
-        fingers = dict(zip(world.loaded.robot.gripper.finger_joints, world.finger_positions,
-                           strict=True))
-        rng = np.random.default_rng(5)
-        for _ in range(10):
-            q = _random_q(world, rng)
-            full = [fingers.get(n, 0.0) for n in names]
-            for k, i in enumerate(arm):
-                full[i] = float(q[k])
-            M_pb = np.array(c.calculateMassMatrix(rid, full))[np.ix_(arm, arm)]
-            M = world.kinematics.mass_matrix(q)
-            np.testing.assert_allclose(M, M_pb, atol=1e-9 * np.abs(M_pb).max())
-            assert np.all(np.linalg.eigvalsh(M) > 0)
+        yield c, rid, arm, full
     finally:
         c.disconnect()
 
 
-def test_velocity_torques_agree_with_pybullets_inverse_dynamics(world: World) -> None:
+def test_mass_matrix_agrees_with_pybullet_from_the_urdf_inertias(world: World,
+                                                                 pybullet_arm) -> None:
+    """``M(q)``'s arm block against PyBullet's ``calculateMassMatrix`` of the same URDF read
+    with its inertias (``URDF_USE_INERTIA_FROM_FILE``), fingers held at their positions."""
+    c, rid, arm, full = pybullet_arm
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        q = _random_q(world, rng)
+        M_pb = np.array(c.calculateMassMatrix(rid, full(q)))[np.ix_(arm, arm)]
+        M = world.kinematics.mass_matrix(q)
+        np.testing.assert_allclose(M, M_pb, atol=1e-9 * np.abs(M_pb).max())
+        assert np.all(np.linalg.eigvalsh(M) > 0)
+
+
+def test_velocity_torques_agree_with_pybullets_inverse_dynamics(world: World,
+                                                                pybullet_arm) -> None:
     """``C(q, qd) qd`` against PyBullet's ``calculateInverseDynamics`` of the same URDF at
     zero acceleration less its value at rest (gravity), fingers still; and zero at rest,
     quadratic in the speed."""
-    import pybullet
-    from pybullet_utils.bullet_client import BulletClient
-
-    from tooluse.world.loading import robot_urdf
-
-    c = BulletClient(connection_mode=pybullet.DIRECT)
-    try:
-        rid = c.loadURDF(str(robot_urdf(world.loaded)), useFixedBase=True,
-                         flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        movable = [j for j in range(c.getNumJoints(rid))
-                   if c.getJointInfo(rid, j)[2] != c.JOINT_FIXED]
-        names = [c.getJointInfo(rid, j)[1].decode() for j in movable]
-        arm = [names.index(n) for n in world.loaded.robot.arm_joints]
-        fingers = dict(zip(world.loaded.robot.gripper.finger_joints, world.finger_positions,
-                           strict=True))
-        rng = np.random.default_rng(8)
-        for _ in range(8):
-            q, qd = _random_q(world, rng), rng.uniform(-1.0, 1.0, 7)
-            full, vel = [fingers.get(n, 0.0) for n in names], [0.0] * len(names)
-            for k, i in enumerate(arm):
-                full[i], vel[i] = float(q[k]), float(qd[k])
-            zero = [0.0] * len(names)
-            moving = np.array(c.calculateInverseDynamics(rid, full, vel, zero))[arm]
-            still = np.array(c.calculateInverseDynamics(rid, full, zero, zero))[arm]
-            h = world.kinematics.velocity_torques(q, qd)
-            np.testing.assert_allclose(h, moving - still, atol=1e-6 * np.abs(moving).max())
-            np.testing.assert_allclose(world.kinematics.velocity_torques(q, 2 * qd), 4 * h,
-                                       rtol=1e-6, atol=1e-9)
-            assert np.abs(h).max() > 1e-3  # not trivially zero at 1 rad/s
-        np.testing.assert_allclose(world.kinematics.velocity_torques(q, np.zeros(7)), 0.0)
-    finally:
-        c.disconnect()
+    c, rid, arm, full = pybullet_arm
+    rng = np.random.default_rng(8)
+    for _ in range(8):
+        q, qd = _random_q(world, rng), rng.uniform(-1.0, 1.0, 7)
+        zero = full(np.zeros(7), 0.0)
+        moving = np.array(c.calculateInverseDynamics(rid, full(q), full(qd, 0.0), zero))[arm]
+        still = np.array(c.calculateInverseDynamics(rid, full(q), zero, zero))[arm]
+        h = world.kinematics.velocity_torques(q, qd)
+        np.testing.assert_allclose(h, moving - still, atol=1e-6 * np.abs(moving).max())
+        np.testing.assert_allclose(world.kinematics.velocity_torques(q, 2 * qd), 4 * h,
+                                   rtol=1e-6, atol=1e-9)
+        assert np.abs(h).max() > 1e-3  # not trivially zero at 1 rad/s
+    np.testing.assert_allclose(world.kinematics.velocity_torques(q, np.zeros(7)), 0.0)
 
 
 def test_mass_matrix_with_the_tool_adds_its_kinetic_energy(world: World) -> None:
