@@ -209,9 +209,24 @@ def validate_table() -> str:
 
 def validate_engines() -> str:
     """The same plans in PyBullet and MuJoCo and with identified inertias: the report's
-    agreement table."""
+    agreement table, and the largest peak over the torque check with either set of inertias
+    against the model's reserve."""
+    from tooluse.model.timing import MODEL_RESERVE
+
     v, agg = _part("validate")
-    return _markdown(next(t for t in v.tables(agg) if t.key == "validate_engines"))
+    text = _markdown(next(t for t in v.tables(agg) if t.key == "validate_engines"))
+    worst: dict[bool, float] = {}
+    for e in agg.engines:
+        for k, (_, hi) in e.over_check.items():
+            urdf = k.endswith("/urdf")
+            worst[urdf] = max(worst.get(urdf, -1.0), hi)
+    if not worst:
+        return text
+    names = {True: "the URDF's", False: "the identified"}
+    said = "; ".join(f"{names[urdf]} inertias {worst[urdf]:+.3f}" for urdf in (True, False)
+                     if urdf in worst)
+    return (f"{text}\n\nThe largest peak over the check, over the plans and tasks, with {said}; "
+            f"`MODEL_RESERVE` is {MODEL_RESERVE:g}.")
 
 
 def onset_tables() -> str:

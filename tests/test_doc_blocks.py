@@ -30,3 +30,18 @@ def test_every_generator_has_its_block_and_the_time_mask_hides_only_durations() 
     assert doc_blocks.masked("wrote 56 files to x in 2.0 s; 3 trials in 42 s") == (
         "wrote 56 files to x in … s; 3 trials in … s")
     assert doc_blocks.masked("| 0.41 s [0.30, 0.52] |") == "| 0.41 s [0.30, 0.52] |"
+
+
+def test_the_readmes_words_on_the_stored_torque_checks_hold() -> None:
+    """README, "Execution in dynamics": the plans made with the torque check do not fault in
+    either simulator with the URDF's inertias (the ones the check plans with), and their
+    peaks stay within MODEL_RESERVE of the check's bound, in the committed store."""
+    from tooluse.model.timing import MODEL_RESERVE
+
+    _, agg = doc_blocks._part("validate")
+    rows = [e for e in agg.engines if e.variant == "torque_on"]
+    assert rows and all(e.plans > 0 for e in rows)
+    for e in rows:
+        for k in ("pybullet/urdf", "mujoco/urdf"):
+            assert e.faults[k].k == 0, (e.task, k)
+            assert e.over_check[k][1] <= MODEL_RESERVE, (e.task, k)

@@ -60,8 +60,10 @@ class EngineRow:
     same fault and slip verdicts in MuJoCo as in PyBullet; per plan and joint the ratio of
     peak |τ| / τ_lim between the simulators and between the identified and the URDF's
     inertias (median, min, max); ``over_check``: per execution, over the plans made with the
-    torque check, the peak |τ| / τ_lim less the check's bound at the joint the check puts
-    nearest its limit (median, max: how much of the model's error the bound must hold)."""
+    torque check and executed with the fixed grasp, the peak |τ| / τ_lim less the check's
+    bound at the joint the check puts nearest its limit (median, max: how much of the model's
+    error the bound must hold; with friction contact the pads' own dynamics, slips among
+    them, are in the peaks, which the torque model does not claim)."""
 
     task: str
     variant: str
@@ -127,7 +129,7 @@ def _engine_row(task: str, variant: str, recs: list[TrialRecord]) -> EngineRow |
     over: dict[str, list[float]] = {}
     for r in recs:
         checked = r.result.checked_peak_torque_ratio if r.status == "ok" else None
-        if checked is None or not r.result.executions:
+        if checked is None or not r.result.executions or contact != "fixed":
             continue
         j = int(np.argmax(checked))
         for k, x in _executions(r.result).items():
@@ -259,7 +261,8 @@ class ValidateView(View):
                  "(URDF inertias). Peak ratio: per plan and joint, the peak |τ| / τ_lim of one "
                  "execution over the other's, over the joints whose peak in the second is at "
                  f"least {RATIO_FLOOR:g} of the limit; median (min–max). Over the check: "
-                 "for the plans made with the torque check, the execution's peak |τ| / τ_lim "
+                 "for the plans made with the torque check and executed with the fixed grasp, "
+                 "the execution's peak |τ| / τ_lim "
                  "less the check's own bound (the static torques and the dynamic margin at the "
                  "waypoints and the segments' midpoints) at the joint the check puts nearest "
                  "its limit; median (max). The check's bound is the saturation ratio less "
