@@ -588,7 +588,7 @@ def test_the_torque_check_keeps_the_inertial_torques_in_reserve(knife) -> None:
     either side of q_i (``d = D / max|D|``: starting or stopping, ``(a d, 0)``, and at the
     cruise speed, ``(±a d, v d)``), the largest, per joint: worked by hand here."""
     from tooluse.constraints.forces import inertial_margin, torque_ratios
-    from tooluse.model.timing import ACCEL_RAD_S2, SPEED_RAD_S
+    from tooluse.model.timing import ACCEL_RAD_S2, CORNER_COS, SPEED_RAD_S
 
     loaded, world, compiled = knife
     problem = compiled.problem
@@ -597,7 +597,10 @@ def test_the_torque_check_keeps_the_inertial_torques_in_reserve(knife) -> None:
     a = _pair(compiled, sample_grasp(loaded, rng), sample_tool_start(loaded, rng))
     action = action_reference(problem, a)
     q0 = np.asarray(loaded.robot.start_configuration)
-    Q = q0 + np.cumsum(rng.normal(0, 0.02, size=(6, 7)), axis=0)  # turns > 3°: stops
+    Q = q0 + np.cumsum(rng.normal(0, 0.02, size=(6, 7)), axis=0)
+    u = np.diff(Q, axis=0)
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    assert np.all(np.einsum("ij,ij->i", u[:-1], u[1:]) < CORNER_COS)  # every waypoint a stop
     wp = np.arange(6) % len(action)
     margin = inertial_margin(problem, a.grasp, Q)
     static = torque_ratios(problem, a.grasp, action, Q, wp, cones=False)

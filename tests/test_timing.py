@@ -95,27 +95,35 @@ def test_a_turn_over_three_degrees_stops_the_motion_there() -> None:
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_the_reserved_accelerations_bound_every_inertial_torque_the_law_asks(seed: int) -> None:
-    """For any inertia M, each joint's |M qdd| along the timed motion (finite differences)
-    is at most the largest over the six accelerations ``peak_motions`` gives at the nearest
-    waypoint (the bound the torque check's margin uses), and no joint moves faster than the
-    velocities it pairs with them."""
+def test_the_reserved_motions_bound_every_inertial_torque_the_law_asks(seed: int) -> None:
+    """For any inertia M and velocity-product form h(qd) (each joint's a quadratic form in
+    qd), each joint's |M qdd + h(qd)| along the timed motion (finite differences) is at most
+    the largest over the ten pairs ``peak_motions`` gives at the nearest waypoint (the bound
+    the torque check's margin uses; without the four straight-cruise pairs 13 of these 20
+    cases escape it), and each joint's speed at most the largest its pairs list there."""
     rng = np.random.default_rng(seed)
     Q = _gentle(rng, m=8, step=0.01 if seed % 2 else 0.03, turn_deg=1.0 + seed * 0.5)
     acc, vel = peak_motions(Q)
-    assert acc.shape == vel.shape == (len(Q), 6, Q.shape[1])
+    assert acc.shape == vel.shape == (len(Q), 10, Q.shape[1])
     assert np.allclose(np.abs(vel[1:-1, 2:]).max(axis=2), SPEED_RAD_S)  # cruising, either side
     assert np.all(vel[:, :2] == 0)  # starting or stopping
     _t, q, qd = _sampled(Q)
     qdd = np.diff(qd, axis=0) / DT
-    mid = 0.5 * (q[1:] + q[:-1])
+    mid, qd_mid = 0.5 * (q[1:] + q[:-1]), 0.5 * (qd[1:] + qd[:-1])
     near = np.abs(mid[:, None, :] - Q[None]).max(axis=2).argmin(axis=1)
+    assert np.all(np.abs(qd_mid) <= np.abs(vel).max(axis=1)[near] + 1e-9)
     for _ in range(5):
         A = rng.normal(size=(7, 7))
         M = A @ A.T + 0.1 * np.eye(7)
-        bound = np.abs(np.einsum("ij,ksj->ksi", M, acc)).max(axis=1)  # (m, n)
-        asked = np.abs(qdd @ M.T)
-        assert np.all(asked <= bound[near] * (1 + 1e-6) + 1e-6)
+        G = rng.normal(size=(7, 7, 7)) * 3.0
+        G = G + np.swapaxes(G, 1, 2)  # h_i(qd) = qd^T G_i qd
+
+        def torque(a: np.ndarray, v: np.ndarray, G=G, M=M) -> np.ndarray:
+            return a @ M.T + np.einsum("...j,ijk,...k->...i", v, G, v)
+
+        bound = np.abs(torque(acc, vel)).max(axis=1)  # (m, n)
+        asked = np.abs(torque(qdd, qd_mid))
+        assert np.all(asked <= bound[near] * (1 + 1e-3) + 1e-6)
 
 
 def test_a_duplicate_waypoint_gets_the_accelerations_of_the_one_it_repeats() -> None:

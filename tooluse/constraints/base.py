@@ -5,7 +5,9 @@ may list it), ``reads`` (the kinds of the variables whose values it needs; ``"se
 variable it guards), ``plans`` (it plans a motion: the thesis's engine defers it, §6.5),
 ``planned`` (the planner of the variable it guards keeps only what it accepts, through the
 filters below, so the engine records it as holding when the value is drawn and only the
-re-check runs it), ``description`` and
+re-check runs it; an optional ``enforced_by_planner(problem) -> bool`` says where those
+filters are only a necessary condition, so the engine checks the drawn value after all:
+:func:`enforced_by_planner`), ``description`` and
 
     ``check(problem, assignment, variable, rng) -> Verdict``
 
@@ -91,7 +93,8 @@ def enforced_by_planner(constraint: Constraint, problem: Problem) -> bool:
     says that in this problem the planner's filters are only a necessary condition, so the
     engine must check the value it draws)."""
     own = getattr(constraint, "enforced_by_planner", None)
-    return bool(constraint.planned) and (own is None or bool(own(problem)))
+    return bool(constraint.planned) and (own is None or bool(own(problem) if callable(own)
+                                                             else own))
 
 
 def read_names(constraint: Constraint, problem: Problem, variable: str) -> tuple[str, ...]:

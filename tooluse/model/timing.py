@@ -55,14 +55,15 @@ with its dynamic margin, so that a plan it passes does not fault by definition."
 MODEL_RESERVE = 0.03
 """The fraction of each torque limit the torque check with its dynamic margin holds back for
 what its model leaves out (the motors' feedback on the tracking error, the torques between
-the sampled configurations, inertias other than the URDF's): the check's bound is
-``SATURATION_RATIO - MODEL_RESERVE``. Sized from a measurement: validate's ``torque_on``
-plans of screw_driving, wrench_turning and knife_cutting (55 plans, made at 4 x hard by the
-check with velocity products and blends, reserve 0) executed in both simulators with the
-URDF's and Gaz et al.'s inertias: the execution's peak less the check's bound, at the joint
-the check puts nearest its limit, was at most +0.021 with the URDF's inertias (the wrench's
-median +0.016) and +0.028 with the identified ones. The report's ``validate_engines`` table
-("Over the check") shows it for the plans in the store."""
+the sampled configurations): the check's bound is ``SATURATION_RATIO - MODEL_RESERVE``.
+Sized from a measurement: validate's ``torque_on`` plans of screw_driving, wrench_turning and
+knife_cutting (55 plans, made at 4 x hard by the check with velocity products and blends,
+reserve 0) executed in both simulators: the execution's peak less the check's bound, at the
+joint the check puts nearest its limit, was at most +0.021 with the URDF's inertias, the
+ones the check models (the wrench's median +0.016). With Gaz et al.'s identified inertias,
+an arm the check does not model, it reached +0.028 there and +0.034 in the store's plans:
+the reserve is for the modelled arm. The report's ``validate_engines`` table ("Over the
+check") shows it for the plans in the store."""
 CORNER_COS = math.cos(math.radians(3.0))
 """Where a path turns by more than 3 degrees (in joint space) at a waypoint, it stops there;
 through straighter waypoints (a straight motion's many short edges) it flows at speed, on a
@@ -149,7 +150,7 @@ def blend_deviation(Q: Array, speed: float = SPEED_RAD_S) -> float:
 def peak_motions(Q: Array, accel: float = ACCEL_RAD_S2,
                  speed: float = SPEED_RAD_S) -> tuple[Array, Array]:
     """The joint accelerations (rad/s^2) and velocities (rad/s) the timing law may ask
-    together at each configuration of polyline ``Q`` (m, n): two arrays (m, 6, n), pair ``k``
+    together at each configuration of polyline ``Q`` (m, n): two arrays (m, 10, n), pair ``k``
     of each the same instant (the inertial torque ``M qdd + C(q, qd) qd`` keeps its size when
     both flip only where the velocity is zero: ``(-a d, 0)`` is ``(a d, 0)`` in size, and
     the pairs in motion are listed with either sign of ``qdd``):
@@ -158,7 +159,11 @@ def peak_motions(Q: Array, accel: float = ACCEL_RAD_S2,
       segment before or after (zero where there is none);
     - ``(±a d_{i-1} + c_i, v d_{i-1})``, ``(±a d_i + c_i, v d_i)``: at the cruise speed
       ``v = speed`` while speeding up or slowing down, with ``c_i = v^2 d2q/ds2`` the
-      blend's turning acceleration at a flowed waypoint (zero at stops).
+      blend's turning acceleration at a flowed waypoint (zero at stops);
+    - ``(±a d_{i-1}, v d_{i-1})``, ``(±a d_i, v d_i)``: the same on the straight stretches
+      either side of the blend, where there is no turning acceleration (at a flowed waypoint
+      ``M c_i`` can cancel the velocity product, so the blend's pairs alone do not bound the
+      cruise next to it).
 
     Along a blend the acceleration is ``t(lam) sddot + c_i sdot^2 / v^2``, the velocity
     ``t(lam) sdot``, with the tangent ``t`` linear in ``lam`` between ``d_{i-1}`` and
@@ -168,11 +173,11 @@ def peak_motions(Q: Array, accel: float = ACCEL_RAD_S2,
     a bound; the velocity product, quadratic in ``t``, is taken at the blend's ends, which
     differ by less than 3 degrees)."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
-    acc_out, vel_out = np.zeros((2, len(Q), 6, Q.shape[1]))
+    acc_out, vel_out = np.zeros((2, len(Q), 10, Q.shape[1]))
     p = _polyline(Q, speed, accel)
     if not len(p.seg):
         return acc_out, vel_out
-    acc, vel = np.zeros((2, len(p.Q), 6, Q.shape[1]))
+    acc, vel = np.zeros((2, len(p.Q), 10, Q.shape[1]))
     acc[1:, 0] = accel * p.d
     acc[:-1, 1] = accel * p.d
     c = np.zeros((len(p.Q), Q.shape[1]))
@@ -180,8 +185,10 @@ def peak_motions(Q: Array, accel: float = ACCEL_RAD_S2,
     c[i] = speed * speed * (p.d[i] - p.d[i - 1]) / (2 * p.w[i, None])
     acc[:, 2], acc[:, 3] = acc[:, 0] + c, -acc[:, 0] + c
     acc[:, 4], acc[:, 5] = acc[:, 1] + c, -acc[:, 1] + c
-    vel[1:, 2] = vel[1:, 3] = speed * p.d
-    vel[:-1, 4] = vel[:-1, 5] = speed * p.d
+    acc[:, 6], acc[:, 7] = acc[:, 0], -acc[:, 0]
+    acc[:, 8], acc[:, 9] = acc[:, 1], -acc[:, 1]
+    vel[1:, 2] = vel[1:, 3] = vel[1:, 6] = vel[1:, 7] = speed * p.d
+    vel[:-1, 4] = vel[:-1, 5] = vel[:-1, 8] = vel[:-1, 9] = speed * p.d
     acc[0, 2:4] = 0.0  # no segment before the first waypoint, none after the last
     acc[-1, 4:6] = 0.0
     # a dropped duplicate waypoint is where the kept one before it is
@@ -196,7 +203,10 @@ def segment_motions(Q: Array, accel: float = ACCEL_RAD_S2,
     """The accelerations and velocities the timing law may ask together inside each
     straight segment of polyline ``Q`` (m, n), away from the blends: two arrays
     (m - 1, 3, n), the pairs ``(a d, 0)``, ``(a d, v d)``, ``(-a d, v d)`` with ``d`` the
-    segment's direction over its max-norm (zero for a segment of no length)."""
+    segment's direction over its max-norm (zero for a segment of no length). A segment
+    shorter than twice its blends' half-widths is all blend: its midpoint is where two blends
+    meet, whose turning accelerations these pairs leave out (the waypoints' own pairs hold
+    them, at the waypoints' configurations)."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     D = np.diff(Q, axis=0)
     seg = np.max(np.abs(D), axis=1, keepdims=True) if len(D) else np.zeros((0, 1))

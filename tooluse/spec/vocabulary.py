@@ -81,7 +81,10 @@ BUILTIN_CONSTRAINTS: dict[str, ConstraintInfo] = {c.name: c for c in (
         "torque", ("action",), ("self", "grasp", "tool_pose"), False,
         "At every waypoint configuration of the action path the motor torques under the "
         "waypoint's task wrench and gravity are within the torque limits, "
-        "|tau_i| <= tau_lim_i (§4.3-4.4; the path follower keeps only such configurations).",
+        "|tau_i| <= tau_lim_i (§4.3-4.4; the path follower keeps only such configurations); "
+        "with the planner's dynamic_margin also the torques of the execution's motion, at the "
+        "waypoints and the segments' midpoints, within the simulators' saturation ratio less "
+        "the model's reserve (the engine then checks each action it draws).",
         planned=True),
     ConstraintInfo(
         "stable", ("action",), ("self", "grasp", "tool_pose"), False,

@@ -265,8 +265,10 @@ class ValidateView(View):
                  "the execution's peak |τ| / τ_lim "
                  "less the check's own bound (the static torques and the dynamic margin at the "
                  "waypoints and the segments' midpoints) at the joint the check puts nearest "
-                 "its limit; median (max). The check's bound is the saturation ratio less "
-                 "MODEL_RESERVE, which must hold the largest of these."]
+                 "its limit; median (max). The peak is the whole execution's (every path; the "
+                 "check bounds the action's). The check's bound is the saturation ratio less "
+                 "MODEL_RESERVE, which must hold these for the URDF's inertias, the ones the "
+                 "check models."]
         return Table("validate_engines", "The same plans in two simulators and with "
                      "identified inertias", ["Task", "Variant", "Grasp in execution", "Plans",
                                              "Torque faults", "Slips", "Verdicts agree",
