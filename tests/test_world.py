@@ -230,7 +230,20 @@ def test_self_collision_is_found_and_allowed_pairs_are_ignored(world: World) -> 
     assert not pair_allowed("robot.panda_hand", "table", [("robot.panda_link1", "table")])
 
 
-def test_the_held_tool_follows_the_hand_and_only_the_fingers_may_touch_it(world: World) -> None:
+@pytest.fixture
+def own_world() -> Iterator[World]:
+    """A World of this test's own: the finger contact below depends on the client's state,
+    which the module's shared World carries from whichever tests ran before on the worker
+    (under pytest-xdist a different set each run; one fresh-clone run found no finger
+    contact there)."""
+    w = World(load_task(SPECS / "hammer_pulling.yaml"))
+    yield w
+    w.close()
+
+
+def test_the_held_tool_follows_the_hand_and_only_the_fingers_may_touch_it(
+        own_world: World) -> None:
+    world = own_world
     rng = np.random.default_rng(5)
     q0 = world.loaded.robot.start_configuration
     world.set_configuration(q0)
