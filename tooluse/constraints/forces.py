@@ -260,10 +260,9 @@ def edge_torque_ratios(problem: Problem, grasp: Grasp, action: ActionReference, 
     w = problem.world
     with w.holding(grasp.T_ee_tool):
         T_action = w.fk(mid) @ action.T_ee_action  # (m - 1, 4, 4)
-    work = np.broadcast_to(action.task_wrench(T_action), (len(mid), 6))
     lim = np.asarray(w.torque_limits, dtype=float)
-    ratios = [problem.torque_ratios(grasp, mid, T_action[:, :3, 3],
-                                    work * action.profile[end][:, None]) for end in (k, k + 1)]
+    ratios = [problem.torque_ratios(grasp, mid, T_action[:, :3, 3], action.work(T_action, end))
+              for end in (k, k + 1)]
     out = np.maximum(*ratios) + margin / lim
     if cones:  # C0's grasp model at either end's reference, as at the waypoints
         ok = _grasp_holds(problem, action, k) & _grasp_holds(problem, action, k + 1)

@@ -72,6 +72,15 @@ class ActionReference:
         (6,) when it is fixed in the world (``expressed_in: start``), else one per pose."""
         return task_wrench_world(self.loaded, self.level, self.T_world_start, T_world_action)
 
+    def work(self, T_world_action: Array, waypoints: Array) -> Array:
+        """The part's work on the tool with the action frame at ``T_world_action`` ((4, 4) or
+        (k, 4, 4)), at the load of ``waypoints`` (index or (k,) indices): the level's wrench
+        there times its profile factor, world axes about the action frame's origin, (6,) or
+        (k, 6). The one load the executions apply (:func:`tooluse.sim.loads.part_load`) and
+        the torque check's midpoints assume."""
+        f = np.asarray(self.profile)[waypoints]
+        return np.asarray(self.task_wrench(T_world_action)) * np.asarray(f)[..., None]
+
     def __len__(self) -> int:
         return len(self.reference)
 

@@ -29,4 +29,4 @@ def part_load(plan: PlanFile | None, action: ActionReference, T_action: Array,
         part = -(np.asarray(row.weight) + np.asarray(row.hand_wrench))
         R = T_ee[:3, :3]
         return np.concatenate([R @ part[:3], R @ part[3:]]), T_ee[:3, 3]
-    return action.task_wrench(T_action) * action.profile[i], T_action[:3, 3]
+    return action.work(T_action, i), T_action[:3, 3]
